@@ -1,0 +1,12 @@
+//! Control laws for binc, as pure functions.
+//!
+//! A control law maps what one UAV knows (its own state, the neighbour
+//! reports its protocol received, the obstacles its own sensor sees and its
+//! mission) to the force (acceleration, m/s^2) it applies for the next control
+//! step. Nothing here sees the simulated world.
+
+mod boids;
+mod types;
+
+pub use boids::{boids_force, BoidsParams};
+pub use types::{Mission, Neighbour, Obstacle, OwnState};

@@ -1,0 +1,47 @@
+//! Node identifiers and their IPv4 main addresses.
+//!
+//! Node `i` has the main address `10.0.0.0 + i + 1`, so node 0 is `10.0.0.1`
+//! and up to 2^24 - 2 nodes fit in 10.0.0.0/8.
+
+use std::net::Ipv4Addr;
+
+/// Index of a UAV in the swarm, `0..N`.
+pub type NodeId = u32;
+
+const BASE: u32 = 0x0a00_0000;
+const MAX_NODES: u32 = (1 << 24) - 2;
+
+/// The IPv4 main address of a node.
+///
+/// # Panics
+/// If `id` is beyond the 10.0.0.0/8 range (more than 2^24 - 2 nodes).
+pub fn node_to_addr(id: NodeId) -> Ipv4Addr {
+    assert!(id < MAX_NODES, "node id {id} does not fit in 10.0.0.0/8");
+    Ipv4Addr::from(BASE + id + 1)
+}
+
+/// The node whose main address this is, if it is one.
+pub fn addr_to_node(addr: Ipv4Addr) -> Option<NodeId> {
+    let a = u32::from(addr);
+    if a > BASE && a <= BASE + MAX_NODES {
+        Some(a - BASE - 1)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_layout() {
+        assert_eq!(node_to_addr(0), Ipv4Addr::new(10, 0, 0, 1));
+        assert_eq!(node_to_addr(255), Ipv4Addr::new(10, 0, 1, 0));
+        for id in [0, 1, 254, 255, 65_535, 99_999, MAX_NODES - 1] {
+            assert_eq!(addr_to_node(node_to_addr(id)), Some(id));
+        }
+        assert_eq!(addr_to_node(Ipv4Addr::new(10, 0, 0, 0)), None);
+        assert_eq!(addr_to_node(Ipv4Addr::new(192, 168, 0, 1)), None);
+    }
+}

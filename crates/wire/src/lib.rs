@@ -1,0 +1,58 @@
+//! Byte-exact wire formats for binc.
+//!
+//! Every message a simulated UAV sends is encoded here into the bytes a real
+//! radio would carry. The layout follows smoltcp: a zero-copy view
+//! (`Packet<T>`, `Message<T>`) over a byte buffer with a private `field`
+//! module of byte ranges and `new_checked`, plus a high-level `*Repr` with
+//! `parse` and `emit`. Protocol logic works on the `Repr`s only. After
+//! `new_checked` succeeds no getter can panic, so parsing arbitrary bytes
+//! returns a [`WireError`] instead of panicking.
+//!
+//! All binc traffic travels inside RFC 3626 (OLSR) packets: the packet header
+//! of section 3.3 and the message header of section 3.3.2. Message types in
+//! the RFC's private range (128-255) carry binc's own messages.
+
+mod addr;
+mod beacon;
+mod error;
+mod message;
+mod packet;
+mod vtime;
+
+pub use addr::{addr_to_node, node_to_addr, NodeId};
+pub use beacon::BeaconRepr;
+pub use error::WireError;
+pub use message::{Message, MessageBody, MessageRepr, HEADER_LEN as MESSAGE_HEADER_LEN};
+pub use packet::{MessageIter, Packet, PacketRepr, HEADER_LEN as PACKET_HEADER_LEN};
+pub use vtime::{decode_vtime, encode_vtime, VTIME_C_S};
+
+/// Result type of this crate.
+pub type Result<T> = core::result::Result<T, WireError>;
+
+/// Message type numbers (RFC 3626 section 18.4 for the standard ones; the
+/// private range 128-255 for binc's own messages).
+pub mod msg_type {
+    /// RFC 3626 HELLO.
+    pub const HELLO: u8 = 1;
+    /// RFC 3626 TC.
+    pub const TC: u8 = 2;
+    /// RFC 3626 MID.
+    pub const MID: u8 = 3;
+    /// RFC 3626 HNA.
+    pub const HNA: u8 = 4;
+    /// binc state beacon: position and velocity of the originator.
+    pub const BEACON: u8 = 128;
+
+    /// A short stable name for a message type, used as a key in outputs.
+    pub fn name(t: u8) -> &'static str {
+        match t {
+            HELLO => "HELLO",
+            TC => "TC",
+            MID => "MID",
+            HNA => "HNA",
+            BEACON => "BEACON",
+            0..=127 => "OTHER_STANDARD",
+            _ => "OTHER_PRIVATE",
+        }
+    }
+}
