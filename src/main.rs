@@ -1,1 +1,21 @@
-fn main() {}
+//! `binc`: the command-line front end. A thin layer over the library crates.
+
+mod cli;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match cli::main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // Bad input (configuration, scenario or positions file) exits 2.
+            let bad_input = e.chain().any(|c| c.downcast_ref::<binc_sim::ConfigError>().is_some());
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
+}
+
+fn one_line(e: &anyhow::Error) -> String {
+    e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ")
+}

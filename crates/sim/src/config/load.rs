@@ -1,0 +1,221 @@
+//! Resolving a configuration from built-in defaults, a file and overrides.
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+use toml::{Table, Value};
+
+use super::{Config, ScenarioKind};
+
+/// A configuration that cannot be used. Every message is one line naming the
+/// key or file at fault and what is allowed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    /// A file could not be read or is not valid in its format.
+    #[error("{file}: {message}")]
+    File {
+        /// The file at fault.
+        file: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A key is unknown or has a value of the wrong type.
+    #[error("config key `{key}`: {message}")]
+    Key {
+        /// Dotted key path.
+        key: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// A value is out of its allowed range.
+    #[error("config key `{key}` = {value}: {allowed}")]
+    Range {
+        /// Dotted key path.
+        key: String,
+        /// The offending value.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+    /// A `--set` argument without `=`.
+    #[error("--set `{0}`: expected KEY=VALUE, for example --set swarm.n=1000")]
+    BadSet(String),
+}
+
+/// Where a configuration comes from, in increasing precedence.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// A TOML scenario file.
+    pub file: Option<PathBuf>,
+    /// A built-in scenario name (`--scenario`).
+    pub scenario: Option<String>,
+    /// `KEY=VALUE` overrides (`--set`), applied in order.
+    pub set: Vec<String>,
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn read_file(path: &Path) -> Result<Table, ConfigError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::File { file: file.clone(), message: one_line(&e.to_string()) })?;
+    text.parse::<Table>().map_err(|e| {
+        let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+        let message = one_line(e.message());
+        match line {
+            Some(l) => ConfigError::File { file: format!("{file}:{l}"), message },
+            None => ConfigError::File { file, message },
+        }
+    })
+}
+
+fn parse_set(arg: &str) -> Result<(Vec<String>, Value), ConfigError> {
+    let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::BadSet(arg.to_string()))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(ConfigError::BadSet(arg.to_string()));
+    }
+    let raw = raw.trim();
+    // A TOML literal if it is one (numbers, booleans, arrays, quoted
+    // strings), otherwise the bare text as a string.
+    let value = format!("v = {raw}")
+        .parse::<Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| Value::String(raw.to_string()));
+    Ok((key.split('.').map(str::to_string).collect(), value))
+}
+
+fn set_path(root: &mut Table, path: &[String], value: Value) -> Result<(), ConfigError> {
+    let mut table = root;
+    for (i, part) in path[..path.len() - 1].iter().enumerate() {
+        let entry = table.entry(part.clone()).or_insert_with(|| Value::Table(Table::new()));
+        table = entry.as_table_mut().ok_or_else(|| ConfigError::Key {
+            key: path[..=i].join("."),
+            message: "is a value, not a table of keys".to_string(),
+        })?;
+    }
+    table.insert(path[path.len() - 1].clone(), value);
+    Ok(())
+}
+
+/// Recursively overlays `top` onto `base`.
+fn merge(base: &mut Table, top: Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(Value::Table(b)), Value::Table(t)) => merge(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+fn scenario_kind(name: &str) -> Result<ScenarioKind, ConfigError> {
+    ScenarioKind::from_name(name).ok_or_else(|| ConfigError::Key {
+        key: "scenario".to_string(),
+        message: format!("unknown scenario `{name}`; allowed: straight, obstacle"),
+    })
+}
+
+impl Config {
+    /// Resolves a configuration: built-in scenario, then file, then `--set`
+    /// overrides; then checks every value.
+    pub fn resolve(o: &Overrides) -> Result<Config, ConfigError> {
+        let file = o.file.as_deref().map(read_file).transpose()?.unwrap_or_default();
+        let sets = o.set.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+
+        // Which built-in scenario the layers start from: --set beats
+        // --scenario beats the file's own `scenario` key.
+        let mut name = "straight".to_string();
+        if let Some(v) = file.get("scenario") {
+            name = v.as_str().map(str::to_string).ok_or_else(|| ConfigError::Key {
+                key: "scenario".to_string(),
+                message: "expected a string: straight or obstacle".to_string(),
+            })?;
+        }
+        if let Some(s) = &o.scenario {
+            name = s.clone();
+        }
+        for (path, v) in &sets {
+            if path.len() == 1 && path[0] == "scenario" {
+                name = v.as_str().unwrap_or_default().to_string();
+            }
+        }
+        let kind = scenario_kind(&name)?;
+
+        let mut table = Table::try_from(Config::builtin(kind)).expect("defaults serialise");
+        merge(&mut table, file);
+        for (path, v) in sets {
+            set_path(&mut table, &path, v)?;
+        }
+        table.insert("scenario".to_string(), Value::String(kind.name().to_string()));
+
+        let cfg: Config = serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
+            let message = one_line(&e.inner().to_string());
+            let mut key = e.path().to_string();
+            // Name the unknown key itself, not only its table.
+            if let Some(rest) = message.strip_prefix("unknown field `") {
+                if let Some(field) = rest.split('`').next() {
+                    key = if key == "." { field.to_string() } else { format!("{key}.{field}") };
+                }
+            }
+            ConfigError::Key { key, message }
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_sets(sets: &[&str]) -> Result<Config, ConfigError> {
+        Config::resolve(&Overrides {
+            set: sets.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        for kind in [ScenarioKind::Straight, ScenarioKind::Obstacle] {
+            let c = Config::builtin(kind);
+            let back: Config = toml::from_str(&c.to_toml()).unwrap();
+            assert_eq!(back, c);
+        }
+    }
+
+    #[test]
+    fn overrides_apply_in_order() {
+        let c = with_sets(&["swarm.n=1000", "seed=3", "network.protocol=beacon", "swarm.n=7"]).unwrap();
+        assert_eq!(c.swarm.n, 7);
+        assert_eq!(c.seed, 3);
+        let c = with_sets(&["scenario=obstacle", "sim.duration_s=60"]).unwrap();
+        assert!(c.obstacle.enabled);
+        assert_eq!(c.sim.duration_s, 60.0);
+        let c = with_sets(&["mission.destination_m=[5000, 10]"]).unwrap();
+        assert_eq!(c.mission.destination_m, [5000.0, 10.0]);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let e = with_sets(&["swarm.nn=3"]).unwrap_err();
+        assert!(matches!(&e, ConfigError::Key { key, .. } if key == "swarm.nn"), "{e}");
+        let e = with_sets(&["swarm.n=abc"]).unwrap_err();
+        assert!(matches!(&e, ConfigError::Key { key, .. } if key == "swarm.n"), "{e}");
+        let e = with_sets(&["radio.short.model=laser"]).unwrap_err();
+        assert!(e.to_string().contains("disk") && e.to_string().contains("fading"), "{e}");
+        let e = with_sets(&["seed.x=1"]).unwrap_err();
+        assert!(matches!(&e, ConfigError::Key { key, .. } if key == "seed"), "{e}");
+        let e = with_sets(&["scenario=moon"]).unwrap_err();
+        assert!(e.to_string().contains("straight, obstacle"), "{e}");
+        assert!(matches!(with_sets(&["swarm.n"]).unwrap_err(), ConfigError::BadSet(_)));
+        for e in [with_sets(&["swarm.nn=3"]).unwrap_err(), with_sets(&["sim.dt_s=0"]).unwrap_err()] {
+            assert!(!e.to_string().contains('\n'));
+        }
+    }
+}

@@ -1,0 +1,372 @@
+//! The scenario configuration: every parameter of a run, with the paper's
+//! values (Table I) as defaults.
+//!
+//! A configuration is resolved in layers: the built-in scenario named by the
+//! top-level `scenario` key (or `--scenario`), then a TOML file, then
+//! `--set key=value` overrides. Key names are stable: scripts and later
+//! protocols rely on them. docs/config.md documents every key.
+
+mod load;
+mod validate;
+
+pub use load::{ConfigError, Overrides};
+
+use binc_control::BoidsParams;
+use serde::{Deserialize, Serialize};
+
+/// A complete, resolved configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Built-in scenario these defaults came from: `straight` or `obstacle`.
+    pub scenario: ScenarioKind,
+    /// Master seed; every random stream derives from (seed, node id, purpose).
+    pub seed: u64,
+    /// Time settings.
+    pub sim: SimConfig,
+    /// The UAVs and their motion limits.
+    pub swarm: SwarmConfig,
+    /// Where the swarm flies.
+    pub mission: MissionConfig,
+    /// The circular obstacle of the obstacle-avoidance scenario.
+    pub obstacle: ObstacleConfig,
+    /// On-board sensors.
+    pub sensing: SensingConfig,
+    /// The two radio channels.
+    pub radio: RadioConfig,
+    /// Routing / beaconing protocol.
+    pub network: NetworkConfig,
+    /// Formation control.
+    pub control: ControlConfig,
+    /// What is recorded.
+    pub output: OutputConfig,
+}
+
+/// The built-in scenarios.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScenarioKind {
+    /// Fly to a far destination on the right.
+    Straight,
+    /// Fly to the same destination past a circular obstacle.
+    Obstacle,
+}
+
+impl ScenarioKind {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScenarioKind::Straight => "straight",
+            ScenarioKind::Obstacle => "obstacle",
+        }
+    }
+
+    /// Parses a scenario name.
+    pub fn from_name(s: &str) -> Option<ScenarioKind> {
+        match s {
+            "straight" => Some(ScenarioKind::Straight),
+            "obstacle" => Some(ScenarioKind::Obstacle),
+            _ => None,
+        }
+    }
+}
+
+/// `[sim]`: time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Simulated duration, s. Default 300 (straight) or 1200 (obstacle).
+    pub duration_s: f64,
+    /// Control step dt, s. Default 0.1.
+    pub dt_s: f64,
+}
+
+/// How nodes move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mobility {
+    /// The controller flies every node.
+    Controlled,
+    /// Nodes stay where they start (controller off), for protocol tests.
+    Static,
+}
+
+/// Initial velocities of placed nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialVelocity {
+    /// Every node starts at rest (the paper's setup).
+    Zero,
+    /// Uniformly random direction, speed uniform in [0, initial_speed_mps].
+    Random,
+}
+
+/// `[swarm]`: the UAVs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwarmConfig {
+    /// Number of UAVs N. Default 520.
+    pub n: u32,
+    /// Side of the square the UAVs start in, m. Default 6000 (NOTES.md 1).
+    pub area_side_m: f64,
+    /// Centre of that square, m. Default [0, 0].
+    pub area_center_m: [f64; 2],
+    /// CSV of initial `x,y[,vx,vy]` rows (m, m/s), one per UAV; "" to place
+    /// at random. Default "".
+    pub positions_file: String,
+    /// `controlled` or `static`. Default controlled.
+    pub mobility: Mobility,
+    /// `zero` or `random`. Default zero.
+    pub initial_velocity: InitialVelocity,
+    /// Largest initial speed when `initial_velocity = "random"`, m/s. Default 20.
+    pub initial_speed_mps: f64,
+    /// Speed limit v_max, m/s. Default 20 (Table I).
+    pub v_max_mps: f64,
+    /// Acceleration limit, m/s^2. Default 5.
+    pub a_max_mps2: f64,
+    /// Two UAVs closer than this count as a collision, m. Default 5.
+    pub safety_distance_m: f64,
+}
+
+/// `[mission]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionConfig {
+    /// Destination of the swarm, m. Default [100000, 0]: far to the right.
+    pub destination_m: [f64; 2],
+}
+
+/// `[obstacle]`: one circular obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleConfig {
+    /// Whether the obstacle exists. Default false (straight), true (obstacle).
+    pub enabled: bool,
+    /// Centre P_obs, m. Default [14000, 0].
+    pub center_m: [f64; 2],
+    /// Radius of the obstacle body, m; intrusions are measured against it.
+    /// Default 5400.
+    pub radius_m: f64,
+    /// Avoidance radius R_obs around the centre used by BINC's evasion
+    /// pattern, m. Default 5400 (NOTES.md 5).
+    pub avoid_radius_m: f64,
+}
+
+/// `[sensing]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingConfig {
+    /// A UAV senses an obstacle whose edge is within this distance, m.
+    /// Default 1000.
+    pub obstacle_range_m: f64,
+}
+
+/// Link model of a channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkModel {
+    /// Link iff distance <= range.
+    Disk,
+    /// Friis path loss with Gamma small-scale fading against a sensitivity
+    /// that makes the fading-free range equal `range_m`.
+    Fading,
+}
+
+/// `[radio.short]` and `[radio.long]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelConfig {
+    /// `disk` or `fading`. Default fading.
+    pub model: LinkModel,
+    /// Fading-free range, m. Default 200 (short, d_tr) and 1000 (long, D_tr).
+    pub range_m: f64,
+    /// Bit rate for airtime, bit/s. Default 2e6.
+    pub bitrate_bps: f64,
+    /// Bytes added to every packet for airtime (IPv4 20 + UDP 8 + 802.11
+    /// MAC header and FCS 28). Not counted as protocol overhead. Default 56.
+    pub frame_overhead_bytes: u32,
+    /// Shape m of the Gamma fading |h|^2 ~ Gamma(m, 1/m). Default 2.
+    pub fading_m: f64,
+    /// Receivers are only tried where the reception probability is at least
+    /// this (bounds the neighbour search). Default 1e-6.
+    pub fading_min_probability: f64,
+}
+
+/// `[radio]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadioConfig {
+    /// A receiver hearing two overlapping packets on a channel loses both.
+    /// Default true.
+    pub collisions: bool,
+    /// A node cannot receive on a channel while it transmits on it.
+    /// Default true.
+    pub half_duplex: bool,
+    /// The short channel.
+    pub short: ChannelConfig,
+    /// The long channel.
+    pub long: ChannelConfig,
+}
+
+/// Routing / beaconing protocols.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProtocolKind {
+    /// Position/velocity state beacon every T_HELLO.
+    Beacon,
+}
+
+/// `[network]`: protocol choice and the Table I message periods.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkConfig {
+    /// Protocol. Default beacon.
+    pub protocol: ProtocolKind,
+    /// T_HELLO, s (also the beacon period). Default 2.
+    pub hello_interval_s: f64,
+    /// T_C-HELLO, s. Default 2.
+    pub c_hello_interval_s: f64,
+    /// T_TC, s. Default 5.
+    pub tc_interval_s: f64,
+    /// T_HTC, s. Default 5.
+    pub htc_interval_s: f64,
+    /// T_CMN, s. Default 2.
+    pub cmn_interval_s: f64,
+    /// T_MWT, MAX_WAITING_TIME, s. Default 10.
+    pub max_waiting_time_s: f64,
+    /// Validity of a neighbour's report, s (RFC 3626 NEIGHB_HOLD_TIME).
+    /// Default 6.
+    pub neighbour_hold_s: f64,
+    /// Largest jitter subtracted from each periodic emission, as a fraction
+    /// of the period (RFC 3626 section 3.5 MAXJITTER). Default 0.25.
+    pub max_jitter_fraction: f64,
+}
+
+/// Formation control algorithms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlAlgorithm {
+    /// Reynolds' Boids with migration and obstacle avoidance.
+    Boids,
+}
+
+/// `[control.pigeon]`: pigeon-like intra-formation parameters (Table I).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PigeonConfig {
+    /// r_rep, m. Default 100.
+    pub r_rep_m: f64,
+    /// r_al, m. Default 150.
+    pub r_al_m: f64,
+    /// r_att, m. Default 200.
+    pub r_att_m: f64,
+    /// Coefficient A of equation (pneighbor). Default 0.5.
+    pub a: f64,
+}
+
+/// `[control.starling]`: starling-like inter-formation parameters (Table I).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StarlingConfig {
+    /// R_rep, m. Default 200.
+    pub r_rep_m: f64,
+    /// R_al, m. Default 400.
+    pub r_al_m: f64,
+    /// R_att, m. Default 600.
+    pub r_att_m: f64,
+    /// Coefficient alpha of the adaptive threshold (equation alpha). Default 1.
+    pub alpha: f64,
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlConfig {
+    /// Algorithm. Default boids.
+    pub algorithm: ControlAlgorithm,
+    /// Boids weights and radii.
+    pub boids: BoidsParams,
+    /// Pigeon-like parameters.
+    pub pigeon: PigeonConfig,
+    /// Starling-like parameters.
+    pub starling: StarlingConfig,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Interval between timeseries.csv rows, s. Default 1.
+    pub sample_interval_s: f64,
+    /// Interval between trajectories.csv snapshots, s; 0 disables. Default 5.
+    pub trajectory_interval_s: f64,
+}
+
+impl Config {
+    /// The built-in defaults of a scenario.
+    pub fn builtin(kind: ScenarioKind) -> Config {
+        let channel = |range_m| ChannelConfig {
+            model: LinkModel::Fading,
+            range_m,
+            bitrate_bps: 2e6,
+            frame_overhead_bytes: 56,
+            fading_m: 2.0,
+            fading_min_probability: 1e-6,
+        };
+        let obstacle = kind == ScenarioKind::Obstacle;
+        Config {
+            scenario: kind,
+            seed: 1,
+            sim: SimConfig { duration_s: if obstacle { 1200.0 } else { 300.0 }, dt_s: 0.1 },
+            swarm: SwarmConfig {
+                n: 520,
+                area_side_m: 6000.0,
+                area_center_m: [0.0, 0.0],
+                positions_file: String::new(),
+                mobility: Mobility::Controlled,
+                initial_velocity: InitialVelocity::Zero,
+                initial_speed_mps: 20.0,
+                v_max_mps: 20.0,
+                a_max_mps2: 5.0,
+                safety_distance_m: 5.0,
+            },
+            mission: MissionConfig { destination_m: [100_000.0, 0.0] },
+            obstacle: ObstacleConfig {
+                enabled: obstacle,
+                center_m: [14_000.0, 0.0],
+                radius_m: 5400.0,
+                avoid_radius_m: 5400.0,
+            },
+            sensing: SensingConfig { obstacle_range_m: 1000.0 },
+            radio: RadioConfig {
+                collisions: true,
+                half_duplex: true,
+                short: channel(200.0),
+                long: channel(1000.0),
+            },
+            network: NetworkConfig {
+                protocol: ProtocolKind::Beacon,
+                hello_interval_s: 2.0,
+                c_hello_interval_s: 2.0,
+                tc_interval_s: 5.0,
+                htc_interval_s: 5.0,
+                cmn_interval_s: 2.0,
+                max_waiting_time_s: 10.0,
+                neighbour_hold_s: 6.0,
+                max_jitter_fraction: 0.25,
+            },
+            control: ControlConfig {
+                algorithm: ControlAlgorithm::Boids,
+                boids: BoidsParams::default(),
+                pigeon: PigeonConfig { r_rep_m: 100.0, r_al_m: 150.0, r_att_m: 200.0, a: 0.5 },
+                starling: StarlingConfig { r_rep_m: 200.0, r_al_m: 400.0, r_att_m: 600.0, alpha: 1.0 },
+            },
+            output: OutputConfig { sample_interval_s: 1.0, trajectory_interval_s: 5.0 },
+        }
+    }
+
+    /// The configuration as TOML, every key present.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a configuration always serialises")
+    }
+}

@@ -1,0 +1,164 @@
+//! Range checks: every value a run cannot use is refused before anything is
+//! written.
+
+use super::{ChannelConfig, Config, ConfigError};
+
+struct Checker {
+    first: Option<ConfigError>,
+}
+
+impl Checker {
+    fn fail(&mut self, key: &str, value: impl ToString, allowed: &str) {
+        if self.first.is_none() {
+            self.first = Some(ConfigError::Range {
+                key: key.to_string(),
+                value: value.to_string(),
+                allowed: allowed.to_string(),
+            });
+        }
+    }
+
+    /// `lo <= v <= hi` (use infinities for open ends), and finite.
+    fn within(&mut self, key: &str, v: f64, lo: f64, hi: f64) {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            let allowed = match (lo.is_finite(), hi.is_finite()) {
+                (true, true) => format!("must be between {lo} and {hi}"),
+                (true, false) => format!("must be a finite number >= {lo}"),
+                _ => format!("must be a finite number <= {hi}"),
+            };
+            self.fail(key, v, &allowed);
+        }
+    }
+
+    fn positive(&mut self, key: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.fail(key, v, "must be a finite number > 0");
+        }
+    }
+
+    fn non_negative(&mut self, key: &str, v: f64) {
+        self.within(key, v, 0.0, f64::INFINITY);
+    }
+
+    fn finite(&mut self, key: &str, v: &[f64]) {
+        if v.iter().any(|x| !x.is_finite()) {
+            self.fail(key, format!("{v:?}"), "must be finite numbers");
+        }
+    }
+
+    fn ordered_radii(&mut self, prefix: &str, rep: f64, al: f64, att: f64) {
+        self.positive(&format!("{prefix}.r_rep_m"), rep);
+        if !(al >= rep) {
+            self.fail(&format!("{prefix}.r_al_m"), al, "must be >= r_rep_m");
+        }
+        if !(att > al) {
+            self.fail(&format!("{prefix}.r_att_m"), att, "must be > r_al_m");
+        }
+    }
+
+    fn channel(&mut self, name: &str, c: &ChannelConfig) {
+        let k = |f: &str| format!("radio.{name}.{f}");
+        self.positive(&k("range_m"), c.range_m);
+        self.positive(&k("bitrate_bps"), c.bitrate_bps);
+        self.within(&k("fading_m"), c.fading_m, 0.5, 1000.0);
+        if !(c.fading_min_probability > 0.0 && c.fading_min_probability < 0.5) {
+            self.fail(&k("fading_min_probability"), c.fading_min_probability, "must be in (0, 0.5)");
+        }
+    }
+}
+
+impl Config {
+    /// Checks every value; the first offending key is reported.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let mut c = Checker { first: None };
+        c.within("sim.dt_s", self.sim.dt_s, 0.001, 10.0);
+        c.within("sim.duration_s", self.sim.duration_s, self.sim.dt_s.max(0.001), 1e7);
+        if self.swarm.n == 0 || self.swarm.n > 10_000_000 {
+            c.fail("swarm.n", self.swarm.n, "must be between 1 and 10000000");
+        }
+        c.positive("swarm.area_side_m", self.swarm.area_side_m);
+        c.finite("swarm.area_center_m", &self.swarm.area_center_m);
+        c.within("swarm.initial_speed_mps", self.swarm.initial_speed_mps, 0.0, self.swarm.v_max_mps);
+        c.positive("swarm.v_max_mps", self.swarm.v_max_mps);
+        c.positive("swarm.a_max_mps2", self.swarm.a_max_mps2);
+        c.within("swarm.safety_distance_m", self.swarm.safety_distance_m, 0.0, 1000.0);
+        c.finite("mission.destination_m", &self.mission.destination_m);
+        c.finite("obstacle.center_m", &self.obstacle.center_m);
+        c.positive("obstacle.radius_m", self.obstacle.radius_m);
+        c.non_negative("obstacle.avoid_radius_m", self.obstacle.avoid_radius_m);
+        c.non_negative("sensing.obstacle_range_m", self.sensing.obstacle_range_m);
+        c.channel("short", &self.radio.short);
+        c.channel("long", &self.radio.long);
+        let n = &self.network;
+        for (key, v) in [
+            ("network.hello_interval_s", n.hello_interval_s),
+            ("network.c_hello_interval_s", n.c_hello_interval_s),
+            ("network.tc_interval_s", n.tc_interval_s),
+            ("network.htc_interval_s", n.htc_interval_s),
+            ("network.cmn_interval_s", n.cmn_interval_s),
+            ("network.max_waiting_time_s", n.max_waiting_time_s),
+        ] {
+            c.within(key, v, 0.001, 3600.0);
+        }
+        // Vtime cannot express more than 3968 s (RFC 3626 section 18.3).
+        c.within("network.neighbour_hold_s", n.neighbour_hold_s, 0.0625, 3968.0);
+        c.within("network.max_jitter_fraction", n.max_jitter_fraction, 0.0, 0.99);
+        let b = &self.control.boids;
+        c.positive("control.boids.separation_radius_m", b.separation_radius_m);
+        c.positive("control.boids.neighbour_radius_m", b.neighbour_radius_m);
+        c.positive("control.boids.obstacle_radius_m", b.obstacle_radius_m);
+        for (key, v) in [
+            ("control.boids.separation_weight", b.separation_weight),
+            ("control.boids.alignment_weight", b.alignment_weight),
+            ("control.boids.cohesion_weight", b.cohesion_weight),
+            ("control.boids.migration_weight", b.migration_weight),
+            ("control.boids.obstacle_weight", b.obstacle_weight),
+        ] {
+            c.within(key, v, 0.0, 1000.0);
+        }
+        let p = &self.control.pigeon;
+        c.ordered_radii("control.pigeon", p.r_rep_m, p.r_al_m, p.r_att_m);
+        c.non_negative("control.pigeon.a", p.a);
+        let s = &self.control.starling;
+        c.ordered_radii("control.starling", s.r_rep_m, s.r_al_m, s.r_att_m);
+        c.positive("control.starling.alpha", s.alpha);
+        c.within("output.sample_interval_s", self.output.sample_interval_s, self.sim.dt_s, 1e7);
+        c.non_negative("output.trajectory_interval_s", self.output.trajectory_interval_s);
+        match c.first {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::{Config, ConfigError, ScenarioKind};
+
+    #[test]
+    fn defaults_are_valid() {
+        Config::builtin(ScenarioKind::Straight).validate().unwrap();
+        Config::builtin(ScenarioKind::Obstacle).validate().unwrap();
+    }
+
+    #[test]
+    fn out_of_range_names_key_and_allowed() {
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.sim.dt_s = 0.0;
+        let e = c.validate().unwrap_err();
+        assert_eq!(
+            e,
+            ConfigError::Range {
+                key: "sim.dt_s".into(),
+                value: "0".into(),
+                allowed: "must be between 0.001 and 10".into()
+            }
+        );
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.control.pigeon.r_att_m = 120.0;
+        assert!(c.validate().unwrap_err().to_string().contains("control.pigeon.r_att_m"));
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.radio.long.range_m = f64::NAN;
+        assert!(c.validate().unwrap_err().to_string().contains("radio.long.range_m"));
+    }
+}

@@ -1,0 +1,591 @@
+//! The simulation engine. Each control step of length dt runs these phases
+//! in this order:
+//!
+//! 1. **deliver**: pop every event before the end of the step (transmission
+//!    ends, which deliver packets, and protocol timers) in (time, class,
+//!    FIFO) order. Nodes move linearly within the step, so a packet sent at
+//!    time t is judged on the distances at t.
+//! 2. **control**: each node's controller computes its force from its own
+//!    state, its own obstacle sensor and its protocol's neighbour table (in
+//!    parallel: each node reads only its own protocol instance).
+//! 3. **integrate**: p += v dt, v += f dt (f clamped to a_max, |v| to v_max).
+//! 4. **index**: rebuild the spatial grids for the next step.
+//! 5. **measure**: obstacle, collision and sampled swarm metrics.
+
+use std::collections::{HashSet, VecDeque};
+use std::io;
+
+use binc_control::{boids_force, Mission, Neighbour, Obstacle, OwnState};
+use binc_proto::{Channel, Kinematics, Outgoing, Protocol, SimDuration, SimTime};
+use glam::DVec2;
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+use crate::config::{Config, ControlAlgorithm, Mobility};
+use crate::event::{EventClass, EventQueue};
+use crate::grid::Grid;
+use crate::metrics::{velocity_stats, NetStats, Sample, UnionFind};
+use crate::network::build_protocol;
+use crate::radio::ChannelModel;
+use crate::rng::{node_stream, Stream};
+use crate::scenario::InitialState;
+use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
+
+#[derive(Debug, Clone, Copy)]
+enum Event {
+    Timer(u32),
+    TxEnd(u32),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fate {
+    Ok,
+    Collided,
+    HalfDuplex,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Rx {
+    node: u32,
+    fate: Fate,
+}
+
+#[derive(Debug)]
+struct Transmission {
+    sender: u32,
+    channel: Channel,
+    bytes: Vec<u8>,
+    receivers: Vec<Rx>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ActiveRx {
+    tx: u32,
+    slot: u32,
+}
+
+/// One radio interface of one node.
+#[derive(Debug, Default)]
+struct Iface {
+    /// The transmission on air from this interface, if any.
+    sending: Option<u32>,
+    /// Packets waiting for the interface.
+    queue: VecDeque<Vec<u8>>,
+    /// Receptions in progress.
+    active: Vec<ActiveRx>,
+}
+
+/// Receives what the run records as it goes.
+pub trait Observer {
+    /// A timeseries row.
+    fn sample(&mut self, s: &Sample) -> io::Result<()>;
+    /// Positions and velocities of every node at `t`.
+    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()>;
+}
+
+/// An observer that records nothing (benchmarks).
+pub struct NullObserver;
+
+impl Observer for NullObserver {
+    fn sample(&mut self, _: &Sample) -> io::Result<()> {
+        Ok(())
+    }
+    fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2]) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// A running simulation.
+pub struct Simulation {
+    cfg: Config,
+    dt: SimDuration,
+    steps_total: u64,
+    step: u64,
+    now: SimTime,
+    pos: Vec<DVec2>,
+    vel: Vec<DVec2>,
+    protocols: Vec<Box<dyn Protocol>>,
+    wake: Vec<SimTime>,
+    ifaces: Vec<[Iface; 2]>,
+    chan_rng: Vec<Pcg64Mcg>,
+    long_on: Vec<bool>,
+    channels: [ChannelModel; 2],
+    grids: [Grid; 2],
+    margin: f64,
+    queue: EventQueue<Event>,
+    txs: Vec<Option<Transmission>>,
+    free_txs: Vec<u32>,
+    out_buf: Vec<Outgoing>,
+    cand_buf: Vec<(u32, f64)>,
+    net: NetStats,
+    totals: RunTotals,
+    close_pairs: HashSet<u64>,
+    ever_inside: Vec<bool>,
+    next_sample: SimTime,
+    next_snapshot: SimTime,
+    last_sample: Option<Sample>,
+}
+
+impl Simulation {
+    /// Sets up a run from a resolved configuration and its initial state.
+    pub fn new(cfg: Config, init: InitialState) -> Simulation {
+        let n = init.positions.len();
+        assert_eq!(n, cfg.swarm.n as usize, "initial state and swarm.n disagree");
+        let dt = SimDuration::from_secs_f64(cfg.sim.dt_s);
+        let steps_total = (cfg.sim.duration_s / cfg.sim.dt_s).round() as u64;
+        let channels = [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)];
+        // Both ends move at most v_max during a step.
+        let margin = 2.0 * cfg.swarm.v_max_mps * cfg.sim.dt_s;
+        let grids = [Grid::new(channels[0].reach() + margin), Grid::new(channels[1].reach() + margin)];
+        let protocols: Vec<_> = (0..n as u32).map(|i| build_protocol(&cfg, i)).collect();
+        let mut sim = Simulation {
+            dt,
+            steps_total,
+            step: 0,
+            now: SimTime::ZERO,
+            pos: init.positions,
+            vel: init.velocities,
+            wake: vec![SimTime::NEVER; n],
+            ifaces: (0..n).map(|_| Default::default()).collect(),
+            chan_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Channel)).collect(),
+            long_on: vec![false; n],
+            protocols,
+            channels,
+            grids,
+            margin,
+            queue: EventQueue::new(),
+            txs: Vec::new(),
+            free_txs: Vec::new(),
+            out_buf: Vec::new(),
+            cand_buf: Vec::new(),
+            net: NetStats::default(),
+            totals: RunTotals::default(),
+            close_pairs: HashSet::new(),
+            ever_inside: vec![false; n],
+            next_sample: SimTime::ZERO,
+            next_snapshot: SimTime::ZERO,
+            last_sample: None,
+            cfg,
+        };
+        for i in 0..n as u32 {
+            sim.reschedule(i, SimTime::ZERO);
+        }
+        sim.index();
+        sim
+    }
+
+    /// The configuration of this run.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Steps in the whole run.
+    pub fn steps_total(&self) -> u64 {
+        self.steps_total
+    }
+
+    /// Steps done.
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// Current simulated time.
+    pub fn now(&self) -> SimTime {
+        self.now
+    }
+
+    /// Node positions now, m.
+    pub fn positions(&self) -> &[DVec2] {
+        &self.pos
+    }
+
+    /// Node velocities now, m/s.
+    pub fn velocities(&self) -> &[DVec2] {
+        &self.vel
+    }
+
+    /// Node `i`'s protocol instance.
+    pub fn protocol(&self, i: u32) -> &dyn Protocol {
+        self.protocols[i as usize].as_ref()
+    }
+
+    /// Traffic counters so far.
+    pub fn net_stats(&self) -> &NetStats {
+        &self.net
+    }
+
+    /// Events processed so far.
+    pub fn events_processed(&self) -> u64 {
+        self.queue.popped()
+    }
+
+    /// True when every step has run.
+    pub fn finished(&self) -> bool {
+        self.step >= self.steps_total
+    }
+
+    /// Runs every remaining step, calling `progress` after each.
+    pub fn run(&mut self, obs: &mut dyn Observer, mut progress: impl FnMut(&Simulation)) -> io::Result<()> {
+        if self.step == 0 {
+            self.measure(obs)?;
+        }
+        while !self.finished() {
+            self.step_once(obs)?;
+            progress(self);
+        }
+        Ok(())
+    }
+
+    /// Runs one control step (all five phases).
+    pub fn step_once(&mut self, obs: &mut dyn Observer) -> io::Result<()> {
+        let end = self.now + self.dt;
+        self.deliver(end);
+        let forces = self.control(end);
+        self.integrate(&forces);
+        self.now = end;
+        self.step += 1;
+        self.index();
+        self.measure(obs)
+    }
+
+    /// The run summary (call when finished).
+    pub fn summary(&self, wall_time_s: f64) -> Summary {
+        let last = self.last_sample.as_ref().expect("the run has been measured");
+        let n = self.pos.len();
+        let secs = self.now.as_secs_f64();
+        let k = self.totals.samples.max(1) as f64;
+        Summary {
+            n,
+            seed: self.cfg.seed,
+            scenario: self.cfg.scenario.name().to_string(),
+            protocol: format!("{:?}", self.cfg.network.protocol).to_lowercase(),
+            control: format!("{:?}", self.cfg.control.algorithm).to_lowercase(),
+            sim_time_s: secs,
+            wall_time_s,
+            steps: self.step,
+            events: self.queue.popped(),
+            mean_degree: self.totals.sum_degree / k,
+            initial_mean_degree: self.totals.initial_degree,
+            final_mean_degree: last.mean_degree,
+            largest_component_fraction: self.totals.sum_lcf / k,
+            initial_largest_component_fraction: self.totals.initial_lcf,
+            final_largest_component_fraction: last.largest_component_fraction,
+            final_components: last.components,
+            overhead_kbps_per_node: self.net.overhead_kbps_per_node(n, secs),
+            packets: PacketCounts {
+                sent_short: self.net.packets_sent[0],
+                sent_long: self.net.packets_sent[1],
+                receptions: self.net.receptions,
+                malformed_tx: self.net.malformed_tx,
+                malformed_rx: self.protocols.iter().map(|p| p.stats().rx_malformed).sum(),
+            },
+            packets_lost: LostCounts::from(self.net.lost),
+            min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(self.totals.min_obstacle_distance_m),
+            obstacle_intrusions: self.totals.intrusion_uav_s,
+            obstacle_intruders: self.ever_inside.iter().filter(|b| **b).count(),
+            collisions: self.close_pairs.len(),
+            final_velocity_variance: last.velocity_variance,
+            final_polarization: last.polarization,
+            final_mean_speed_mps: last.mean_speed_mps,
+            initial_centroid_m: self.totals.initial_centroid,
+            final_centroid_m: [last.centroid_x_m, last.centroid_y_m],
+        }
+    }
+
+    // ---- phase 1: deliver ------------------------------------------------
+
+    fn deliver(&mut self, end: SimTime) {
+        while let Some((t, ev)) = self.queue.pop_before(end) {
+            match ev {
+                Event::Timer(i) => self.on_timer(i, t),
+                Event::TxEnd(tx) => self.on_tx_end(tx, t),
+            }
+        }
+    }
+
+    fn kinematics(&self, i: u32, t: SimTime) -> Kinematics {
+        let i = i as usize;
+        let age = t.saturating_since(self.now).as_secs_f64();
+        Kinematics { position: self.pos[i] + self.vel[i] * age, velocity: self.vel[i] }
+    }
+
+    fn reschedule(&mut self, i: u32, t: SimTime) {
+        let at = self.protocols[i as usize].poll_at().max(t);
+        if at < self.wake[i as usize] {
+            self.wake[i as usize] = at;
+            self.queue.push(at, EventClass::Timer, Event::Timer(i));
+        }
+    }
+
+    fn on_timer(&mut self, i: u32, t: SimTime) {
+        if self.wake[i as usize] != t {
+            return; // superseded by an earlier wake-up
+        }
+        self.wake[i as usize] = SimTime::NEVER;
+        if self.protocols[i as usize].poll_at() <= t {
+            let k = self.kinematics(i, t);
+            let mut out = std::mem::take(&mut self.out_buf);
+            self.protocols[i as usize].on_timer(t, &k, &mut out);
+            self.send_all(i, t, &mut out);
+            self.out_buf = out;
+        }
+        self.reschedule(i, t);
+    }
+
+    fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
+        for o in out.drain(..) {
+            let c = o.channel.index();
+            self.ifaces[i as usize][c].queue.push_back(o.bytes);
+            if self.ifaces[i as usize][c].sending.is_none() {
+                self.start_tx(i, o.channel, t);
+            }
+        }
+    }
+
+    fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
+        let c = channel.index();
+        let Some(bytes) = self.ifaces[i as usize][c].queue.pop_front() else { return };
+        self.net.count_tx(channel, &bytes);
+        let end = t + self.channels[c].airtime(bytes.len());
+        let id = self.free_txs.pop().unwrap_or_else(|| {
+            self.txs.push(None);
+            (self.txs.len() - 1) as u32
+        });
+        let half_duplex = self.cfg.radio.half_duplex;
+        let collisions = self.cfg.radio.collisions;
+        if half_duplex {
+            // The sender stops hearing whatever it was receiving.
+            for a in &self.ifaces[i as usize][c].active {
+                if let Some(tx) = self.txs[a.tx as usize].as_mut() {
+                    let rx = &mut tx.receivers[a.slot as usize];
+                    if rx.fate == Fate::Ok {
+                        rx.fate = Fate::HalfDuplex;
+                    }
+                }
+            }
+        }
+        self.ifaces[i as usize][c].sending = Some(id);
+
+        let here = self.kinematics(i, t).position;
+        let mut cands = std::mem::take(&mut self.cand_buf);
+        cands.clear();
+        let reach = self.channels[c].reach();
+        self.grids[c].for_each_within(here, reach + self.margin, |j, _, _| {
+            if j != i {
+                cands.push((j, 0.0));
+            }
+        });
+        for cand in &mut cands {
+            cand.1 = self.kinematics(cand.0, t).position.distance(here);
+        }
+        let mut receivers = Vec::with_capacity(cands.len());
+        for &(j, d) in &cands {
+            if channel == Channel::Long && !self.long_on[j as usize] {
+                continue;
+            }
+            if !self.channels[c].receives(d, &mut self.chan_rng[j as usize]) {
+                if d <= self.channels[c].range() {
+                    self.net.lost.fading += 1;
+                }
+                continue;
+            }
+            let slot = receivers.len() as u32;
+            let iface = &mut self.ifaces[j as usize][c];
+            let fate = if half_duplex && iface.sending.is_some() {
+                Fate::HalfDuplex
+            } else {
+                let mut fate = Fate::Ok;
+                if collisions && !iface.active.is_empty() {
+                    fate = Fate::Collided;
+                    for a in &iface.active {
+                        if let Some(tx) = self.txs[a.tx as usize].as_mut() {
+                            let rx = &mut tx.receivers[a.slot as usize];
+                            if rx.fate == Fate::Ok {
+                                rx.fate = Fate::Collided;
+                            }
+                        }
+                    }
+                }
+                iface.active.push(ActiveRx { tx: id, slot });
+                fate
+            };
+            receivers.push(Rx { node: j, fate });
+        }
+        self.cand_buf = cands;
+        self.txs[id as usize] = Some(Transmission { sender: i, channel, bytes, receivers });
+        self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
+    }
+
+    fn on_tx_end(&mut self, id: u32, t: SimTime) {
+        let tx = self.txs[id as usize].take().expect("live transmission");
+        self.free_txs.push(id);
+        let c = tx.channel.index();
+        let sender = &mut self.ifaces[tx.sender as usize][c];
+        sender.sending = None;
+        if !sender.queue.is_empty() {
+            self.start_tx(tx.sender, tx.channel, t);
+        }
+        let mut out = std::mem::take(&mut self.out_buf);
+        for rx in &tx.receivers {
+            let j = rx.node;
+            let active = &mut self.ifaces[j as usize][c].active;
+            if let Some(k) = active.iter().position(|a| a.tx == id) {
+                active.swap_remove(k);
+            }
+            match rx.fate {
+                Fate::Collided => self.net.lost.collision += 1,
+                Fate::HalfDuplex => self.net.lost.half_duplex += 1,
+                Fate::Ok => {
+                    self.net.receptions += 1;
+                    let k = self.kinematics(j, t);
+                    self.protocols[j as usize].on_receive(t, tx.channel, &tx.bytes, &k, &mut out);
+                    self.send_all(j, t, &mut out);
+                    self.reschedule(j, t);
+                }
+            }
+        }
+        self.out_buf = out;
+    }
+
+    // ---- phase 2: control ------------------------------------------------
+
+    fn control(&self, at: SimTime) -> Vec<DVec2> {
+        if self.cfg.swarm.mobility == Mobility::Static {
+            return Vec::new();
+        }
+        let dt = self.cfg.sim.dt_s;
+        let mission = Mission {
+            destination: Some(DVec2::from(self.cfg.mission.destination_m)),
+            cruise_speed: self.cfg.swarm.v_max_mps,
+        };
+        let obstacle = self.cfg.obstacle.enabled.then(|| Obstacle {
+            center: DVec2::from(self.cfg.obstacle.center_m),
+            radius: self.cfg.obstacle.radius_m,
+        });
+        let sensing = self.cfg.sensing.obstacle_range_m;
+        let ControlAlgorithm::Boids = self.cfg.control.algorithm;
+        let boids = self.cfg.control.boids;
+        (0..self.pos.len())
+            .into_par_iter()
+            .map_init(Vec::new, |buf: &mut Vec<Neighbour>, i| {
+                let own = OwnState { position: self.pos[i] + self.vel[i] * dt, velocity: self.vel[i] };
+                buf.clear();
+                buf.extend(self.protocols[i].neighbours().valid_at(at).map(|(_, r)| Neighbour {
+                    position: r.position_at(at),
+                    velocity: r.velocity,
+                }));
+                let seen: &[Obstacle] = match &obstacle {
+                    Some(o) if own.position.distance(o.center) - o.radius <= sensing => std::slice::from_ref(o),
+                    _ => &[],
+                };
+                boids_force(&boids, &own, buf, seen, &mission)
+            })
+            .collect()
+    }
+
+    // ---- phase 3: integrate ----------------------------------------------
+
+    fn integrate(&mut self, forces: &[DVec2]) {
+        if forces.is_empty() {
+            return;
+        }
+        let dt = self.cfg.sim.dt_s;
+        let (a_max, v_max) = (self.cfg.swarm.a_max_mps2, self.cfg.swarm.v_max_mps);
+        for ((p, v), f) in self.pos.iter_mut().zip(self.vel.iter_mut()).zip(forces) {
+            *p += *v * dt;
+            *v = (*v + f.clamp_length_max(a_max) * dt).clamp_length_max(v_max);
+        }
+    }
+
+    // ---- phase 4: index --------------------------------------------------
+
+    fn index(&mut self) {
+        for (i, p) in self.protocols.iter().enumerate() {
+            self.long_on[i] = p.long_channel_enabled();
+        }
+        let pos = &self.pos;
+        self.grids[0].rebuild(pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
+        let long_on = &self.long_on;
+        self.grids[1].rebuild(pos.iter().enumerate().filter(|(i, _)| long_on[*i]).map(|(i, p)| (i as u32, *p)));
+    }
+
+    // ---- phase 5: measure ------------------------------------------------
+
+    fn measure(&mut self, obs: &mut dyn Observer) -> io::Result<()> {
+        if self.cfg.obstacle.enabled {
+            let c = DVec2::from(self.cfg.obstacle.center_m);
+            let r = self.cfg.obstacle.radius_m;
+            let mut min = f64::INFINITY;
+            let mut inside = 0u64;
+            for (i, p) in self.pos.iter().enumerate() {
+                let d = p.distance(c);
+                min = min.min(d);
+                if d < r {
+                    inside += 1;
+                    self.ever_inside[i] = true;
+                }
+            }
+            self.totals.min_obstacle_distance_m = self.totals.min_obstacle_distance_m.min(min);
+            if self.step > 0 {
+                self.totals.intrusion_uav_s += inside as f64 * self.cfg.sim.dt_s;
+            }
+        }
+        let safety = self.cfg.swarm.safety_distance_m;
+        if safety > 0.0 {
+            let mut g = Grid::new(safety);
+            g.rebuild(self.pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
+            let pairs = &mut self.close_pairs;
+            g.for_each_pair_within(safety, |a, b, d| {
+                if d < safety {
+                    pairs.insert((u64::from(a) << 32) | u64::from(b));
+                }
+            });
+        }
+        if self.now >= self.next_snapshot && self.cfg.output.trajectory_interval_s > 0.0 {
+            obs.snapshot(self.now, &self.pos, &self.vel)?;
+            self.next_snapshot += SimDuration::from_secs_f64(self.cfg.output.trajectory_interval_s);
+        }
+        if self.now >= self.next_sample || self.finished() {
+            let s = self.sample();
+            self.totals.add_sample(&s);
+            obs.sample(&s)?;
+            self.last_sample = Some(s);
+            while self.next_sample <= self.now {
+                self.next_sample += SimDuration::from_secs_f64(self.cfg.output.sample_interval_s);
+            }
+        }
+        Ok(())
+    }
+
+    fn sample(&self) -> Sample {
+        let n = self.pos.len();
+        let range = self.channels[0].range();
+        let mut uf = UnionFind::new(n);
+        let mut links = 0u64;
+        self.grids[0].for_each_pair_within(range, |a, b, _| {
+            links += 1;
+            uf.union(a, b);
+        });
+        let (components, largest) = uf.components();
+        let (var, pol) = velocity_stats(&self.vel);
+        let centroid = self.pos.iter().copied().sum::<DVec2>() / n as f64;
+        let min_obstacle_distance_m = self.cfg.obstacle.enabled.then(|| {
+            let c = DVec2::from(self.cfg.obstacle.center_m);
+            self.pos.iter().map(|p| p.distance(c)).fold(f64::INFINITY, f64::min)
+        });
+        Sample {
+            time_s: self.now.as_secs_f64(),
+            velocity_variance: var,
+            polarization: pol,
+            mean_speed_mps: self.vel.iter().map(|v| v.length()).sum::<f64>() / n as f64,
+            mean_degree: 2.0 * links as f64 / n as f64,
+            components,
+            largest_component_fraction: largest as f64 / n as f64,
+            centroid_x_m: centroid.x,
+            centroid_y_m: centroid.y,
+            min_obstacle_distance_m,
+            cumulative_overhead_kbit: self.net.total_bytes() as f64 * 8.0 / 1000.0,
+            cumulative_packets_lost: self.net.lost.total(),
+        }
+    }
+}

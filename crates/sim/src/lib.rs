@@ -1,0 +1,20 @@
+//! The binc simulator: a swarm of point-mass UAVs with two radio channels,
+//! driven by a deterministic event engine. Nodes know each other only
+//! through the bytes their protocols exchange.
+
+pub mod config;
+pub mod engine;
+pub mod event;
+pub mod grid;
+pub mod metrics;
+pub mod network;
+pub mod output;
+pub mod radio;
+pub mod rng;
+pub mod scenario;
+pub mod summary;
+
+pub use config::{Config, ConfigError, Overrides};
+pub use engine::{NullObserver, Observer, Simulation};
+pub use scenario::InitialState;
+pub use summary::Summary;

@@ -1,0 +1,23 @@
+//! Building each node's protocol instance from the configuration.
+
+use binc_proto::{BeaconParams, BeaconProtocol, Protocol, SimDuration};
+
+use crate::config::{Config, ProtocolKind};
+use crate::rng::{node_stream, Stream};
+
+/// The protocol instance of node `id`, with its own random stream.
+pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
+    let rng = node_stream(cfg.seed, id, Stream::Protocol);
+    let n = &cfg.network;
+    match n.protocol {
+        ProtocolKind::Beacon => {
+            let interval = SimDuration::from_secs_f64(n.hello_interval_s);
+            let params = BeaconParams {
+                interval,
+                max_jitter: SimDuration::from_secs_f64(n.hello_interval_s * n.max_jitter_fraction),
+                hold: SimDuration::from_secs_f64(n.neighbour_hold_s),
+            };
+            Box::new(BeaconProtocol::new(id, params, rng))
+        }
+    }
+}

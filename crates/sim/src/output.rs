@@ -1,0 +1,118 @@
+//! Writing a run's outputs. Everything goes to a temporary directory beside
+//! the destination, which is renamed into place only when the run is
+//! complete; a failed or interrupted run leaves nothing half-written.
+
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use binc_proto::SimTime;
+use glam::DVec2;
+
+use crate::config::Config;
+use crate::engine::Observer;
+use crate::metrics::Sample;
+use crate::summary::Summary;
+
+/// Names of the files of a run directory.
+pub mod files {
+    /// The resolved configuration.
+    pub const CONFIG: &str = "config.toml";
+    /// Headline figures.
+    pub const SUMMARY: &str = "summary.json";
+    /// One row per sample interval.
+    pub const TIMESERIES: &str = "timeseries.csv";
+    /// Positions and velocities per snapshot.
+    pub const TRAJECTORIES: &str = "trajectories.csv";
+}
+
+/// An output directory being written.
+pub struct RunOutput {
+    final_dir: PathBuf,
+    tmp_dir: PathBuf,
+    timeseries: csv::Writer<BufWriter<File>>,
+    trajectories: Option<BufWriter<File>>,
+    done: bool,
+}
+
+fn sibling(dir: &Path, tag: &str) -> PathBuf {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    dir.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
+}
+
+impl RunOutput {
+    /// Starts writing the outputs of a run that will end up in `dir`.
+    pub fn create(dir: &Path, cfg: &Config) -> io::Result<RunOutput> {
+        if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+            fs::create_dir_all(parent)?;
+        }
+        let tmp_dir = sibling(dir, "tmp");
+        if tmp_dir.exists() {
+            fs::remove_dir_all(&tmp_dir)?;
+        }
+        fs::create_dir(&tmp_dir)?;
+        let mut out = RunOutput {
+            final_dir: dir.to_path_buf(),
+            timeseries: csv::Writer::from_writer(BufWriter::new(File::create(tmp_dir.join(files::TIMESERIES))?)),
+            trajectories: None,
+            tmp_dir,
+            done: false,
+        };
+        fs::write(out.tmp_dir.join(files::CONFIG), cfg.to_toml())?;
+        if cfg.output.trajectory_interval_s > 0.0 {
+            let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::TRAJECTORIES))?);
+            writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps")?;
+            out.trajectories = Some(w);
+        }
+        Ok(out)
+    }
+
+    /// The temporary directory, for extra files of later protocols.
+    pub fn dir(&self) -> &Path {
+        &self.tmp_dir
+    }
+
+    /// Writes summary.json, flushes everything and moves the directory into
+    /// place (replacing an older run there). Returns the final path.
+    pub fn finish(mut self, summary: &Summary) -> io::Result<PathBuf> {
+        self.timeseries.flush()?;
+        if let Some(w) = self.trajectories.as_mut() {
+            w.flush()?;
+        }
+        let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
+        fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
+        if self.final_dir.exists() {
+            let old = sibling(&self.final_dir, "old");
+            fs::rename(&self.final_dir, &old)?;
+            fs::rename(&self.tmp_dir, &self.final_dir)?;
+            fs::remove_dir_all(&old)?;
+        } else {
+            fs::rename(&self.tmp_dir, &self.final_dir)?;
+        }
+        self.done = true;
+        Ok(self.final_dir.clone())
+    }
+}
+
+impl Drop for RunOutput {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_dir_all(&self.tmp_dir);
+        }
+    }
+}
+
+impl Observer for RunOutput {
+    fn sample(&mut self, s: &Sample) -> io::Result<()> {
+        self.timeseries.serialize(s).map_err(io::Error::other)
+    }
+
+    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()> {
+        let Some(w) = self.trajectories.as_mut() else { return Ok(()) };
+        let ts = t.as_secs_f64();
+        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
+            writeln!(w, "{ts},{i},{:.3},{:.3},{:.4},{:.4}", p.x, p.y, v.x, v.y)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,141 @@
+//! Initial state of a run: random placement in a square, or a CSV file.
+
+use std::path::Path;
+
+use glam::DVec2;
+use rand::RngExt;
+
+use crate::config::{Config, ConfigError, InitialVelocity};
+use crate::rng::{node_stream, Stream};
+
+/// Positions and velocities at t = 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialState {
+    /// Positions, m.
+    pub positions: Vec<DVec2>,
+    /// Velocities, m/s.
+    pub velocities: Vec<DVec2>,
+}
+
+impl InitialState {
+    /// Builds the initial state: node i draws its own position (and velocity)
+    /// from its own placement stream, so adding nodes never moves others.
+    pub fn from_config(cfg: &Config) -> Result<InitialState, ConfigError> {
+        if !cfg.swarm.positions_file.is_empty() {
+            let s = read_positions(Path::new(&cfg.swarm.positions_file))?;
+            if s.positions.len() != cfg.swarm.n as usize {
+                return Err(ConfigError::File {
+                    file: cfg.swarm.positions_file.clone(),
+                    message: format!(
+                        "has {} rows but swarm.n = {}; set swarm.n = {}",
+                        s.positions.len(),
+                        cfg.swarm.n,
+                        s.positions.len()
+                    ),
+                });
+            }
+            return Ok(s);
+        }
+        let half = cfg.swarm.area_side_m / 2.0;
+        let center = DVec2::from(cfg.swarm.area_center_m);
+        let (positions, velocities) = (0..cfg.swarm.n)
+            .map(|i| {
+                let mut rng = node_stream(cfg.seed, i, Stream::Placement);
+                let p = center + DVec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
+                let v = match cfg.swarm.initial_velocity {
+                    InitialVelocity::Zero => DVec2::ZERO,
+                    InitialVelocity::Random => {
+                        let a = rng.random_range(0.0..std::f64::consts::TAU);
+                        let s = rng.random_range(0.0..=cfg.swarm.initial_speed_mps);
+                        DVec2::from_angle(a) * s
+                    }
+                };
+                (p, v)
+            })
+            .unzip();
+        Ok(InitialState { positions, velocities })
+    }
+}
+
+/// Reads `x,y[,vx,vy]` rows (m, m/s). A first row of column names is skipped.
+pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
+    let file = path.display().to_string();
+    let err = |line: u64, message: String| ConfigError::File { file: format!("{file}:{line}"), message };
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
+    let mut positions = Vec::new();
+    let mut velocities = Vec::new();
+    for (i, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
+        let line = rec.position().map_or(i as u64 + 1, |p| p.line());
+        let nums: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
+        let nums = match nums {
+            Ok(n) => n,
+            Err(_) if i == 0 && rec.get(0).is_some_and(|f| f.eq_ignore_ascii_case("x")) => continue,
+            Err(_) => return Err(err(line, "expected numbers x,y[,vx,vy]".into())),
+        };
+        if nums.iter().any(|v| !v.is_finite()) {
+            return Err(err(line, "values must be finite".into()));
+        }
+        match nums.as_slice() {
+            [x, y] => {
+                positions.push(DVec2::new(*x, *y));
+                velocities.push(DVec2::ZERO);
+            }
+            [x, y, vx, vy] => {
+                positions.push(DVec2::new(*x, *y));
+                velocities.push(DVec2::new(*vx, *vy));
+            }
+            _ => return Err(err(line, format!("has {} columns; allowed: 2 (x,y) or 4 (x,y,vx,vy)", nums.len()))),
+        }
+    }
+    if positions.is_empty() {
+        return Err(ConfigError::File { file, message: "has no rows; expected x,y[,vx,vy] per UAV".into() });
+    }
+    Ok(InitialState { positions, velocities })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ScenarioKind;
+
+    #[test]
+    fn placement_is_per_node() {
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.swarm.n = 10;
+        let a = InitialState::from_config(&c).unwrap();
+        c.swarm.n = 20;
+        let b = InitialState::from_config(&c).unwrap();
+        assert_eq!(a.positions[..], b.positions[..10]);
+        assert!(a.positions.iter().all(|p| p.x.abs() <= 3000.0 && p.y.abs() <= 3000.0));
+        assert!(a.velocities.iter().all(|v| *v == DVec2::ZERO));
+        c.swarm.initial_velocity = InitialVelocity::Random;
+        let r = InitialState::from_config(&c).unwrap();
+        assert!(r.velocities.iter().all(|v| v.length() <= 20.0));
+        assert!(r.velocities.iter().any(|v| v.length() > 1.0));
+    }
+
+    #[test]
+    fn csv_rows_and_errors() {
+        let dir = std::env::temp_dir().join(format!("binc-scn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.csv");
+        std::fs::write(&good, "x,y,vx,vy\n0,0,1,0\n100, 0, 0, 1\n").unwrap();
+        let s = read_positions(&good).unwrap();
+        assert_eq!(s.positions, vec![DVec2::ZERO, DVec2::new(100.0, 0.0)]);
+        assert_eq!(s.velocities[1], DVec2::new(0.0, 1.0));
+        let bad = dir.join("bad.csv");
+        std::fs::write(&bad, "0,0\n1,2,3\n").unwrap();
+        let e = read_positions(&bad).unwrap_err().to_string();
+        assert!(e.contains("bad.csv:2") && e.contains("3 columns"), "{e}");
+        let e = read_positions(&dir.join("missing.csv")).unwrap_err().to_string();
+        assert!(e.contains("missing.csv"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

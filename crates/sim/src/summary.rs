@@ -1,0 +1,153 @@
+//! summary.json: the headline figures of a run.
+
+use serde::Serialize;
+
+use crate::metrics::{Losses, Overhead, Sample};
+
+/// Running totals over the samples and steps of a run.
+#[derive(Debug, Clone)]
+pub struct RunTotals {
+    /// Samples taken.
+    pub samples: u64,
+    /// Sum of sampled mean degrees.
+    pub sum_degree: f64,
+    /// Sum of sampled largest-component fractions.
+    pub sum_lcf: f64,
+    /// Mean degree at t = 0.
+    pub initial_degree: f64,
+    /// Largest-component fraction at t = 0.
+    pub initial_lcf: f64,
+    /// Centroid at t = 0, m.
+    pub initial_centroid: [f64; 2],
+    /// Smallest distance of any UAV to the obstacle centre, m, checked every
+    /// step.
+    pub min_obstacle_distance_m: f64,
+    /// UAV-seconds spent inside the obstacle body.
+    pub intrusion_uav_s: f64,
+}
+
+impl Default for RunTotals {
+    fn default() -> Self {
+        RunTotals {
+            samples: 0,
+            sum_degree: 0.0,
+            sum_lcf: 0.0,
+            initial_degree: 0.0,
+            initial_lcf: 0.0,
+            initial_centroid: [0.0; 2],
+            min_obstacle_distance_m: f64::INFINITY,
+            intrusion_uav_s: 0.0,
+        }
+    }
+}
+
+impl RunTotals {
+    /// Folds in one sample.
+    pub fn add_sample(&mut self, s: &Sample) {
+        if self.samples == 0 {
+            self.initial_degree = s.mean_degree;
+            self.initial_lcf = s.largest_component_fraction;
+            self.initial_centroid = [s.centroid_x_m, s.centroid_y_m];
+        }
+        self.samples += 1;
+        self.sum_degree += s.mean_degree;
+        self.sum_lcf += s.largest_component_fraction;
+    }
+}
+
+/// Packet counts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PacketCounts {
+    /// Packets sent on the short channel.
+    pub sent_short: u64,
+    /// Packets sent on the long channel.
+    pub sent_long: u64,
+    /// Packets received intact (one per receiver).
+    pub receptions: u64,
+    /// Transmitted packets that did not parse (always 0 unless a protocol
+    /// is broken).
+    pub malformed_tx: u64,
+    /// Received packets a protocol could not parse.
+    pub malformed_rx: u64,
+}
+
+/// Lost receptions by cause.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LostCounts {
+    /// Fading within the nominal range.
+    pub fading: u64,
+    /// Overlapping receptions.
+    pub collision: u64,
+    /// Receiver busy transmitting.
+    pub half_duplex: u64,
+    /// All causes.
+    pub total: u64,
+}
+
+impl From<Losses> for LostCounts {
+    fn from(l: Losses) -> Self {
+        LostCounts { fading: l.fading, collision: l.collision, half_duplex: l.half_duplex, total: l.total() }
+    }
+}
+
+/// The content of summary.json. docs/outputs.md documents every key.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Number of UAVs.
+    pub n: usize,
+    /// Master seed.
+    pub seed: u64,
+    /// Scenario name.
+    pub scenario: String,
+    /// network.protocol.
+    pub protocol: String,
+    /// control.algorithm.
+    pub control: String,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run, s (the only non-deterministic value).
+    pub wall_time_s: f64,
+    /// Control steps run.
+    pub steps: u64,
+    /// Events processed (timers and transmission ends).
+    pub events: u64,
+    /// Mean short-range degree, averaged over samples.
+    pub mean_degree: f64,
+    /// Mean degree at t = 0.
+    pub initial_mean_degree: f64,
+    /// Mean degree at the end.
+    pub final_mean_degree: f64,
+    /// Largest connected component / N, averaged over samples.
+    pub largest_component_fraction: f64,
+    /// The same at t = 0.
+    pub initial_largest_component_fraction: f64,
+    /// The same at the end.
+    pub final_largest_component_fraction: f64,
+    /// Connected components at the end.
+    pub final_components: usize,
+    /// Per-node overhead, kbit/s.
+    pub overhead_kbps_per_node: Overhead,
+    /// Packet counts.
+    pub packets: PacketCounts,
+    /// Lost receptions by cause.
+    pub packets_lost: LostCounts,
+    /// Smallest distance of any UAV to the obstacle centre over the run, m
+    /// (null without obstacle).
+    pub min_obstacle_distance_m: Option<f64>,
+    /// UAV-seconds inside the obstacle body.
+    pub obstacle_intrusions: f64,
+    /// UAVs that entered the obstacle body at least once.
+    pub obstacle_intruders: usize,
+    /// Distinct UAV pairs that came closer than swarm.safety_distance_m.
+    pub collisions: usize,
+    /// Velocity variance at the end, m^2/s^2.
+    pub final_velocity_variance: f64,
+    /// Polarization at the end.
+    pub final_polarization: f64,
+    /// Mean speed at the end, m/s.
+    pub final_mean_speed_mps: f64,
+    /// Centroid at t = 0, m.
+    pub initial_centroid_m: [f64; 2],
+    /// Centroid at the end, m.
+    pub final_centroid_m: [f64; 2],
+}

@@ -1,0 +1,195 @@
+//! Command-line parsing and the subcommands.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use binc_sim::config::ScenarioKind;
+use binc_sim::output::RunOutput;
+use binc_sim::{Config, InitialState, NullObserver, Overrides, Simulation, Summary};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+#[derive(Parser)]
+#[command(name = "binc", version, about = "Simulate large UAV swarms with integrated networking and formation control")]
+struct Cli {
+    /// Worker threads for the parallel phases (default: all cores). Results
+    /// do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one scenario and write its outputs.
+    Run(RunArgs),
+    /// Work with built-in scenarios.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+    /// Time straight sailing (beacons + Boids) at several swarm sizes.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// A TOML scenario file; without it the built-in scenario runs.
+    file: Option<PathBuf>,
+    /// Built-in scenario to start from: straight or obstacle.
+    #[arg(long)]
+    scenario: Option<String>,
+    /// Override a configuration key, e.g. --set swarm.n=1000 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output directory (default: runs/<scenario>-n<N>-seed<S>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar and no summary table.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum ScenarioAction {
+    /// Print a complete scenario file with every key at its default.
+    Print {
+        /// straight or obstacle.
+        #[arg(default_value = "straight")]
+        name: String,
+    },
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Swarm sizes to time.
+    #[arg(long = "n", value_delimiter = ',', default_values_t = [1000u32, 10000])]
+    sizes: Vec<u32>,
+    /// Simulated seconds per run.
+    #[arg(long, default_value_t = 60.0)]
+    duration: f64,
+    /// Extra configuration overrides.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+pub fn main() -> Result<()> {
+    let cli = Cli::parse();
+    if let Some(t) = cli.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build_global().context("thread pool")?;
+    }
+    match cli.command {
+        Command::Run(a) => run(a),
+        Command::Scenario { action: ScenarioAction::Print { name } } => {
+            let cfg = Config::resolve(&Overrides { scenario: Some(name), ..Default::default() })?;
+            print!("{}", cfg.to_toml());
+            Ok(())
+        }
+        Command::Bench(b) => bench(b),
+    }
+}
+
+fn run(a: RunArgs) -> Result<()> {
+    let cfg = Config::resolve(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
+    let init = InitialState::from_config(&cfg)?;
+    let dir = a.out.unwrap_or_else(|| {
+        PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
+    });
+    let mut out = RunOutput::create(&dir, &cfg).with_context(|| format!("creating {}", dir.display()))?;
+    let mut sim = Simulation::new(cfg, init);
+    let bar = progress_bar(sim.steps_total(), a.quiet);
+    let start = Instant::now();
+    sim.run(&mut out, |s| {
+        if s.steps_done() % 10 == 0 {
+            bar.set_position(s.steps_done());
+        }
+    })
+    .with_context(|| format!("writing {}", dir.display()))?;
+    bar.finish_and_clear();
+    let summary = sim.summary(start.elapsed().as_secs_f64());
+    let dir = out.finish(&summary).with_context(|| format!("writing {}", dir.display()))?;
+    if !a.quiet {
+        print_summary(&summary);
+    }
+    println!("outputs: {}", dir.display());
+    Ok(())
+}
+
+fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% simulated, eta {eta}")
+            .expect("valid template"),
+    );
+    bar
+}
+
+fn print_summary(s: &Summary) {
+    let o = &s.overhead_kbps_per_node;
+    let by_type: Vec<String> = o.by_type.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
+    println!("{} UAVs, {} over {}/{}, {:.0} s simulated in {:.1} s", s.n, s.scenario, s.protocol, s.control, s.sim_time_s, s.wall_time_s);
+    let rows = [
+        ("mean degree (start -> end)", format!("{:.2} -> {:.2}", s.initial_mean_degree, s.final_mean_degree)),
+        (
+            "largest component (start -> end)",
+            format!("{:.1}% -> {:.1}%", 100.0 * s.initial_largest_component_fraction, 100.0 * s.final_largest_component_fraction),
+        ),
+        ("overhead per node", format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header)),
+        (
+            "receptions lost",
+            format!(
+                "{} (fading {}, collision {}, half-duplex {}) of {} received",
+                s.packets_lost.total, s.packets_lost.fading, s.packets_lost.collision, s.packets_lost.half_duplex, s.packets.receptions
+            ),
+        ),
+        ("velocity variance (end)", format!("{:.3} m^2/s^2, polarization {:.3}", s.final_velocity_variance, s.final_polarization)),
+        (
+            "centroid (start -> end)",
+            format!(
+                "({:.0}, {:.0}) -> ({:.0}, {:.0}) m",
+                s.initial_centroid_m[0], s.initial_centroid_m[1], s.final_centroid_m[0], s.final_centroid_m[1]
+            ),
+        ),
+        ("collisions (pairs)", s.collisions.to_string()),
+    ];
+    for (k, v) in rows {
+        println!("  {k:<34} {v}");
+    }
+    if let Some(d) = s.min_obstacle_distance_m {
+        println!("  {:<34} {d:.0} m, intrusions {:.1} UAV-s by {} UAVs", "min distance to obstacle centre", s.obstacle_intrusions, s.obstacle_intruders);
+    }
+}
+
+fn bench(b: BenchArgs) -> Result<()> {
+    println!("{:>8} {:>10} {:>10} {:>12} {:>14} {:>12}", "n", "sim_s", "wall_s", "events", "events_per_s", "steps_per_s");
+    for n in b.sizes {
+        let mut set = vec![
+            format!("swarm.n={n}"),
+            format!("sim.duration_s={}", b.duration),
+            "output.trajectory_interval_s=0".to_string(),
+        ];
+        set.extend(b.set.iter().cloned());
+        let cfg = Config::resolve(&Overrides { scenario: Some(ScenarioKind::Straight.name().into()), set, ..Default::default() })?;
+        let init = InitialState::from_config(&cfg)?;
+        let mut sim = Simulation::new(cfg, init);
+        let start = Instant::now();
+        sim.run(&mut NullObserver, |_| {}).context("bench run")?;
+        let wall = start.elapsed().as_secs_f64();
+        let ev = sim.events_processed();
+        println!(
+            "{:>8} {:>10.0} {:>10.2} {:>12} {:>14.0} {:>12.1}",
+            n,
+            sim.now().as_secs_f64(),
+            wall,
+            ev,
+            ev as f64 / wall,
+            sim.steps_done() as f64 / wall
+        );
+    }
+    Ok(())
+}
