@@ -10,8 +10,12 @@
 //! - alignment: `mean_j(v_j) - v_i` over neighbours within `r_nb`;
 //! - cohesion: `v_c * (mean_j(p_j) - p_i) / r_nb` over the same neighbours;
 //! - migration: `v_c * unit(dest - p_i) - v_i`;
-//! - obstacle: `v_c * unit(p_i - c) * (1 - gap / r_obs)` for each sensed
-//!   obstacle whose edge is nearer than `r_obs` (full strength inside it);
+//! - obstacle: `v_c * unit(n + t) * (1 - gap / r_obs)` for each sensed
+//!   obstacle whose edge is nearer than `r_obs` (full strength inside it),
+//!   where `n` is the outward normal `unit(p_i - c)` and `t` the tangent of
+//!   the obstacle that points toward the destination (or along the current
+//!   velocity in free flight): a steer-to-avoid that flows around the
+//!   obstacle instead of stalling in front of it;
 //!
 //! where `v_c` is the mission's cruise speed.
 
@@ -97,13 +101,22 @@ pub fn boids_force(
         let dir = to.try_normalize().unwrap_or(DVec2::ZERO);
         f += p.migration_weight * (vc * dir - own.velocity);
     }
+    let heading = match mission.destination {
+        Some(dest) => dest - own.position,
+        None => own.velocity,
+    };
     for o in obstacles {
         let out = own.position - o.center;
         let dist = out.length();
         let gap = dist - o.radius;
         if gap < p.obstacle_radius_m && dist > 0.0 {
             let strength = (1.0 - gap / p.obstacle_radius_m).min(1.0);
-            f += p.obstacle_weight * vc * strength * out / dist;
+            let normal = out / dist;
+            let mut tangent = normal.perp();
+            if tangent.dot(heading) < 0.0 {
+                tangent = -tangent;
+            }
+            f += p.obstacle_weight * vc * strength * (normal + tangent) / std::f64::consts::SQRT_2;
         }
     }
     f
@@ -170,11 +183,20 @@ mod tests {
         assert!((f - DVec2::new(1.0, 0.0)).length() < 1e-12);
         let p = only(BoidsParams::default(), "obs");
         let o = [Obstacle { center: DVec2::new(1000.0, 0.0), radius: 500.0 }];
-        // Edge 250 m ahead: strength 0.75, pushing back.
-        let f = boids_force(&p, &own(250.0, 0.0, 0.0, 0.0), &[], &o, &FREE);
-        assert!((f - DVec2::new(-15.0, 0.0)).length() < 1e-12, "{f}");
-        // Inside the body: full strength.
-        let f = boids_force(&p, &own(900.0, 0.0, 0.0, 0.0), &[], &o, &FREE);
-        assert!((f - DVec2::new(-20.0, 0.0)).length() < 1e-12, "{f}");
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        // Edge 250 m ahead, flying up: strength 0.75, half back, half along
+        // the tangent that follows the velocity.
+        let up = own(250.0, 0.0, 0.0, 5.0);
+        let f = boids_force(&p, &up, &[], &o, &FREE);
+        assert!((f - 15.0 * DVec2::new(-r, r)).length() < 1e-12, "{f}");
+        // Flying down, the other tangent.
+        let f = boids_force(&p, &own(250.0, 0.0, 0.0, -5.0), &[], &o, &FREE);
+        assert!((f - 15.0 * DVec2::new(-r, -r)).length() < 1e-12, "{f}");
+        // Inside the body: full strength. The destination picks the tangent.
+        let m = Mission { destination: Some(DVec2::new(1000.0, 5000.0)), cruise_speed: 20.0 };
+        let f = boids_force(&p, &own(900.0, 0.0, 0.0, -5.0), &[], &o, &m);
+        assert!((f - 20.0 * DVec2::new(-r, r)).length() < 1e-12, "{f}");
+        // Beyond r_obs: nothing.
+        assert_eq!(boids_force(&p, &own(-600.0, 0.0, 0.0, 1.0), &[], &o, &FREE), DVec2::ZERO);
     }
 }

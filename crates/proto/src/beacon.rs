@@ -4,7 +4,7 @@
 
 use binc_wire::{
     addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, BeaconRepr, MessageBody,
-    MessageRepr, PacketRepr,
+    MessageRepr, Packet, PacketRepr,
 };
 use glam::DVec2;
 use rand::RngExt;
@@ -101,23 +101,21 @@ impl BeaconProtocol {
         if from == self.id {
             return;
         }
-        if let Some(old) = self.table.get(from) {
-            if old.expires_at > now && !seq_newer(m.sequence, old.sequence) {
-                self.stats.rx_stale += 1;
-                return;
-            }
-        }
         let hold = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        self.table.insert(
-            from,
-            NeighbourReport {
-                position: DVec2::new(f64::from(b.position[0]), f64::from(b.position[1])),
-                velocity: DVec2::new(f64::from(b.velocity[0]), f64::from(b.velocity[1])),
-                heard_at: now,
-                expires_at: now + hold,
-                sequence: m.sequence,
-            },
-        );
+        let report = NeighbourReport {
+            position: DVec2::new(f64::from(b.position[0]), f64::from(b.position[1])),
+            velocity: DVec2::new(f64::from(b.velocity[0]), f64::from(b.velocity[1])),
+            heard_at: now,
+            expires_at: now + hold,
+            sequence: m.sequence,
+        };
+        let fresh = self.table.upsert(from, |old| match old {
+            Some(old) if old.expires_at > now && !seq_newer(m.sequence, old.sequence) => None,
+            _ => Some(report),
+        });
+        if !fresh {
+            self.stats.rx_stale += 1;
+        }
     }
 }
 
@@ -139,13 +137,21 @@ impl Protocol for BeaconProtocol {
         _own: &Kinematics,
         _out: &mut Vec<Outgoing>,
     ) {
-        let Ok(packet) = PacketRepr::parse_bytes(bytes) else {
+        let Ok(packet) = Packet::new_checked(bytes) else {
             self.stats.rx_malformed += 1;
             return;
         };
-        for m in &packet.messages {
-            if let MessageBody::Beacon(b) = &m.body {
-                self.accept(now, m, b);
+        for m in packet.messages() {
+            match m.and_then(|m| MessageRepr::parse(&m)) {
+                Ok(m) => {
+                    if let MessageBody::Beacon(b) = &m.body {
+                        self.accept(now, &m, b);
+                    }
+                }
+                Err(_) => {
+                    self.stats.rx_malformed += 1;
+                    return;
+                }
             }
         }
     }

@@ -1,7 +1,5 @@
 //! The motion reports a node has received from its neighbours.
 
-use std::collections::BTreeMap;
-
 use glam::DVec2;
 
 use crate::{NodeId, SimTime};
@@ -34,10 +32,12 @@ impl NeighbourReport {
     }
 }
 
-/// Neighbour motion reports, keyed by node id (ordered for determinism).
+/// Neighbour motion reports, kept sorted by node id (a small contiguous
+/// vector: iteration order is deterministic and cache-friendly).
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourTable {
-    entries: BTreeMap<NodeId, NeighbourReport>,
+    ids: Vec<NodeId>,
+    reports: Vec<NeighbourReport>,
 }
 
 impl NeighbourTable {
@@ -48,32 +48,64 @@ impl NeighbourTable {
 
     /// Stores a report, replacing any older one from the same node.
     pub fn insert(&mut self, id: NodeId, report: NeighbourReport) {
-        self.entries.insert(id, report);
+        self.upsert(id, |_| Some(report));
+    }
+
+    /// Looks `id` up once and lets `decide` see the stored report (if any)
+    /// and return the report to store, or `None` to leave the table as it
+    /// is. Returns whether a report was stored.
+    pub fn upsert(&mut self, id: NodeId, decide: impl FnOnce(Option<&NeighbourReport>) -> Option<NeighbourReport>) -> bool {
+        match self.ids.binary_search(&id) {
+            Ok(k) => match decide(Some(&self.reports[k])) {
+                Some(r) => {
+                    self.reports[k] = r;
+                    true
+                }
+                None => false,
+            },
+            Err(k) => match decide(None) {
+                Some(r) => {
+                    self.ids.insert(k, id);
+                    self.reports.insert(k, r);
+                    true
+                }
+                None => false,
+            },
+        }
     }
 
     /// The stored report of `id`, valid or not.
     pub fn get(&self, id: NodeId) -> Option<&NeighbourReport> {
-        self.entries.get(&id)
+        self.ids.binary_search(&id).ok().map(|k| &self.reports[k])
     }
 
     /// Drops every report that has expired by `now`.
     pub fn expire(&mut self, now: SimTime) {
-        self.entries.retain(|_, r| r.expires_at > now);
+        let mut keep = 0;
+        for k in 0..self.ids.len() {
+            if self.reports[k].expires_at > now {
+                self.ids[keep] = self.ids[k];
+                self.reports[keep] = self.reports[k];
+                keep += 1;
+            }
+        }
+        self.ids.truncate(keep);
+        self.reports.truncate(keep);
     }
 
     /// Reports still valid at `now`, by increasing node id.
     pub fn valid_at(&self, now: SimTime) -> impl Iterator<Item = (NodeId, &NeighbourReport)> + '_ {
-        self.entries.iter().filter(move |(_, r)| r.expires_at > now).map(|(id, r)| (*id, r))
+        self.ids.iter().zip(&self.reports).filter(move |(_, r)| r.expires_at > now).map(|(id, r)| (*id, r))
     }
 
     /// Number of stored reports, valid or not.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.ids.len()
     }
 
     /// True if no report is stored.
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.ids.is_empty()
     }
 }
 

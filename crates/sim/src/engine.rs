@@ -129,15 +129,22 @@ pub struct Simulation {
 impl Simulation {
     /// Sets up a run from a resolved configuration and its initial state.
     pub fn new(cfg: Config, init: InitialState) -> Simulation {
+        let protocols = (0..cfg.swarm.n).map(|i| build_protocol(&cfg, i)).collect();
+        Self::with_protocols(cfg, init, protocols)
+    }
+
+    /// Sets up a run with protocol instances supplied by the caller (one per
+    /// node, in node order): for tests and for protocols outside this crate.
+    pub fn with_protocols(cfg: Config, init: InitialState, protocols: Vec<Box<dyn Protocol>>) -> Simulation {
         let n = init.positions.len();
         assert_eq!(n, cfg.swarm.n as usize, "initial state and swarm.n disagree");
+        assert_eq!(n, protocols.len(), "one protocol instance per node");
         let dt = SimDuration::from_secs_f64(cfg.sim.dt_s);
         let steps_total = (cfg.sim.duration_s / cfg.sim.dt_s).round() as u64;
         let channels = [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)];
         // Both ends move at most v_max during a step.
         let margin = 2.0 * cfg.swarm.v_max_mps * cfg.sim.dt_s;
         let grids = [Grid::new(channels[0].reach() + margin), Grid::new(channels[1].reach() + margin)];
-        let protocols: Vec<_> = (0..n as u32).map(|i| build_protocol(&cfg, i)).collect();
         let mut sim = Simulation {
             dt,
             steps_total,
@@ -420,6 +427,14 @@ impl Simulation {
         let tx = self.txs[id as usize].take().expect("live transmission");
         self.free_txs.push(id);
         let c = tx.channel.index();
+        // The receptions end first, so that nothing starting now overlaps them.
+        for rx in &tx.receivers {
+            let active = &mut self.ifaces[rx.node as usize][c].active;
+            if let Some(k) = active.iter().position(|a| a.tx == id) {
+                active.swap_remove(k);
+            }
+        }
+        // The sender's next queued packet goes on air.
         let sender = &mut self.ifaces[tx.sender as usize][c];
         sender.sending = None;
         if !sender.queue.is_empty() {
@@ -427,15 +442,11 @@ impl Simulation {
         }
         let mut out = std::mem::take(&mut self.out_buf);
         for rx in &tx.receivers {
-            let j = rx.node;
-            let active = &mut self.ifaces[j as usize][c].active;
-            if let Some(k) = active.iter().position(|a| a.tx == id) {
-                active.swap_remove(k);
-            }
             match rx.fate {
                 Fate::Collided => self.net.lost.collision += 1,
                 Fate::HalfDuplex => self.net.lost.half_duplex += 1,
                 Fate::Ok => {
+                    let j = rx.node;
                     self.net.receptions += 1;
                     let k = self.kinematics(j, t);
                     self.protocols[j as usize].on_receive(t, tx.channel, &tx.bytes, &k, &mut out);

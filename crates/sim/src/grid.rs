@@ -119,7 +119,7 @@ mod tests {
             g.for_each_within(c, radius, |n, _, _| got.push(n));
             got.sort();
             let want: Vec<u32> = pts.iter().enumerate()
-                .filter(|(_, &(x, y))| DVec2::new(x, y).distance(c) <= radius)
+                .filter(|(_, p)| DVec2::new(p.0, p.1).distance(c) <= radius)
                 .map(|(i, _)| i as u32).collect();
             prop_assert_eq!(got, want);
 

@@ -154,15 +154,8 @@ impl Config {
         table.insert("scenario".to_string(), Value::String(kind.name().to_string()));
 
         let cfg: Config = serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
-            let message = one_line(&e.inner().to_string());
-            let mut key = e.path().to_string();
-            // Name the unknown key itself, not only its table.
-            if let Some(rest) = message.strip_prefix("unknown field `") {
-                if let Some(field) = rest.split('`').next() {
-                    key = if key == "." { field.to_string() } else { format!("{key}.{field}") };
-                }
-            }
-            ConfigError::Key { key, message }
+            // The path names the key itself, unknown keys included.
+            ConfigError::Key { key: e.path().to_string(), message: one_line(&e.inner().to_string()) }
         })?;
         cfg.validate()?;
         Ok(cfg)
