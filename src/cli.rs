@@ -70,6 +70,10 @@ struct BenchArgs {
     /// Simulated seconds per run.
     #[arg(long, default_value_t = 60.0)]
     duration: f64,
+    /// Grow the deployment square with N so that the density stays that of
+    /// the paper's densest point (1000 UAVs in 6000 m x 6000 m).
+    #[arg(long)]
+    scale_area: bool,
     /// Extra configuration overrides.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -132,22 +136,39 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 fn print_summary(s: &Summary) {
     let o = &s.overhead_kbps_per_node;
     let by_type: Vec<String> = o.by_type.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
-    println!("{} UAVs, {} over {}/{}, {:.0} s simulated in {:.1} s", s.n, s.scenario, s.protocol, s.control, s.sim_time_s, s.wall_time_s);
+    println!(
+        "{} UAVs, {} over {}/{}, {:.0} s simulated in {:.1} s",
+        s.n, s.scenario, s.protocol, s.control, s.sim_time_s, s.wall_time_s
+    );
     let rows = [
         ("mean degree (start -> end)", format!("{:.2} -> {:.2}", s.initial_mean_degree, s.final_mean_degree)),
         (
             "largest component (start -> end)",
-            format!("{:.1}% -> {:.1}%", 100.0 * s.initial_largest_component_fraction, 100.0 * s.final_largest_component_fraction),
+            format!(
+                "{:.1}% -> {:.1}%",
+                100.0 * s.initial_largest_component_fraction,
+                100.0 * s.final_largest_component_fraction
+            ),
         ),
-        ("overhead per node", format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header)),
+        (
+            "overhead per node",
+            format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header),
+        ),
         (
             "receptions lost",
             format!(
                 "{} (fading {}, collision {}, half-duplex {}) of {} received",
-                s.packets_lost.total, s.packets_lost.fading, s.packets_lost.collision, s.packets_lost.half_duplex, s.packets.receptions
+                s.packets_lost.total,
+                s.packets_lost.fading,
+                s.packets_lost.collision,
+                s.packets_lost.half_duplex,
+                s.packets.receptions
             ),
         ),
-        ("velocity variance (end)", format!("{:.3} m^2/s^2, polarization {:.3}", s.final_velocity_variance, s.final_polarization)),
+        (
+            "velocity variance (end)",
+            format!("{:.3} m^2/s^2, polarization {:.3}", s.final_velocity_variance, s.final_polarization),
+        ),
         (
             "centroid (start -> end)",
             format!(
@@ -161,20 +182,33 @@ fn print_summary(s: &Summary) {
         println!("  {k:<34} {v}");
     }
     if let Some(d) = s.min_obstacle_distance_m {
-        println!("  {:<34} {d:.0} m, intrusions {:.1} UAV-s by {} UAVs", "min distance to obstacle centre", s.obstacle_intrusions, s.obstacle_intruders);
+        println!(
+            "  {:<34} {d:.0} m, intrusions {:.1} UAV-s by {} UAVs",
+            "min distance to obstacle centre", s.obstacle_intrusions, s.obstacle_intruders
+        );
     }
 }
 
 fn bench(b: BenchArgs) -> Result<()> {
-    println!("{:>8} {:>10} {:>10} {:>12} {:>14} {:>12}", "n", "sim_s", "wall_s", "events", "events_per_s", "steps_per_s");
+    println!(
+        "{:>8} {:>10} {:>10} {:>12} {:>14} {:>12}",
+        "n", "sim_s", "wall_s", "events", "events_per_s", "steps_per_s"
+    );
     for n in b.sizes {
         let mut set = vec![
             format!("swarm.n={n}"),
             format!("sim.duration_s={}", b.duration),
             "output.trajectory_interval_s=0".to_string(),
         ];
+        if b.scale_area {
+            set.push(format!("swarm.area_side_m={}", 6000.0 * (f64::from(n) / 1000.0).sqrt()));
+        }
         set.extend(b.set.iter().cloned());
-        let cfg = Config::resolve(&Overrides { scenario: Some(ScenarioKind::Straight.name().into()), set, ..Default::default() })?;
+        let cfg = Config::resolve(&Overrides {
+            scenario: Some(ScenarioKind::Straight.name().into()),
+            set,
+            ..Default::default()
+        })?;
         let init = InitialState::from_config(&cfg)?;
         let mut sim = Simulation::new(cfg, init);
         let start = Instant::now();

@@ -8,5 +8,5 @@
 mod boids;
 mod types;
 
-pub use boids::{boids_force, BoidsParams};
+pub use boids::{BoidsParams, boids_force};
 pub use types::{Mission, Neighbour, Obstacle, OwnState};

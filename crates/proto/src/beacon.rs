@@ -3,16 +3,16 @@
 //! short channel, in one RFC 3626 packet holding one BEACON message.
 
 use binc_wire::{
-    addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, BeaconRepr, MessageBody,
-    MessageRepr, Packet, PacketRepr,
+    BeaconRepr, MessageBody, MessageRepr, Packet, PacketRepr, addr_to_node, decode_vtime, encode_vtime, msg_type,
+    node_to_addr,
 };
 use glam::DVec2;
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
 use crate::{
-    seq_newer, Channel, Kinematics, NeighbourReport, NeighbourTable, NodeId, Outgoing, Protocol,
-    ProtocolStats, SimDuration, SimTime,
+    Channel, Kinematics, NeighbourReport, NeighbourTable, NodeId, Outgoing, Protocol, ProtocolStats, SimDuration,
+    SimTime, seq_newer,
 };
 
 /// Timing of the state beacon.

@@ -87,14 +87,7 @@ pub trait Protocol: Send + Sync {
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>);
 
     /// A packet arrived on `channel`.
-    fn on_receive(
-        &mut self,
-        now: SimTime,
-        channel: Channel,
-        bytes: &[u8],
-        own: &Kinematics,
-        out: &mut Vec<Outgoing>,
-    );
+    fn on_receive(&mut self, now: SimTime, channel: Channel, bytes: &[u8], own: &Kinematics, out: &mut Vec<Outgoing>);
 
     /// The next time this instance wants `on_timer`.
     fn poll_at(&self) -> SimTime;

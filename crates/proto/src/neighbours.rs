@@ -54,7 +54,11 @@ impl NeighbourTable {
     /// Looks `id` up once and lets `decide` see the stored report (if any)
     /// and return the report to store, or `None` to leave the table as it
     /// is. Returns whether a report was stored.
-    pub fn upsert(&mut self, id: NodeId, decide: impl FnOnce(Option<&NeighbourReport>) -> Option<NeighbourReport>) -> bool {
+    pub fn upsert(
+        &mut self,
+        id: NodeId,
+        decide: impl FnOnce(Option<&NeighbourReport>) -> Option<NeighbourReport>,
+    ) -> bool {
         match self.ids.binary_search(&id) {
             Ok(k) => match decide(Some(&self.reports[k])) {
                 Some(r) => {

@@ -15,7 +15,7 @@
 use std::collections::{HashSet, VecDeque};
 use std::io;
 
-use binc_control::{boids_force, Mission, Neighbour, Obstacle, OwnState};
+use binc_control::{Mission, Neighbour, Obstacle, OwnState, boids_force};
 use binc_proto::{Channel, Kinematics, Outgoing, Protocol, SimDuration, SimTime};
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
@@ -24,10 +24,10 @@ use rayon::prelude::*;
 use crate::config::{Config, ControlAlgorithm, Mobility};
 use crate::event::{EventClass, EventQueue};
 use crate::grid::Grid;
-use crate::metrics::{velocity_stats, NetStats, Sample, UnionFind};
+use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
 use crate::network::build_protocol;
 use crate::radio::ChannelModel;
-use crate::rng::{node_stream, Stream};
+use crate::rng::{Stream, node_stream};
 use crate::scenario::InitialState;
 use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
 
@@ -469,10 +469,11 @@ impl Simulation {
             destination: Some(DVec2::from(self.cfg.mission.destination_m)),
             cruise_speed: self.cfg.swarm.v_max_mps,
         };
-        let obstacle = self.cfg.obstacle.enabled.then(|| Obstacle {
-            center: DVec2::from(self.cfg.obstacle.center_m),
-            radius: self.cfg.obstacle.radius_m,
-        });
+        let obstacle = self
+            .cfg
+            .obstacle
+            .enabled
+            .then(|| Obstacle { center: DVec2::from(self.cfg.obstacle.center_m), radius: self.cfg.obstacle.radius_m });
         let sensing = self.cfg.sensing.obstacle_range_m;
         let ControlAlgorithm::Boids = self.cfg.control.algorithm;
         let boids = self.cfg.control.boids;
@@ -481,10 +482,12 @@ impl Simulation {
             .map_init(Vec::new, |buf: &mut Vec<Neighbour>, i| {
                 let own = OwnState { position: self.pos[i] + self.vel[i] * dt, velocity: self.vel[i] };
                 buf.clear();
-                buf.extend(self.protocols[i].neighbours().valid_at(at).map(|(_, r)| Neighbour {
-                    position: r.position_at(at),
-                    velocity: r.velocity,
-                }));
+                buf.extend(
+                    self.protocols[i]
+                        .neighbours()
+                        .valid_at(at)
+                        .map(|(_, r)| Neighbour { position: r.position_at(at), velocity: r.velocity }),
+                );
                 let seen: &[Obstacle] = match &obstacle {
                     Some(o) if own.position.distance(o.center) - o.radius <= sensing => std::slice::from_ref(o),
                     _ => &[],

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use binc_wire::{msg_type, Packet, PACKET_HEADER_LEN};
+use binc_wire::{PACKET_HEADER_LEN, Packet, msg_type};
 use glam::DVec2;
 use serde::Serialize;
 

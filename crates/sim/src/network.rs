@@ -3,7 +3,7 @@
 use binc_proto::{BeaconParams, BeaconProtocol, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
-use crate::rng::{node_stream, Stream};
+use crate::rng::{Stream, node_stream};
 
 /// The protocol instance of node `id`, with its own random stream.
 pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {

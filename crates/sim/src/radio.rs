@@ -190,7 +190,7 @@ fn gamma_q(a: f64, x: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::config::{Config, ScenarioKind};
-    use crate::rng::{node_stream, Stream};
+    use crate::rng::{Stream, node_stream};
 
     fn channel(model: LinkModel, m: f64) -> ChannelModel {
         let mut c = Config::builtin(ScenarioKind::Straight).radio.short;

@@ -6,7 +6,7 @@ use glam::DVec2;
 use rand::RngExt;
 
 use crate::config::{Config, ConfigError, InitialVelocity};
-use crate::rng::{node_stream, Stream};
+use crate::rng::{Stream, node_stream};
 
 /// Positions and velocities at t = 0.
 #[derive(Debug, Clone, PartialEq)]

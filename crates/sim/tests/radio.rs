@@ -4,7 +4,7 @@
 use binc_proto::{Channel, Kinematics, NeighbourTable, Outgoing, Protocol, ProtocolStats, SimTime};
 use binc_sim::config::{LinkModel, Mobility, ScenarioKind};
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
-use binc_wire::{node_to_addr, BeaconRepr, MessageBody, MessageRepr, PacketRepr};
+use binc_wire::{BeaconRepr, MessageBody, MessageRepr, PacketRepr, node_to_addr};
 use glam::DVec2;
 
 /// Sends one beacon packet at each scripted time; ignores what it hears.
@@ -16,7 +16,11 @@ struct Scripted {
 
 impl Scripted {
     fn new(id: u32, sends: &[u64]) -> Box<Scripted> {
-        Box::new(Scripted { id, sends: sends.iter().rev().map(|&us| SimTime(us)).collect(), table: NeighbourTable::new() })
+        Box::new(Scripted {
+            id,
+            sends: sends.iter().rev().map(|&us| SimTime(us)).collect(),
+            table: NeighbourTable::new(),
+        })
     }
 }
 
@@ -74,7 +78,8 @@ fn three_nodes(layout: &[(f64, f64)], sends: [&[u64]; 3], collisions: bool, half
     let (mut cfg, init) = static_disk(layout);
     cfg.radio.collisions = collisions;
     cfg.radio.half_duplex = half_duplex;
-    let protos: Vec<Box<dyn Protocol>> = (0..3).map(|i| Scripted::new(i, sends[i as usize]) as Box<dyn Protocol>).collect();
+    let protos: Vec<Box<dyn Protocol>> =
+        (0..3).map(|i| Scripted::new(i, sends[i as usize]) as Box<dyn Protocol>).collect();
     let mut sim = Simulation::with_protocols(cfg, init, protos);
     sim.run(&mut NullObserver, |_| {}).unwrap();
     sim
@@ -146,7 +151,8 @@ fn beacon_tables_match_the_true_neighbourhood_in_disk_mode() {
     let mut links = 0;
     for i in 0..pos.len() {
         let got: Vec<u32> = sim.protocol(i as u32).neighbours().valid_at(now).map(|(id, _)| id).collect();
-        let want: Vec<u32> = (0..pos.len() as u32).filter(|&j| j as usize != i && pos[i].distance(pos[j as usize]) <= 200.0).collect();
+        let want: Vec<u32> =
+            (0..pos.len() as u32).filter(|&j| j as usize != i && pos[i].distance(pos[j as usize]) <= 200.0).collect();
         assert_eq!(got, want, "node {i}");
         for (id, r) in sim.protocol(i as u32).neighbours().valid_at(now) {
             assert!(r.position.distance(pos[id as usize]) < 1e-3, "reported position of {id}");

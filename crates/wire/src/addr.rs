@@ -23,11 +23,7 @@ pub fn node_to_addr(id: NodeId) -> Ipv4Addr {
 /// The node whose main address this is, if it is one.
 pub fn addr_to_node(addr: Ipv4Addr) -> Option<NodeId> {
     let a = u32::from(addr);
-    if a > BASE && a <= BASE + MAX_NODES {
-        Some(a - BASE - 1)
-    } else {
-        None
-    }
+    if a > BASE && a <= BASE + MAX_NODES { Some(a - BASE - 1) } else { None }
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@
 //! ```
 //! The originator id and the sequence number are those of the message header.
 
-use crate::{msg_type, Result, WireError};
+use crate::{Result, WireError, msg_type};
 
 mod field {
     use core::ops::Range;

@@ -19,12 +19,12 @@ mod message;
 mod packet;
 mod vtime;
 
-pub use addr::{addr_to_node, node_to_addr, NodeId};
+pub use addr::{NodeId, addr_to_node, node_to_addr};
 pub use beacon::BeaconRepr;
 pub use error::WireError;
-pub use message::{Message, MessageBody, MessageRepr, HEADER_LEN as MESSAGE_HEADER_LEN};
-pub use packet::{MessageIter, Packet, PacketRepr, HEADER_LEN as PACKET_HEADER_LEN};
-pub use vtime::{decode_vtime, encode_vtime, VTIME_C_S};
+pub use message::{HEADER_LEN as MESSAGE_HEADER_LEN, Message, MessageBody, MessageRepr};
+pub use packet::{HEADER_LEN as PACKET_HEADER_LEN, MessageIter, Packet, PacketRepr};
+pub use vtime::{VTIME_C_S, decode_vtime, encode_vtime};
 
 /// Result type of this crate.
 pub type Result<T> = core::result::Result<T, WireError>;

@@ -17,7 +17,7 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
-use crate::{msg_type, Result, WireError};
+use crate::{Result, WireError, msg_type};
 
 mod field {
     use core::ops::Range;
@@ -261,9 +261,6 @@ mod tests {
     fn size_smaller_than_header_is_rejected() {
         let mut bytes = [0u8; 12];
         bytes[3] = 11;
-        assert_eq!(
-            Message::new_checked(&bytes[..]).unwrap_err(),
-            WireError::LengthTooSmall { value: 11, min: 12 }
-        );
+        assert_eq!(Message::new_checked(&bytes[..]).unwrap_err(), WireError::LengthTooSmall { value: 11, min: 12 });
     }
 }

@@ -139,10 +139,7 @@ pub struct PacketRepr {
 impl PacketRepr {
     /// Parses a whole packet; fails on the first malformed message.
     pub fn parse<T: AsRef<[u8]>>(packet: &Packet<T>) -> Result<PacketRepr> {
-        let messages = packet
-            .messages()
-            .map(|m| m.and_then(|m| MessageRepr::parse(&m)))
-            .collect::<Result<Vec<_>>>()?;
+        let messages = packet.messages().map(|m| m.and_then(|m| MessageRepr::parse(&m))).collect::<Result<Vec<_>>>()?;
         Ok(PacketRepr { sequence: packet.packet_sequence(), messages })
     }
 
@@ -185,7 +182,7 @@ impl PacketRepr {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{msg_type, BeaconRepr, MessageBody};
+    use crate::{BeaconRepr, MessageBody, msg_type};
     use std::net::Ipv4Addr;
 
     /// A packet with one beacon from 10.0.0.3, built by hand from the
@@ -211,10 +208,7 @@ mod tests {
                 ttl: 1,
                 hop_count: 0,
                 sequence: 258,
-                body: MessageBody::Beacon(BeaconRepr {
-                    position: [1000.0, -200.0],
-                    velocity: [20.0, 0.5],
-                }),
+                body: MessageBody::Beacon(BeaconRepr { position: [1000.0, -200.0], velocity: [20.0, 0.5] }),
             }],
         }
     }
@@ -235,20 +229,14 @@ mod tests {
 
     #[test]
     fn rejects_bad_lengths() {
-        assert!(matches!(
-            Packet::new_checked(&BEACON_PACKET[..3]),
-            Err(WireError::Truncated { needed: 4, have: 3 })
-        ));
+        assert!(matches!(Packet::new_checked(&BEACON_PACKET[..3]), Err(WireError::Truncated { needed: 4, have: 3 })));
         assert!(matches!(
             Packet::new_checked(&BEACON_PACKET[..31]),
             Err(WireError::Truncated { needed: 32, have: 31 })
         ));
         let mut short = BEACON_PACKET;
         short[1] = 2;
-        assert!(matches!(
-            Packet::new_checked(&short[..]),
-            Err(WireError::LengthTooSmall { value: 2, min: 4 })
-        ));
+        assert!(matches!(Packet::new_checked(&short[..]), Err(WireError::LengthTooSmall { value: 2, min: 4 })));
         // A message size running past the packet end is an error, not a panic.
         let mut bad = BEACON_PACKET;
         bad[7] = 0x30;

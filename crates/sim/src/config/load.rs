@@ -167,10 +167,7 @@ mod tests {
     use super::*;
 
     fn with_sets(sets: &[&str]) -> Result<Config, ConfigError> {
-        Config::resolve(&Overrides {
-            set: sets.iter().map(|s| s.to_string()).collect(),
-            ..Default::default()
-        })
+        Config::resolve(&Overrides { set: sets.iter().map(|s| s.to_string()).collect(), ..Default::default() })
     }
 
     #[test]

@@ -338,12 +338,7 @@ impl Config {
                 avoid_radius_m: 5400.0,
             },
             sensing: SensingConfig { obstacle_range_m: 1000.0 },
-            radio: RadioConfig {
-                collisions: true,
-                half_duplex: true,
-                short: channel(200.0),
-                long: channel(1000.0),
-            },
+            radio: RadioConfig { collisions: true, half_duplex: true, short: channel(200.0), long: channel(1000.0) },
             network: NetworkConfig {
                 protocol: ProtocolKind::Beacon,
                 hello_interval_s: 2.0,

@@ -48,10 +48,10 @@ impl Checker {
 
     fn ordered_radii(&mut self, prefix: &str, rep: f64, al: f64, att: f64) {
         self.positive(&format!("{prefix}.r_rep_m"), rep);
-        if !(al >= rep) {
+        if al.is_nan() || al < rep {
             self.fail(&format!("{prefix}.r_al_m"), al, "must be >= r_rep_m");
         }
-        if !(att > al) {
+        if att.is_nan() || att <= al {
             self.fail(&format!("{prefix}.r_att_m"), att, "must be > r_al_m");
         }
     }

@@ -1,0 +1,228 @@
+//! The `binc` command as a user meets it: runs, outputs, determinism and
+//! bad input.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn binc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_binc")).args(args).current_dir(cwd).output().expect("binc runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("binc-cli-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const SMALL: &[&str] = &["--set", "swarm.n=60", "--set", "sim.duration_s=20", "--set", "swarm.area_side_m=1500"];
+
+fn run_small(dir: &Path, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["run", "--quiet", "--out", out];
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(extra);
+    binc(&args, dir)
+}
+
+/// summary.json without its one non-deterministic value.
+fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("wall_time_s").expect("wall_time_s present");
+    v
+}
+
+#[test]
+fn same_seed_same_bytes_whatever_the_thread_count() {
+    let d = scratch("det");
+    for (out, threads) in [("a", "1"), ("b", "2")] {
+        let mut args = vec!["--threads", threads, "run", "--quiet", "--out", out];
+        args.extend_from_slice(SMALL);
+        args.extend_from_slice(&["--set", "swarm.initial_velocity=random"]);
+        let o = binc(&args, &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["config.toml", "timeseries.csv", "trajectories.csv"] {
+        let a = fs::read(d.join("a").join(f)).unwrap();
+        let b = fs::read(d.join("b").join(f)).unwrap();
+        assert!(!a.is_empty());
+        assert!(a == b, "{f} differs between runs");
+    }
+    assert_eq!(summary_without_wall_time(&d.join("a")), summary_without_wall_time(&d.join("b")));
+
+    // A different seed gives a different run.
+    let o = run_small(&d, "c", &["--set", "seed=2", "--set", "swarm.initial_velocity=random"]);
+    assert!(o.status.success());
+    assert_ne!(fs::read(d.join("a/trajectories.csv")).unwrap(), fs::read(d.join("c/trajectories.csv")).unwrap());
+}
+
+#[test]
+fn a_run_writes_every_documented_output() {
+    let d = scratch("outputs");
+    let o = run_small(&d, "out", &["--scenario", "obstacle"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("outputs: out"));
+    let out = d.join("out");
+    let s = summary_without_wall_time(&out);
+    for key in [
+        "n",
+        "seed",
+        "sim_time_s",
+        "mean_degree",
+        "largest_component_fraction",
+        "overhead_kbps_per_node",
+        "packets_lost",
+        "min_obstacle_distance_m",
+        "obstacle_intrusions",
+        "collisions",
+        "final_velocity_variance",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["n"], 60);
+    assert_eq!(s["sim_time_s"], 20.0);
+    assert!(s["overhead_kbps_per_node"]["total"].as_f64().unwrap() > 0.0);
+    assert!(s["overhead_kbps_per_node"]["by_type"]["BEACON"].as_f64().unwrap() > 0.0);
+    for cause in ["fading", "collision", "half_duplex", "total"] {
+        assert!(s["packets_lost"][cause].is_u64(), "packets_lost.{cause}");
+    }
+    assert!(s["min_obstacle_distance_m"].as_f64().unwrap() > 0.0);
+
+    let mut ts = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+    let header: Vec<String> = ts.headers().unwrap().iter().map(String::from).collect();
+    for col in [
+        "time_s",
+        "velocity_variance",
+        "polarization",
+        "mean_degree",
+        "components",
+        "min_obstacle_distance_m",
+        "cumulative_overhead_kbit",
+    ] {
+        assert!(header.iter().any(|h| h == col), "timeseries.csv lacks {col}");
+    }
+    assert_eq!(ts.records().count(), 21, "one row per second from 0 to 20 s");
+    let traj = fs::read_to_string(out.join("trajectories.csv")).unwrap();
+    // Snapshots at 0, 5, 10, 15, 20 s of 60 UAVs, plus the header.
+    assert_eq!(traj.lines().count(), 1 + 5 * 60);
+
+    // config.toml reruns the same configuration.
+    let o = binc(&["run", "--quiet", "--out", "again", "out/config.toml"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(fs::read(d.join("again/timeseries.csv")).unwrap(), fs::read(out.join("timeseries.csv")).unwrap());
+
+    // No temporary directory is left behind.
+    let leftovers: Vec<_> = fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn scenario_print_is_a_complete_runnable_file() {
+    let d = scratch("print");
+    for name in ["straight", "obstacle"] {
+        let o = binc(&["scenario", "print", name], &d);
+        assert!(o.status.success());
+        let text = String::from_utf8(o.stdout).unwrap();
+        for key in [
+            "seed",
+            "[sim]",
+            "duration_s",
+            "dt_s",
+            "[swarm]",
+            "positions_file",
+            "mobility",
+            "[radio.short]",
+            "[radio.long]",
+            "model",
+            "range_m",
+            "[network]",
+            "protocol",
+            "[control]",
+            "algorithm",
+            "[control.pigeon]",
+            "[control.starling]",
+        ] {
+            assert!(text.contains(key), "{name}: no {key}");
+        }
+        fs::write(d.join(format!("{name}.toml")), &text).unwrap();
+    }
+    let o = binc(
+        &["run", "--quiet", "--out", "o", "obstacle.toml", "--set", "swarm.n=20", "--set", "sim.duration_s=2"],
+        &d,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(fs::read_to_string(d.join("o/config.toml")).unwrap().contains("scenario = \"obstacle\""));
+}
+
+/// Each case: arguments, files to create, and text the error must contain.
+#[test]
+fn bad_input_exits_2_with_one_line_and_writes_nothing() {
+    let d = scratch("bad");
+    fs::write(d.join("syntax.toml"), "[swarm\nn = 3\n").unwrap();
+    fs::write(d.join("unknown.toml"), "[swarm]\nnodes = 3\n").unwrap();
+    fs::write(d.join("positions.csv"), "0,0\n10,abc\n").unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "swarm.colour=red"], "swarm.colour"),
+        (&["--set", "swarm.n=many"], "swarm.n"),
+        (&["--set", "swarm.n=0"], "swarm.n"),
+        (&["--set", "sim.dt_s=-1"], "sim.dt_s"),
+        (&["--set", "radio.short.model=laser"], "radio.short.model"),
+        (&["--set", "network.protocol=carrier-pigeon"], "network.protocol"),
+        (&["--set", "swarm.n"], "KEY=VALUE"),
+        (&["--scenario", "moon"], "scenario"),
+        (&["missing.toml"], "missing.toml"),
+        (&["syntax.toml"], "syntax.toml:1"),
+        (&["unknown.toml"], "swarm.nodes"),
+        (&["--set", "swarm.positions_file=positions.csv", "--set", "swarm.n=2"], "positions.csv:2"),
+        (&["--set", "swarm.positions_file=nowhere.csv"], "nowhere.csv"),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["run", "--quiet", "--out", "never"];
+        all.extend_from_slice(args);
+        let o = binc(&all, &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err}");
+        assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
+        assert!(!d.join("never").exists(), "{args:?} created the output directory");
+    }
+    assert!(!d.join("runs").exists());
+}
+
+#[test]
+fn positions_file_and_static_mode_keep_nodes_in_place() {
+    let d = scratch("static");
+    fs::write(d.join("p.csv"), "x,y\n0,0\n150,0\n300,0\n").unwrap();
+    let o = binc(
+        &[
+            "run",
+            "--quiet",
+            "--out",
+            "o",
+            "--set",
+            "swarm.positions_file=p.csv",
+            "--set",
+            "swarm.n=3",
+            "--set",
+            "swarm.mobility=static",
+            "--set",
+            "sim.duration_s=10",
+            "--set",
+            "radio.short.model=disk",
+        ],
+        &d,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let traj = fs::read_to_string(d.join("o/trajectories.csv")).unwrap();
+    let last: Vec<&str> = traj.lines().rev().take(3).collect();
+    assert!(last.iter().any(|l| l.starts_with("10,1,150.000,0.000,")), "{last:?}");
+    let s = summary_without_wall_time(&d.join("o"));
+    // A chain 0-1-2 with 150 m spacing: mean degree 4/3, one component.
+    assert!((s["final_mean_degree"].as_f64().unwrap() - 4.0 / 3.0).abs() < 1e-12);
+    assert_eq!(s["final_components"], 1);
+}
