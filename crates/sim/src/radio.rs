@@ -203,11 +203,11 @@ mod tests {
     fn incomplete_gamma_known_values() {
         // m = 1: Q(1, x) = exp(-x).
         for x in [0.1, 1.0, 3.0, 10.0] {
-            assert!((gamma_q(1.0, x) - (-x as f64).exp()).abs() < 1e-12, "x {x}");
+            assert!((gamma_q(1.0, x) - (-x).exp()).abs() < 1e-12, "x {x}");
         }
         // m = 2: Q(2, x) = exp(-x) (1 + x).
         for x in [0.5, 2.0, 8.0] {
-            assert!((gamma_q(2.0, x) - (-x as f64).exp() * (1.0 + x)).abs() < 1e-12);
+            assert!((gamma_q(2.0, x) - (-x).exp() * (1.0 + x)).abs() < 1e-12);
         }
         assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-12);
         assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-12);
