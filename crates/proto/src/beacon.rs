@@ -2,17 +2,13 @@
 //! node broadcasts its id, position, velocity and a sequence number on the
 //! short channel, in one RFC 3626 packet holding one BEACON message.
 
-use binc_wire::{
-    BeaconRepr, MessageBody, MessageRepr, Packet, PacketRepr, addr_to_node, decode_vtime, encode_vtime, msg_type,
-    node_to_addr,
-};
-use glam::DVec2;
+use binc_wire::{MessageBody, MessageRepr, Packet, PacketRepr};
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
+use crate::motion::{BeaconOutcome, beacon_message};
 use crate::{
-    Channel, Kinematics, NeighbourReport, NeighbourTable, NodeId, Outgoing, Protocol, ProtocolStats, SimDuration,
-    SimTime, seq_newer,
+    Channel, Kinematics, NeighbourTable, NodeId, Outgoing, Protocol, ProtocolStats, Received, SimDuration, SimTime,
 };
 
 /// Timing of the state beacon.
@@ -75,18 +71,7 @@ impl BeaconProtocol {
         self.packet_seq = self.packet_seq.wrapping_add(1);
         let repr = PacketRepr {
             sequence: self.packet_seq,
-            messages: vec![MessageRepr {
-                msg_type: msg_type::BEACON,
-                vtime: encode_vtime(self.params.hold.as_secs_f64()),
-                originator: node_to_addr(self.id),
-                ttl: 1,
-                hop_count: 0,
-                sequence: self.message_seq,
-                body: MessageBody::Beacon(BeaconRepr {
-                    position: [own.position.x as f32, own.position.y as f32],
-                    velocity: [own.velocity.x as f32, own.velocity.y as f32],
-                }),
-            }],
+            messages: vec![beacon_message(self.id, self.message_seq, self.params.hold, own)],
         };
         repr.to_bytes().expect("a beacon packet always fits")
     }
@@ -94,28 +79,6 @@ impl BeaconProtocol {
     fn jittered_interval(&mut self) -> SimDuration {
         let j = self.rng.random_range(0..=self.params.max_jitter.0);
         self.params.interval - SimDuration(j)
-    }
-
-    fn accept(&mut self, now: SimTime, m: &MessageRepr, b: &BeaconRepr) {
-        let Some(from) = addr_to_node(m.originator) else { return };
-        if from == self.id {
-            return;
-        }
-        let hold = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        let report = NeighbourReport {
-            position: DVec2::new(f64::from(b.position[0]), f64::from(b.position[1])),
-            velocity: DVec2::new(f64::from(b.velocity[0]), f64::from(b.velocity[1])),
-            heard_at: now,
-            expires_at: now + hold,
-            sequence: m.sequence,
-        };
-        let fresh = self.table.upsert(from, |old| match old {
-            Some(old) if old.expires_at > now && !seq_newer(m.sequence, old.sequence) => None,
-            _ => Some(report),
-        });
-        if !fresh {
-            self.stats.rx_stale += 1;
-        }
     }
 }
 
@@ -129,23 +92,18 @@ impl Protocol for BeaconProtocol {
         self.next_emit = now + self.jittered_interval();
     }
 
-    fn on_receive(
-        &mut self,
-        now: SimTime,
-        _channel: Channel,
-        bytes: &[u8],
-        _own: &Kinematics,
-        _out: &mut Vec<Outgoing>,
-    ) {
-        let Ok(packet) = Packet::new_checked(bytes) else {
+    fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
+        let Ok(packet) = Packet::new_checked(rx.bytes) else {
             self.stats.rx_malformed += 1;
             return;
         };
         for m in packet.messages() {
             match m.and_then(|m| MessageRepr::parse(&m)) {
                 Ok(m) => {
-                    if let MessageBody::Beacon(b) = &m.body {
-                        self.accept(now, &m, b);
+                    if let MessageBody::Beacon(b) = &m.body
+                        && self.table.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale
+                    {
+                        self.stats.rx_stale += 1;
                     }
                 }
                 Err(_) => {
@@ -172,6 +130,7 @@ impl Protocol for BeaconProtocol {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec2;
     use rand::SeedableRng;
 
     fn node(id: NodeId) -> BeaconProtocol {
@@ -207,20 +166,20 @@ mod tests {
         let pkt = out.pop().unwrap();
         assert_eq!(pkt.channel, Channel::Short);
         assert_eq!(pkt.bytes.len(), 4 + 12 + 16);
-        b.on_receive(t0, Channel::Short, &pkt.bytes, &kin(0.0, 0.0), &mut out);
+        b.on_receive(t0, Received { channel: Channel::Short, source: 1, bytes: &pkt.bytes }, &kin(0.0, 0.0), &mut out);
         let r = *b.neighbours().get(1).unwrap();
         assert_eq!(r.position_at(t0 + SimDuration::from_secs_f64(1.5)), DVec2::new(115.0, 0.0));
         // A replay of the same message is stale.
-        b.on_receive(t0, Channel::Short, &pkt.bytes, &kin(0.0, 0.0), &mut out);
+        b.on_receive(t0, Received { channel: Channel::Short, source: 1, bytes: &pkt.bytes }, &kin(0.0, 0.0), &mut out);
         assert_eq!(b.stats().rx_stale, 1);
         // Valid for the 6 s hold time, then gone.
         assert_eq!(b.neighbours().valid_at(t0 + SimDuration::from_secs_f64(5.99)).count(), 1);
         assert_eq!(b.neighbours().valid_at(t0 + SimDuration::from_secs_f64(6.0)).count(), 0);
         // Garbage is counted, not trusted.
-        b.on_receive(t0, Channel::Short, &[0, 3, 1], &kin(0.0, 0.0), &mut out);
+        b.on_receive(t0, Received { channel: Channel::Short, source: 9, bytes: &[0, 3, 1] }, &kin(0.0, 0.0), &mut out);
         assert_eq!(b.stats().rx_malformed, 1);
         // A node ignores its own beacon.
-        a.on_receive(t0, Channel::Short, &pkt.bytes, &kin(0.0, 0.0), &mut out);
+        a.on_receive(t0, Received { channel: Channel::Short, source: 1, bytes: &pkt.bytes }, &kin(0.0, 0.0), &mut out);
         assert!(a.neighbours().is_empty());
     }
 }

@@ -12,12 +12,16 @@
 //! only; the [`NeighbourTable`] it builds is what the node's controller sees.
 
 mod beacon;
+mod motion;
 mod neighbours;
+pub mod olsr;
 mod seq;
 mod time;
 
 pub use beacon::{BeaconParams, BeaconProtocol};
+pub use motion::{BeaconOutcome, beacon_message};
 pub use neighbours::{NeighbourReport, NeighbourTable};
+pub use olsr::{Olsr, OlsrParams};
 pub use seq::seq_newer;
 pub use time::{SimDuration, SimTime};
 
@@ -63,6 +67,18 @@ pub struct Kinematics {
     pub velocity: DVec2,
 }
 
+/// A packet as the receiving node's stack hands it to the protocol.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Received<'a> {
+    /// Radio it arrived on.
+    pub channel: Channel,
+    /// The transmitting node (the IP source address a real OLSR daemon
+    /// reads off the datagram).
+    pub source: NodeId,
+    /// The RFC 3626 packet.
+    pub bytes: &'a [u8],
+}
+
 /// A packet a protocol asks its node to transmit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outgoing {
@@ -70,6 +86,35 @@ pub struct Outgoing {
     pub channel: Channel,
     /// The encoded RFC 3626 packet.
     pub bytes: Vec<u8>,
+}
+
+/// Where a data packet goes next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NextHop {
+    /// The neighbour that receives it.
+    pub node: NodeId,
+    /// The radio to send it on.
+    pub channel: Channel,
+}
+
+/// One routing table entry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Route {
+    /// Destination node.
+    pub destination: NodeId,
+    /// Neighbour to send to.
+    pub next_hop: NodeId,
+    /// Hops to the destination.
+    pub hops: u32,
+}
+
+/// A node's routing state.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RoutingSnapshot {
+    /// Its MPR set, by increasing id.
+    pub mprs: Vec<NodeId>,
+    /// Its routing table, by increasing destination.
+    pub routes: Vec<Route>,
 }
 
 /// Counters a protocol keeps about its own inputs.
@@ -86,8 +131,8 @@ pub trait Protocol: Send + Sync {
     /// A timer set through [`Protocol::poll_at`] expired. `now >= poll_at()`.
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>);
 
-    /// A packet arrived on `channel`.
-    fn on_receive(&mut self, now: SimTime, channel: Channel, bytes: &[u8], own: &Kinematics, out: &mut Vec<Outgoing>);
+    /// A packet arrived.
+    fn on_receive(&mut self, now: SimTime, rx: Received<'_>, own: &Kinematics, out: &mut Vec<Outgoing>);
 
     /// The next time this instance wants `on_timer`.
     fn poll_at(&self) -> SimTime;
@@ -98,6 +143,19 @@ pub trait Protocol: Send + Sync {
     /// Whether the long-range radio is switched on (cluster heads).
     fn long_channel_enabled(&self) -> bool {
         false
+    }
+
+    /// The neighbour to hand a data packet for `dest` to, and on which
+    /// radio; `None` if there is no route. Protocols without routing have
+    /// none.
+    fn next_hop(&mut self, _now: SimTime, _dest: NodeId) -> Option<NextHop> {
+        None
+    }
+
+    /// The routing state for inspection (`--dump-routing`): MPR set and
+    /// routing table.
+    fn routing_snapshot(&mut self, _now: SimTime) -> RoutingSnapshot {
+        RoutingSnapshot::default()
     }
 
     /// Input counters.

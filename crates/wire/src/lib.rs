@@ -13,17 +13,24 @@
 //! the RFC's private range (128-255) carry binc's own messages.
 
 mod addr;
+mod addrs;
 mod beacon;
+mod data;
 mod error;
+mod hello;
 mod message;
 mod packet;
+mod tc;
 mod vtime;
 
 pub use addr::{NodeId, addr_to_node, node_to_addr};
 pub use beacon::BeaconRepr;
+pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;
+pub use hello::{HelloRepr, LinkBlock, LinkCode, LinkType, NeighborType, willingness};
 pub use message::{HEADER_LEN as MESSAGE_HEADER_LEN, Message, MessageBody, MessageRepr};
 pub use packet::{HEADER_LEN as PACKET_HEADER_LEN, MessageIter, Packet, PacketRepr};
+pub use tc::{HnaRepr, MidRepr, TcRepr};
 pub use vtime::{VTIME_C_S, decode_vtime, encode_vtime};
 
 /// Result type of this crate.

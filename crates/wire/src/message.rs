@@ -17,6 +17,8 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
+use crate::hello::HelloRepr;
+use crate::tc::{HnaRepr, MidRepr, TcRepr};
 use crate::{Result, WireError, msg_type};
 
 mod field {
@@ -147,6 +149,14 @@ impl<T: AsRef<[u8]> + AsMut<[u8]>> Message<T> {
 /// The body of a message, by type.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MessageBody {
+    /// RFC 3626 HELLO.
+    Hello(HelloRepr),
+    /// RFC 3626 TC.
+    Tc(TcRepr),
+    /// RFC 3626 MID.
+    Mid(MidRepr),
+    /// RFC 3626 HNA.
+    Hna(HnaRepr),
     /// binc state beacon (type [`msg_type::BEACON`]).
     Beacon(BeaconRepr),
     /// A type this crate does not decode; kept as bytes so that the default
@@ -157,6 +167,10 @@ pub enum MessageBody {
 impl MessageBody {
     fn buffer_len(&self) -> usize {
         match self {
+            MessageBody::Hello(h) => h.buffer_len(),
+            MessageBody::Tc(t) => t.buffer_len(),
+            MessageBody::Mid(m) => m.buffer_len(),
+            MessageBody::Hna(h) => h.buffer_len(),
             MessageBody::Beacon(_) => BeaconRepr::BUFFER_LEN,
             MessageBody::Unknown(b) => b.len(),
         }
@@ -187,6 +201,10 @@ impl MessageRepr {
     pub fn parse<T: AsRef<[u8]>>(m: &Message<T>) -> Result<MessageRepr> {
         let t = m.message_type();
         let body = match t {
+            msg_type::HELLO => MessageBody::Hello(HelloRepr::parse(m.body())?),
+            msg_type::TC => MessageBody::Tc(TcRepr::parse(m.body())?),
+            msg_type::MID => MessageBody::Mid(MidRepr::parse(m.body())?),
+            msg_type::HNA => MessageBody::Hna(HnaRepr::parse(m.body())?),
             msg_type::BEACON => MessageBody::Beacon(BeaconRepr::parse(m.body())?),
             _ => MessageBody::Unknown(m.body().to_vec()),
         };
@@ -222,6 +240,10 @@ impl MessageRepr {
             m.set_sequence(self.sequence);
         }
         match &self.body {
+            MessageBody::Hello(h) => h.emit(out)?,
+            MessageBody::Tc(t) => t.emit(out),
+            MessageBody::Mid(m) => m.emit(out),
+            MessageBody::Hna(h) => h.emit(out),
             MessageBody::Beacon(b) => b.emit(out),
             MessageBody::Unknown(bytes) => out.extend_from_slice(bytes),
         }
@@ -236,13 +258,13 @@ mod tests {
     #[test]
     fn header_getters_read_rfc_layout() {
         let bytes = [
-            0x02, 0xe7, 0x00, 0x10, // TC, vtime 15 s, size 16
+            0xc8, 0xe7, 0x00, 0x10, // type 200 (private), vtime 15 s, size 16
             0xc0, 0xa8, 0x01, 0x02, // 192.168.1.2
             0xff, 0x03, 0xab, 0xcd, // ttl 255, hops 3, seq 0xabcd
             0x00, 0x05, 0x00, 0x00, // body: ANSN 5, reserved
         ];
         let m = Message::new_checked(&bytes[..]).unwrap();
-        assert_eq!(m.message_type(), 2);
+        assert_eq!(m.message_type(), 200);
         assert_eq!(m.vtime(), 0xe7);
         assert_eq!(m.message_size(), 16);
         assert_eq!(m.originator(), Ipv4Addr::new(192, 168, 1, 2));
@@ -252,6 +274,7 @@ mod tests {
         assert_eq!(m.body(), &[0, 5, 0, 0]);
         // An undecoded type survives parse and emit byte for byte.
         let repr = MessageRepr::parse(&m).unwrap();
+        assert_eq!(repr.body, MessageBody::Unknown(vec![0, 5, 0, 0]));
         let mut out = Vec::new();
         repr.emit(&mut out).unwrap();
         assert_eq!(out, bytes);

@@ -1,0 +1,61 @@
+//! The BEACON message as protocols use it: building one from the node's own
+//! state, and folding a received one into the neighbour table. Shared by
+//! every protocol that carries control data in its own message.
+
+use binc_wire::{
+    BeaconRepr, MessageBody, MessageRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr,
+};
+use glam::DVec2;
+
+use crate::{Kinematics, NeighbourReport, NeighbourTable, NodeId, SimDuration, SimTime, seq_newer};
+
+/// A one-hop BEACON message from `id` reporting `own`, valid for `hold`.
+pub fn beacon_message(id: NodeId, sequence: u16, hold: SimDuration, own: &Kinematics) -> MessageRepr {
+    MessageRepr {
+        msg_type: msg_type::BEACON,
+        vtime: encode_vtime(hold.as_secs_f64()),
+        originator: node_to_addr(id),
+        ttl: 1,
+        hop_count: 0,
+        sequence,
+        body: MessageBody::Beacon(BeaconRepr {
+            position: [own.position.x as f32, own.position.y as f32],
+            velocity: [own.velocity.x as f32, own.velocity.y as f32],
+        }),
+    }
+}
+
+/// What became of a received BEACON.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BeaconOutcome {
+    /// Stored as the newest report of its originator.
+    Stored,
+    /// Not newer than the valid report already held.
+    Stale,
+    /// Our own, or from an address that is no node.
+    Ignored,
+}
+
+impl NeighbourTable {
+    /// Folds a received BEACON into the table, valid for its Vtime from
+    /// `now`; a report is replaced only by a newer sequence number (or once
+    /// it has expired).
+    pub fn accept_beacon(&mut self, now: SimTime, me: NodeId, m: &MessageRepr, b: &BeaconRepr) -> BeaconOutcome {
+        let Some(from) = addr_to_node(m.originator) else { return BeaconOutcome::Ignored };
+        if from == me {
+            return BeaconOutcome::Ignored;
+        }
+        let report = NeighbourReport {
+            position: DVec2::new(f64::from(b.position[0]), f64::from(b.position[1])),
+            velocity: DVec2::new(f64::from(b.velocity[0]), f64::from(b.velocity[1])),
+            heard_at: now,
+            expires_at: now + SimDuration::from_secs_f64(decode_vtime(m.vtime)),
+            sequence: m.sequence,
+        };
+        let stored = self.upsert(from, |old| match old {
+            Some(old) if old.expires_at > now && !seq_newer(m.sequence, old.sequence) => None,
+            _ => Some(report),
+        });
+        if stored { BeaconOutcome::Stored } else { BeaconOutcome::Stale }
+    }
+}

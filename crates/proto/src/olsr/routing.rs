@@ -1,0 +1,93 @@
+//! Routing table calculation of RFC 3626 section 10, as a pure function.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use crate::{NodeId, Route};
+
+/// Computes the routing table of `me` from its symmetric neighbours, its
+/// 2-hop pairs (via, two_hop) with `via` symmetric and not WILL_NEVER, and
+/// its topology set (last, dest). Entries are found in rounds of increasing
+/// hop count (section 10, steps 2-3); within a round, the lowest-id
+/// predecessor wins, so the table is a function of its inputs. Every route
+/// has the minimal hop count over the known links.
+pub fn compute_routes(
+    me: NodeId,
+    sym_neighbours: &BTreeSet<NodeId>,
+    two_hop: &BTreeSet<(NodeId, NodeId)>,
+    topology: &BTreeSet<(NodeId, NodeId)>,
+) -> BTreeMap<NodeId, Route> {
+    let mut table: BTreeMap<NodeId, Route> = BTreeMap::new();
+    for &n in sym_neighbours {
+        if n != me {
+            table.insert(n, Route { destination: n, next_hop: n, hops: 1 });
+        }
+    }
+    for &(via, z) in two_hop {
+        if z == me || table.contains_key(&z) {
+            continue;
+        }
+        if let Some(r) = table.get(&via).filter(|r| r.hops == 1).copied() {
+            table.insert(z, Route { destination: z, next_hop: r.next_hop, hops: 2 });
+        }
+    }
+    // Topology edges by their last hop, for the breadth-first rounds.
+    let mut from: BTreeMap<NodeId, Vec<NodeId>> = BTreeMap::new();
+    for &(last, dest) in topology {
+        from.entry(last).or_default().push(dest);
+    }
+    let mut frontier: Vec<Route> = table.values().copied().collect();
+    let mut h = 1;
+    while !frontier.is_empty() {
+        // Routes of h hops reached so far extend to h + 1.
+        let mut next = Vec::new();
+        frontier.sort();
+        for r in frontier.iter().filter(|r| r.hops == h) {
+            for &dest in from.get(&r.destination).map(Vec::as_slice).unwrap_or(&[]) {
+                if dest != me && !table.contains_key(&dest) {
+                    let route = Route { destination: dest, next_hop: r.next_hop, hops: h + 1 };
+                    table.insert(dest, route);
+                    next.push(route);
+                }
+            }
+        }
+        // 2-hop entries found above join the frontier of round 2.
+        frontier.retain(|r| r.hops > h);
+        frontier.extend(next);
+        h += 1;
+    }
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s<T: Ord + Copy>(v: &[T]) -> BTreeSet<T> {
+        v.iter().copied().collect()
+    }
+
+    #[test]
+    fn routes_over_neighbours_two_hops_and_topology() {
+        // 0 - 1 - 2 - 3 - 4, at 0: neighbour 1, 2-hop 2 via 1, and TCs:
+        // 3 advertises 2 and 4 (last 3 -> dest 2, 4), 2 advertises 1 and 3.
+        let t = compute_routes(0, &s(&[1]), &s(&[(1, 2)]), &s(&[(3, 2), (3, 4), (2, 1), (2, 3)]));
+        let hops: Vec<(NodeId, NodeId, u32)> = t.values().map(|r| (r.destination, r.next_hop, r.hops)).collect();
+        assert_eq!(hops, vec![(1, 1, 1), (2, 1, 2), (3, 1, 3), (4, 1, 4)]);
+    }
+
+    #[test]
+    fn shortest_path_wins_over_a_longer_one() {
+        // Two ways to 5: 0-1-5 (via TC of 1... 1 advertises 5) and
+        // 0-2-3-4-5. The route must be 2 hops.
+        let topo = s(&[(1, 5), (2, 3), (3, 4), (4, 5)]);
+        let t = compute_routes(0, &s(&[1, 2]), &s(&[(2, 3)]), &topo);
+        assert_eq!(t[&5], Route { destination: 5, next_hop: 1, hops: 2 });
+        assert_eq!(t[&4].hops, 3);
+    }
+
+    #[test]
+    fn unreachable_and_self_are_absent() {
+        let t = compute_routes(0, &s(&[1]), &s(&[(1, 0)]), &s(&[(7, 8), (1, 0)]));
+        assert_eq!(t.keys().copied().collect::<Vec<_>>(), vec![1]);
+    }
+}

@@ -1,0 +1,240 @@
+//! OLSR driven directly, sans IO: a tiny harness delivers every packet
+//! instantly and losslessly along a scripted set of links.
+
+use std::collections::BTreeSet;
+
+use binc_wire::{LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PacketRepr, msg_type, node_to_addr};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+use super::*;
+
+struct Net {
+    nodes: Vec<Olsr>,
+    now: SimTime,
+    /// Every packet sent: (time, sender, parsed packet).
+    log: Vec<(SimTime, NodeId, PacketRepr)>,
+}
+
+fn secs(s: f64) -> SimTime {
+    SimTime::ZERO + SimDuration::from_secs_f64(s)
+}
+
+impl Net {
+    fn new(n: u32, seed: u64) -> Net {
+        let nodes = (0..n)
+            .map(|i| Olsr::new(i, OlsrParams::default(), Pcg64Mcg::seed_from_u64(seed * 1000 + u64::from(i))))
+            .collect();
+        Net { nodes, now: SimTime::ZERO, log: Vec::new() }
+    }
+
+    /// Runs until `end` with bidirectional `links`.
+    fn run(&mut self, end: f64, links: &[(NodeId, NodeId)], inject: Option<(NodeId, Vec<u8>)>) {
+        let end = secs(end);
+        let linked = |a: NodeId, b: NodeId| links.iter().any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b));
+        let own = Kinematics::default();
+        let mut inject = inject;
+        loop {
+            let next = self.nodes.iter().map(|n| n.poll_at()).min().unwrap();
+            if next >= end {
+                self.now = end;
+                break;
+            }
+            self.now = next;
+            for i in 0..self.nodes.len() as NodeId {
+                if self.nodes[i as usize].poll_at() > self.now {
+                    continue;
+                }
+                let mut out = Vec::new();
+                self.nodes[i as usize].on_timer(self.now, &own, &mut out);
+                if let Some((_, bytes)) = inject.take_if(|(at, _)| *at == i) {
+                    out.push(Outgoing { channel: Channel::Short, bytes });
+                }
+                for o in out {
+                    self.log.push((self.now, i, PacketRepr::parse_bytes(&o.bytes).expect("own packets parse")));
+                    for j in 0..self.nodes.len() as NodeId {
+                        if j != i && linked(i, j) {
+                            let rx = Received { channel: Channel::Short, source: i, bytes: &o.bytes };
+                            let mut none = Vec::new();
+                            self.nodes[j as usize].on_receive(self.now, rx, &own, &mut none);
+                            assert!(none.is_empty(), "OLSR never answers inline");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The link codes `from` advertised about `about`, consecutive repeats
+    /// merged, in order.
+    fn codes(&self, from: NodeId, about: NodeId) -> Vec<(LinkType, NeighborType)> {
+        let addr = node_to_addr(about);
+        let mut v: Vec<(LinkType, NeighborType)> = Vec::new();
+        for (_, sender, p) in &self.log {
+            if *sender != from {
+                continue;
+            }
+            for m in &p.messages {
+                if let MessageBody::Hello(h) = &m.body {
+                    for b in h.blocks.iter().filter(|b| b.addrs.contains(&addr)) {
+                        let c = (b.code.link_type(), b.code.neighbor_type());
+                        if v.last() != Some(&c) {
+                            v.push(c);
+                        }
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    fn messages(&self, t: u8) -> impl Iterator<Item = (NodeId, &MessageRepr)> {
+        self.log
+            .iter()
+            .flat_map(move |(_, s, p)| p.messages.iter().filter(move |m| m.msg_type == t).map(move |m| (*s, m)))
+    }
+}
+
+const ASYM: (LinkType, NeighborType) = (LinkType::Asym, NeighborType::NotNeigh);
+const SYM: (LinkType, NeighborType) = (LinkType::Sym, NeighborType::SymNeigh);
+const MPR: (LinkType, NeighborType) = (LinkType::Sym, NeighborType::MprNeigh);
+
+#[test]
+fn three_node_chain_link_codes_progress_and_only_the_middle_sends_tc() {
+    for seed in 1..=5 {
+        let mut net = Net::new(3, seed);
+        // Phase 1: only 0 - 1. The node that speaks second heard the other
+        // first: it reports ASYM, then SYM once its HELLO has been heard.
+        net.run(20.0, &[(0, 1)], None);
+        let first = if net.log.iter().find(|(_, s, _)| *s < 2).unwrap().1 == 0 { 0 } else { 1 };
+        let second = 1 - first;
+        assert_eq!(net.codes(second, first), vec![ASYM, SYM], "seed {seed}");
+        assert_eq!(net.codes(first, second), vec![SYM], "seed {seed}");
+        // Phase 2: 2 joins on the far side of 1; the ends select 1 as MPR.
+        net.run(40.0, &[(0, 1), (1, 2)], None);
+        assert_eq!(net.codes(0, 1).last(), Some(&MPR), "seed {seed}");
+        assert_eq!(net.codes(2, 1).last(), Some(&MPR), "seed {seed}");
+        assert_eq!(net.codes(1, 0).last(), Some(&SYM));
+        assert_eq!(net.codes(1, 2).last(), Some(&SYM));
+        assert_eq!(net.nodes[0].mpr_set(net.now), BTreeSet::from([1]));
+        assert!(net.nodes[1].mpr_set(net.now).is_empty());
+        // Only the middle node has MPR selectors, so only it sends TC, and
+        // it advertises both ends.
+        let tcs: Vec<_> = net.messages(msg_type::TC).collect();
+        assert!(!tcs.is_empty());
+        assert!(tcs.iter().all(|(s, m)| *s == 1 && m.originator == node_to_addr(1)), "seed {seed}");
+        let MessageBody::Tc(last) = &tcs.last().unwrap().1.body else { unreachable!() };
+        assert_eq!(last.advertised, vec![node_to_addr(0), node_to_addr(2)]);
+        // The ends route to each other through 1.
+        let r = net.nodes[0].routing_snapshot(net.now);
+        assert_eq!(
+            r.routes,
+            vec![Route { destination: 1, next_hop: 1, hops: 1 }, Route { destination: 2, next_hop: 1, hops: 2 }]
+        );
+        // A HELLO carries a BEACON in the same packet.
+        let (_, _, p) = net.log.iter().find(|(_, _, p)| p.messages[0].msg_type == msg_type::HELLO).unwrap();
+        assert_eq!(p.messages[1].msg_type, msg_type::BEACON);
+    }
+}
+
+#[test]
+fn chain_floods_tc_through_mprs_once_and_routes_every_hop() {
+    let chain: Vec<(NodeId, NodeId)> = (0..5).map(|i| (i, i + 1)).collect();
+    let mut net = Net::new(6, 9);
+    net.run(60.0, &chain, None);
+    for a in 0..6u32 {
+        let r = net.nodes[a as usize].routing_snapshot(net.now);
+        let got: Vec<(NodeId, u32)> = r.routes.iter().map(|r| (r.destination, r.hops)).collect();
+        let want: Vec<(NodeId, u32)> = (0..6u32).filter(|&b| b != a).map(|b| (b, a.abs_diff(b))).collect();
+        assert_eq!(got, want, "routes of {a}");
+        for route in &r.routes {
+            let toward = if route.destination > a { a + 1 } else { a - 1 };
+            assert_eq!(route.next_hop, toward);
+        }
+    }
+    // No node relays the same (originator, sequence) twice.
+    let mut seen = BTreeSet::new();
+    for (s, m) in net.messages(msg_type::TC) {
+        if m.originator != node_to_addr(s) {
+            assert!(seen.insert((s, m.originator, m.sequence)), "{s} relayed {:?} twice", (m.originator, m.sequence));
+            assert!(m.hop_count >= 1 && m.ttl < 255);
+        }
+    }
+    assert!(!seen.is_empty(), "TCs were relayed");
+}
+
+#[test]
+fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
+    let chain: Vec<(NodeId, NodeId)> = (0..4).map(|i| (i, i + 1)).collect();
+    let mut net = Net::new(5, 3);
+    net.run(30.0, &chain, None);
+    let private = MessageRepr {
+        msg_type: 200,
+        vtime: 0x86,
+        originator: node_to_addr(0),
+        ttl: 255,
+        hop_count: 0,
+        sequence: 60_000,
+        body: MessageBody::Unknown(vec![1, 2, 3, 4]),
+    };
+    let bytes = PacketRepr { sequence: 1, messages: vec![private] }.to_bytes().unwrap();
+    net.log.clear();
+    net.run(40.0, &chain, Some((0, bytes)));
+    let relays: Vec<(NodeId, u8)> = net.messages(200).map(|(s, m)| (s, m.hop_count)).collect();
+    // Sent by 0, relayed once by each MPR 1, 2, 3; 4 (the end) does not relay.
+    assert_eq!(relays, vec![(0, 0), (1, 1), (2, 2), (3, 3)]);
+}
+
+#[test]
+fn lost_neighbour_expires_and_empty_tc_follows() {
+    let mut net = Net::new(3, 4);
+    net.run(30.0, &[(0, 1), (1, 2)], None);
+    assert!(net.nodes[1].repositories().selectors(net.now).count() == 2);
+    // Both ends vanish: after NEIGHB_HOLD_TIME 1 has no neighbour left and
+    // announces an empty TC (section 9.3).
+    net.log.clear();
+    net.run(60.0, &[], None);
+    assert!(net.nodes[1].routing_snapshot(net.now).routes.is_empty());
+    let empty_tc =
+        net.messages(msg_type::TC).any(|(_, m)| matches!(&m.body, MessageBody::Tc(t) if t.advertised.is_empty()));
+    assert!(empty_tc, "an empty TC withdraws the old topology");
+    let last_hello = net.messages(msg_type::HELLO).filter(|(s, _)| *s == 1).last().unwrap().1.clone();
+    let MessageBody::Hello(h) = last_hello.body else { unreachable!() };
+    assert!(h.blocks.is_empty(), "expired links are no longer advertised");
+}
+
+#[test]
+fn lost_link_code_removes_symmetry_at_once() {
+    // A HELLO listing us with LOST_LINK makes the link asymmetric now.
+    let mut a = Olsr::new(0, OlsrParams::default(), Pcg64Mcg::seed_from_u64(1));
+    let t = secs(1.0);
+    let hello = |code: LinkCode| MessageRepr {
+        msg_type: msg_type::HELLO,
+        vtime: 0x86,
+        originator: node_to_addr(1),
+        ttl: 1,
+        hop_count: 0,
+        sequence: 1,
+        body: MessageBody::Hello(HelloRepr {
+            htime: 5,
+            willingness: 3,
+            blocks: vec![LinkBlock { code, addrs: vec![node_to_addr(0)] }],
+        }),
+    };
+    let send = |a: &mut Olsr, m: MessageRepr, at: SimTime| {
+        let bytes = PacketRepr { sequence: 1, messages: vec![m] }.to_bytes().unwrap();
+        a.on_receive(
+            at,
+            Received { channel: Channel::Short, source: 1, bytes: &bytes },
+            &Kinematics::default(),
+            &mut Vec::new(),
+        );
+    };
+    send(&mut a, hello(LinkCode::new(LinkType::Asym, NeighborType::NotNeigh)), t);
+    assert!(a.repositories().is_sym_neighbour(1, t));
+    send(&mut a, hello(LinkCode::new(LinkType::Lost, NeighborType::NotNeigh)), secs(2.0));
+    assert!(!a.repositories().is_sym_neighbour(1, secs(2.0)));
+    // Invalid link codes are ignored entirely.
+    send(&mut a, hello(LinkCode(0x12)), secs(3.0));
+    assert!(!a.repositories().is_sym_neighbour(1, secs(3.0)));
+}
