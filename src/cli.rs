@@ -1,12 +1,13 @@
 //! Command-line parsing and the subcommands.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use binc_sim::config::ScenarioKind;
 use binc_sim::output::RunOutput;
-use binc_sim::{Config, InitialState, NullObserver, Overrides, Simulation, Summary};
+use binc_sim::pcap::PcapTap;
+use binc_sim::{Config, ConfigError, InitialState, NullObserver, Overrides, Simulation, Summary};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -50,6 +51,14 @@ struct RunArgs {
     /// No progress bar and no summary table.
     #[arg(long, short)]
     quiet: bool,
+    /// Write every transmitted packet to this pcap file (IPv4/UDP, OLSR on
+    /// port 698), for Wireshark.
+    #[arg(long, value_name = "FILE")]
+    pcap: Option<PathBuf>,
+    /// Write each node's MPR set (mpr.csv) and routing table (routes.csv)
+    /// at the end of the run into the output directory.
+    #[arg(long)]
+    dump_routing: bool,
 }
 
 #[derive(Subcommand)]
@@ -101,8 +110,22 @@ fn run(a: RunArgs) -> Result<()> {
     let dir = a.out.unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
     });
+    if let Some(p) = &a.pcap {
+        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !parent.is_dir() {
+            return Err(ConfigError::File {
+                file: p.display().to_string(),
+                message: format!("directory {} does not exist", parent.display()),
+            }
+            .into());
+        }
+    }
     let mut out = RunOutput::create(&dir, &cfg).with_context(|| format!("creating {}", dir.display()))?;
     let mut sim = Simulation::new(cfg, init);
+    if let Some(p) = &a.pcap {
+        let tap = PcapTap::create(p).with_context(|| format!("creating {}", p.display()))?;
+        sim.set_packet_tap(Box::new(tap));
+    }
     let bar = progress_bar(sim.steps_total(), a.quiet);
     let start = Instant::now();
     sim.run(&mut out, |s| {
@@ -112,6 +135,12 @@ fn run(a: RunArgs) -> Result<()> {
     })
     .with_context(|| format!("writing {}", dir.display()))?;
     bar.finish_and_clear();
+    if a.dump_routing {
+        write_routing(&mut sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
+    }
+    if let Some(tap) = sim.take_packet_tap() {
+        tap.finish().context("writing the pcap file")?;
+    }
     let summary = sim.summary(start.elapsed().as_secs_f64());
     let dir = out.finish(&summary).with_context(|| format!("writing {}", dir.display()))?;
     if !a.quiet {
@@ -119,6 +148,25 @@ fn run(a: RunArgs) -> Result<()> {
     }
     println!("outputs: {}", dir.display());
     Ok(())
+}
+
+fn write_routing(sim: &mut Simulation, dir: &Path) -> std::io::Result<()> {
+    use std::io::Write;
+    let snaps = sim.routing_snapshots();
+    let mut mpr = std::io::BufWriter::new(std::fs::File::create(dir.join("mpr.csv"))?);
+    let mut routes = std::io::BufWriter::new(std::fs::File::create(dir.join("routes.csv"))?);
+    writeln!(mpr, "node,mpr")?;
+    writeln!(routes, "node,destination,next_hop,hops")?;
+    for (node, s) in snaps.iter().enumerate() {
+        for m in &s.mprs {
+            writeln!(mpr, "{node},{m}")?;
+        }
+        for r in &s.routes {
+            writeln!(routes, "{node},{},{},{}", r.destination, r.next_hop, r.hops)?;
+        }
+    }
+    mpr.flush()?;
+    routes.flush()
 }
 
 fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
@@ -177,9 +225,23 @@ fn print_summary(s: &Summary) {
             ),
         ),
         ("collisions (pairs)", s.collisions.to_string()),
+        ("route reachability (end)", format!("{:.1}% of node pairs", 100.0 * s.final_route_reachability)),
     ];
     for (k, v) in rows {
         println!("  {k:<34} {v}");
+    }
+    if s.data.flows > 0 {
+        let opt =
+            |v: Option<f64>, scale: f64, unit: &str| v.map_or("-".to_string(), |v| format!("{:.2}{unit}", v * scale));
+        println!(
+            "  {:<34} {} of {} delivered ({}), mean {} hops, mean delay {}",
+            "data",
+            s.data.delivered,
+            s.data.sent,
+            opt(s.data.delivery_ratio, 100.0, "%"),
+            opt(s.data.mean_hops, 1.0, ""),
+            opt(s.data.mean_delay_s, 1000.0, " ms")
+        );
     }
     if let Some(d) = s.min_obstacle_distance_m {
         println!(

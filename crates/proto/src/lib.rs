@@ -158,6 +158,11 @@ pub trait Protocol: Send + Sync {
         RoutingSnapshot::default()
     }
 
+    /// Number of destinations with a route.
+    fn route_count(&mut self, now: SimTime) -> usize {
+        self.routing_snapshot(now).routes.len()
+    }
+
     /// Input counters.
     fn stats(&self) -> ProtocolStats;
 }

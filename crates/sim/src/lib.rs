@@ -9,10 +9,12 @@ pub mod grid;
 pub mod metrics;
 pub mod network;
 pub mod output;
+pub mod pcap;
 pub mod radio;
 pub mod rng;
 pub mod scenario;
 pub mod summary;
+pub mod traffic;
 
 pub use config::{Config, ConfigError, Overrides};
 pub use engine::{NullObserver, Observer, Simulation};

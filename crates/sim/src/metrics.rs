@@ -79,6 +79,15 @@ impl NetStats {
         }
     }
 
+    /// Messages transmitted per type name (originated and forwarded).
+    pub fn messages_by_type(&self) -> BTreeMap<String, u64> {
+        let mut m = BTreeMap::new();
+        for (t, c) in &self.by_type {
+            *m.entry(msg_type::name(*t).to_string()).or_insert(0) += c.messages;
+        }
+        m
+    }
+
     /// All transmitted packet bytes.
     pub fn total_bytes(&self) -> u64 {
         self.bytes_sent.iter().sum()
@@ -209,6 +218,10 @@ pub struct Sample {
     pub cumulative_overhead_kbit: f64,
     /// Receptions lost so far, all causes.
     pub cumulative_packets_lost: u64,
+    /// Fraction of ordered node pairs (a, b) for which a has a route to b.
+    pub route_reachability: f64,
+    /// Data packets delivered so far.
+    pub cumulative_data_delivered: u64,
 }
 
 #[cfg(test)]

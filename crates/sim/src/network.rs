@@ -1,6 +1,6 @@
 //! Building each node's protocol instance from the configuration.
 
-use binc_proto::{BeaconParams, BeaconProtocol, Protocol, SimDuration};
+use binc_proto::{BeaconParams, BeaconProtocol, Olsr, OlsrParams, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
 use crate::rng::{Stream, node_stream};
@@ -19,5 +19,22 @@ pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
             };
             Box::new(BeaconProtocol::new(id, params, rng))
         }
+        ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
+    }
+}
+
+/// OLSR constants from the `[network]` section.
+pub fn olsr_params(cfg: &Config) -> OlsrParams {
+    let n = &cfg.network;
+    let s = SimDuration::from_secs_f64;
+    OlsrParams {
+        hello_interval: s(n.hello_interval_s),
+        tc_interval: s(n.tc_interval_s),
+        neighb_hold: s(n.neighbour_hold_s),
+        top_hold: s(n.topology_hold_s),
+        dup_hold: s(n.duplicate_hold_s),
+        max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
+        willingness: n.willingness,
+        ..OlsrParams::default()
     }
 }

@@ -15,6 +15,8 @@ pub enum Stream {
     Protocol = 2,
     /// Fading draws of packets this node receives.
     Channel = 3,
+    /// Endpoints and phase of data flow `id` (the id is the flow's).
+    Traffic = 4,
 }
 
 fn splitmix64(mut z: u64) -> u64 {

@@ -2,7 +2,10 @@
 
 use serde::Serialize;
 
+use std::collections::BTreeMap;
+
 use crate::metrics::{Losses, Overhead, Sample};
+use crate::traffic::DataSummary;
 
 /// Running totals over the samples and steps of a run.
 #[derive(Debug, Clone)]
@@ -131,6 +134,12 @@ pub struct Summary {
     pub packets: PacketCounts,
     /// Lost receptions by cause.
     pub packets_lost: LostCounts,
+    /// Messages transmitted per type (originated and forwarded).
+    pub messages_by_type: BTreeMap<String, u64>,
+    /// Data traffic.
+    pub data: DataSummary,
+    /// Fraction of ordered node pairs with a route, at the end.
+    pub final_route_reachability: f64,
     /// Smallest distance of any UAV to the obstacle centre over the run, m
     /// (null without obstacle).
     pub min_obstacle_distance_m: Option<f64>,

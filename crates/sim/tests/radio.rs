@@ -1,7 +1,7 @@
 //! The channel as nodes see it: collisions, half duplex, airtime, and
 //! neighbour tables built from beacons.
 
-use binc_proto::{Channel, Kinematics, NeighbourTable, Outgoing, Protocol, ProtocolStats, SimTime};
+use binc_proto::{Channel, Kinematics, NeighbourTable, Outgoing, Protocol, ProtocolStats, Received, SimTime};
 use binc_sim::config::{LinkModel, Mobility, ScenarioKind};
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
 use binc_wire::{BeaconRepr, MessageBody, MessageRepr, PacketRepr, node_to_addr};
@@ -48,7 +48,7 @@ impl Protocol for Scripted {
             out.push(Outgoing { channel: Channel::Short, bytes: packet(self.id) });
         }
     }
-    fn on_receive(&mut self, _: SimTime, _: Channel, _: &[u8], _: &Kinematics, _: &mut Vec<Outgoing>) {}
+    fn on_receive(&mut self, _: SimTime, _: Received<'_>, _: &Kinematics, _: &mut Vec<Outgoing>) {}
     fn poll_at(&self) -> SimTime {
         self.sends.last().copied().unwrap_or(SimTime::NEVER)
     }

@@ -97,6 +97,8 @@ pub struct Olsr {
     packet_seq: u16,
     routes: BTreeMap<NodeId, Route>,
     routes_dirty: bool,
+    /// The routing table is valid until the first tuple it used expires.
+    routes_valid_until: SimTime,
     stats: ProtocolStats,
 }
 
@@ -127,6 +129,7 @@ impl Olsr {
             packet_seq: 0,
             routes: BTreeMap::new(),
             routes_dirty: false,
+            routes_valid_until: SimTime::NEVER,
             stats: ProtocolStats::default(),
         }
     }
@@ -231,6 +234,8 @@ impl Olsr {
     fn process_hello(&mut self, now: SimTime, from: NodeId, vtime: u8, hello: &HelloRepr) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let me = node_to_addr(self.id);
+        let was_sym = self.repo.is_sym_neighbour(from, now);
+        let mut changed = false;
         let hold = self.params.neighb_hold;
         // 7.1.1 link sensing.
         let l = self.repo.links.entry(from).or_insert(LinkTuple {
@@ -253,17 +258,19 @@ impl Olsr {
         }
         l.time = l.time.max(l.asym_time);
         // 8.1.1 neighbour set.
-        self.repo.neighbours.insert(from, hello.willingness);
+        changed |= self.repo.neighbours.insert(from, hello.willingness) != Some(hello.willingness);
+        changed |= was_sym != self.repo.is_sym_neighbour(from, now);
         // 8.2.1 2-hop set, only from a symmetric neighbour.
         if self.repo.is_sym_neighbour(from, now) {
             for b in hello.blocks.iter().filter(|b| b.code.is_valid()) {
                 for z in b.addrs.iter().filter_map(|a| addr_to_node(*a)) {
                     match b.code.neighbor_type() {
                         NeighborType::SymNeigh | NeighborType::MprNeigh if z != self.id => {
-                            self.repo.two_hop.insert((from, z), now + validity);
+                            let old = self.repo.two_hop.insert((from, z), now + validity);
+                            changed |= old.is_none_or(|t| t < now);
                         }
                         NeighborType::NotNeigh => {
-                            self.repo.two_hop.remove(&(from, z));
+                            changed |= self.repo.two_hop.remove(&(from, z)).is_some();
                         }
                         _ => {}
                     }
@@ -278,7 +285,9 @@ impl Olsr {
         if selected {
             self.repo.mpr_selectors.insert(from, now + validity);
         }
-        self.routes_dirty = true;
+        // Refreshed times alone do not change routes; expiry is caught by
+        // `routes_valid_until`.
+        self.routes_dirty |= changed;
     }
 
     // ---- section 9.5: TC processing ---------------------------------------
@@ -293,14 +302,16 @@ impl Olsr {
         }
         let stale: Vec<_> =
             self.repo.topology.range(last).filter(|(_, t)| seq_newer(tc.ansn, t.seq)).map(|(k, _)| *k).collect();
+        let mut changed = !stale.is_empty();
         for k in stale {
             self.repo.topology.remove(&k);
         }
         let time = now + SimDuration::from_secs_f64(decode_vtime(vtime));
         for dest in tc.advertised.iter().filter_map(|a| addr_to_node(*a)) {
-            self.repo.topology.insert((origin, dest), TopologyTuple { seq: tc.ansn, time });
+            let old = self.repo.topology.insert((origin, dest), TopologyTuple { seq: tc.ansn, time });
+            changed |= old.is_none_or(|t| t.time < now);
         }
-        self.routes_dirty = true;
+        self.routes_dirty |= changed;
     }
 
     // ---- section 3.4.1: default forwarding --------------------------------
@@ -333,22 +344,46 @@ impl Olsr {
         self.repo.duplicates.get(&(origin, seq)).is_some_and(|d| d.time >= now)
     }
 
+    /// Recomputes the routing table (section 10) if a message changed the
+    /// repositories or a tuple it used has expired since.
     fn refresh(&mut self, now: SimTime) {
-        if self.repo.purge(now) {
-            self.routes_dirty = true;
+        if !self.routes_dirty && now <= self.routes_valid_until {
+            return;
         }
-        if self.routes_dirty {
-            let sym: BTreeSet<NodeId> = self.repo.sym_neighbours(now).map(|(n, _)| n).collect();
-            let two_hop: BTreeSet<(NodeId, NodeId)> = self
-                .repo
-                .two_hop_pairs(now)
-                .filter(|(via, _)| self.repo.neighbours.get(via) != Some(&willingness::NEVER))
-                .collect();
-            let topology: BTreeSet<(NodeId, NodeId)> =
-                self.repo.topology.iter().filter(|(_, t)| t.time >= now).map(|(k, _)| *k).collect();
-            self.routes = compute_routes(self.id, &sym, &two_hop, &topology);
-            self.routes_dirty = false;
-        }
+        let r = &self.repo;
+        let mut valid_until = SimTime::NEVER;
+        let sym: BTreeSet<NodeId> = r
+            .links
+            .iter()
+            .filter(|(_, l)| l.sym_time >= now)
+            .map(|(n, l)| {
+                valid_until = valid_until.min(l.sym_time);
+                *n
+            })
+            .collect();
+        let two_hop: BTreeSet<(NodeId, NodeId)> = r
+            .two_hop
+            .iter()
+            .filter(|((via, _), t)| {
+                **t >= now && sym.contains(via) && r.neighbours.get(via) != Some(&willingness::NEVER)
+            })
+            .map(|(k, t)| {
+                valid_until = valid_until.min(*t);
+                *k
+            })
+            .collect();
+        let topology: BTreeSet<(NodeId, NodeId)> = r
+            .topology
+            .iter()
+            .filter(|(_, t)| t.time >= now)
+            .map(|(k, t)| {
+                valid_until = valid_until.min(t.time);
+                *k
+            })
+            .collect();
+        self.routes = compute_routes(self.id, &sym, &two_hop, &topology);
+        self.routes_dirty = false;
+        self.routes_valid_until = valid_until;
     }
 
     /// Packs messages into packets of at most `max_packet_bytes`.
@@ -378,9 +413,13 @@ impl Olsr {
 
 impl Protocol for Olsr {
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>) {
-        self.refresh(now);
         let mut messages = Vec::new();
         if now >= self.next_hello {
+            // Expired tuples are ignored by every query; dropping them once
+            // per HELLO interval bounds the memory they hold.
+            if self.repo.purge(now) {
+                self.routes_dirty = true;
+            }
             messages.push(self.hello_message(now));
             if self.params.beacon {
                 let seq = self.next_seq();
@@ -457,6 +496,11 @@ impl Protocol for Olsr {
             mprs: self.mpr_set(now).into_iter().collect(),
             routes: self.routes.values().copied().collect(),
         }
+    }
+
+    fn route_count(&mut self, now: SimTime) -> usize {
+        self.refresh(now);
+        self.routes.len()
     }
 
     fn stats(&self) -> ProtocolStats {

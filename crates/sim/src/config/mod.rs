@@ -36,6 +36,8 @@ pub struct Config {
     pub radio: RadioConfig,
     /// Routing / beaconing protocol.
     pub network: NetworkConfig,
+    /// Data traffic.
+    pub traffic: TrafficConfig,
     /// Formation control.
     pub control: ControlConfig,
     /// What is recorded.
@@ -89,6 +91,9 @@ pub enum Mobility {
     Controlled,
     /// Nodes stay where they start (controller off), for protocol tests.
     Static,
+    /// Nodes keep their initial velocity (controller off): scripted motion
+    /// from `positions_file` rows `x,y,vx,vy`, for protocol tests.
+    Ballistic,
 }
 
 /// Initial velocities of placed nodes.
@@ -214,6 +219,9 @@ pub struct RadioConfig {
 pub enum ProtocolKind {
     /// Position/velocity state beacon every T_HELLO.
     Beacon,
+    /// Flat RFC 3626 OLSR on the short channel, with a BEACON for control
+    /// data in every HELLO packet.
+    Olsr,
 }
 
 /// `[network]`: protocol choice and the Table I message periods.
@@ -240,6 +248,34 @@ pub struct NetworkConfig {
     /// Largest jitter subtracted from each periodic emission, as a fraction
     /// of the period (RFC 3626 section 3.5 MAXJITTER). Default 0.25.
     pub max_jitter_fraction: f64,
+    /// Validity of TC information, s (RFC 3626 TOP_HOLD_TIME = 3 x TC
+    /// interval). Default 15.
+    pub topology_hold_s: f64,
+    /// Validity of duplicate-set entries, s (RFC 3626 DUP_HOLD_TIME).
+    /// Default 30.
+    pub duplicate_hold_s: f64,
+    /// Willingness advertised in HELLOs, 0 (never) to 7 (always). Default 3.
+    pub willingness: u8,
+}
+
+/// `[traffic]`: constant-bit-rate data flows between random node pairs,
+/// routed hop by hop from the protocol's routing tables.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficConfig {
+    /// Number of flows. Default 0 (no data traffic).
+    pub flows: u32,
+    /// Packets per second of each flow. Default 1.
+    pub rate_pps: f64,
+    /// Payload bytes per packet (after the 24-byte data header). Default 64.
+    pub packet_bytes: u32,
+    /// When the flows start, s (after routes have formed). Default 30.
+    pub start_s: f64,
+    /// Initial TTL of data packets. Default 64.
+    pub ttl: u8,
+    /// Retransmissions of a unicast frame its next hop did not receive
+    /// (idealised link-layer ARQ). Default 3.
+    pub link_retries: u8,
 }
 
 /// Formation control algorithms.
@@ -349,6 +385,17 @@ impl Config {
                 max_waiting_time_s: 10.0,
                 neighbour_hold_s: 6.0,
                 max_jitter_fraction: 0.25,
+                topology_hold_s: 15.0,
+                duplicate_hold_s: 30.0,
+                willingness: 3,
+            },
+            traffic: TrafficConfig {
+                flows: 0,
+                rate_pps: 1.0,
+                packet_bytes: 64,
+                start_s: 30.0,
+                ttl: 64,
+                link_retries: 3,
             },
             control: ControlConfig {
                 algorithm: ControlAlgorithm::Boids,

@@ -103,6 +103,29 @@ impl Config {
         // Vtime cannot express more than 3968 s (RFC 3626 section 18.3).
         c.within("network.neighbour_hold_s", n.neighbour_hold_s, 0.0625, 3968.0);
         c.within("network.max_jitter_fraction", n.max_jitter_fraction, 0.0, 0.99);
+        c.within("network.topology_hold_s", n.topology_hold_s, 0.0625, 3968.0);
+        c.within("network.duplicate_hold_s", n.duplicate_hold_s, 0.001, 3968.0);
+        if n.willingness > 7 {
+            c.fail("network.willingness", n.willingness, "must be between 0 (never) and 7 (always)");
+        }
+        let t = &self.traffic;
+        if t.flows > 1_000_000 {
+            c.fail("traffic.flows", t.flows, "must be between 0 and 1000000");
+        }
+        if t.flows > 0 && self.swarm.n < 2 {
+            c.fail("traffic.flows", t.flows, "needs swarm.n >= 2");
+        }
+        c.within("traffic.rate_pps", t.rate_pps, 0.001, 10_000.0);
+        if t.packet_bytes > 65_000 {
+            c.fail("traffic.packet_bytes", t.packet_bytes, "must be between 0 and 65000");
+        }
+        c.within("traffic.start_s", t.start_s, 0.0, 1e7);
+        if t.ttl == 0 {
+            c.fail("traffic.ttl", t.ttl, "must be between 1 and 255");
+        }
+        if t.link_retries > 15 {
+            c.fail("traffic.link_retries", t.link_retries, "must be between 0 and 15");
+        }
         let b = &self.control.boids;
         c.positive("control.boids.separation_radius_m", b.separation_radius_m);
         c.positive("control.boids.neighbour_radius_m", b.neighbour_radius_m);

@@ -12,11 +12,11 @@
 //! 4. **index**: rebuild the spatial grids for the next step.
 //! 5. **measure**: obstacle, collision and sampled swarm metrics.
 
-use std::collections::{HashSet, VecDeque};
+use std::collections::HashSet;
 use std::io;
 
 use binc_control::{Mission, Neighbour, Obstacle, OwnState, boids_force};
-use binc_proto::{Channel, Kinematics, Outgoing, Protocol, SimDuration, SimTime};
+use binc_proto::{Kinematics, Outgoing, Protocol, SimDuration, SimTime};
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
@@ -30,50 +30,12 @@ use crate::radio::ChannelModel;
 use crate::rng::{Stream, node_stream};
 use crate::scenario::InitialState;
 use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
+use crate::traffic::{DataStats, Flow, flows};
 
-#[derive(Debug, Clone, Copy)]
-enum Event {
-    Timer(u32),
-    TxEnd(u32),
-}
+mod mac;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fate {
-    Ok,
-    Collided,
-    HalfDuplex,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Rx {
-    node: u32,
-    fate: Fate,
-}
-
-#[derive(Debug)]
-struct Transmission {
-    sender: u32,
-    channel: Channel,
-    bytes: Vec<u8>,
-    receivers: Vec<Rx>,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct ActiveRx {
-    tx: u32,
-    slot: u32,
-}
-
-/// One radio interface of one node.
-#[derive(Debug, Default)]
-struct Iface {
-    /// The transmission on air from this interface, if any.
-    sending: Option<u32>,
-    /// Packets waiting for the interface.
-    queue: VecDeque<Vec<u8>>,
-    /// Receptions in progress.
-    active: Vec<ActiveRx>,
-}
+use mac::{Event, Iface, Transmission};
+pub use mac::{FrameKind, PacketTap, TxRecord};
 
 /// Receives what the run records as it goes.
 pub trait Observer {
@@ -124,6 +86,10 @@ pub struct Simulation {
     next_sample: SimTime,
     next_snapshot: SimTime,
     last_sample: Option<Sample>,
+    flows: Vec<Flow>,
+    data: DataStats,
+    tap: Option<Box<dyn PacketTap>>,
+    tap_error: Option<io::Error>,
 }
 
 impl Simulation {
@@ -172,10 +138,17 @@ impl Simulation {
             next_sample: SimTime::ZERO,
             next_snapshot: SimTime::ZERO,
             last_sample: None,
+            flows: flows(&cfg),
+            data: DataStats::default(),
+            tap: None,
+            tap_error: None,
             cfg,
         };
         for i in 0..n as u32 {
             sim.reschedule(i, SimTime::ZERO);
+        }
+        for f in 0..sim.flows.len() as u32 {
+            sim.queue.push(sim.flows[f as usize].first, EventClass::Timer, Event::FlowTick(f));
         }
         sim.index();
         sim
@@ -221,6 +194,27 @@ impl Simulation {
         &self.net
     }
 
+    /// Data traffic counters so far.
+    pub fn data_stats(&self) -> &DataStats {
+        &self.data
+    }
+
+    /// Sees every transmitted frame from now on (for `--pcap`).
+    pub fn set_packet_tap(&mut self, tap: Box<dyn PacketTap>) {
+        self.tap = Some(tap);
+    }
+
+    /// Takes the packet tap back (to finish writing it).
+    pub fn take_packet_tap(&mut self) -> Option<Box<dyn PacketTap>> {
+        self.tap.take()
+    }
+
+    /// Every node's routing state (MPR set and routing table), by node.
+    pub fn routing_snapshots(&mut self) -> Vec<binc_proto::RoutingSnapshot> {
+        let now = self.now;
+        self.protocols.iter_mut().map(|p| p.routing_snapshot(now)).collect()
+    }
+
     /// Events processed so far.
     pub fn events_processed(&self) -> u64 {
         self.queue.popped()
@@ -247,6 +241,9 @@ impl Simulation {
     pub fn step_once(&mut self, obs: &mut dyn Observer) -> io::Result<()> {
         let end = self.now + self.dt;
         self.deliver(end);
+        if let Some(e) = self.tap_error.take() {
+            return Err(e);
+        }
         let forces = self.control(end);
         self.integrate(&forces);
         self.now = end;
@@ -287,6 +284,9 @@ impl Simulation {
                 malformed_rx: self.protocols.iter().map(|p| p.stats().rx_malformed).sum(),
             },
             packets_lost: LostCounts::from(self.net.lost),
+            messages_by_type: self.net.messages_by_type(),
+            data: self.data.summary(self.cfg.traffic.flows),
+            final_route_reachability: last.route_reachability,
             min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(self.totals.min_obstacle_distance_m),
             obstacle_intrusions: self.totals.intrusion_uav_s,
             obstacle_intruders: self.ever_inside.iter().filter(|b| **b).count(),
@@ -299,170 +299,22 @@ impl Simulation {
         }
     }
 
-    // ---- phase 1: deliver ------------------------------------------------
+    // ---- phase 1: deliver (see mac.rs) -----------------------------------
 
-    fn deliver(&mut self, end: SimTime) {
-        while let Some((t, ev)) = self.queue.pop_before(end) {
-            match ev {
-                Event::Timer(i) => self.on_timer(i, t),
-                Event::TxEnd(tx) => self.on_tx_end(tx, t),
-            }
-        }
-    }
-
+    /// Node `i`'s own position and velocity at `t` within the current step.
     fn kinematics(&self, i: u32, t: SimTime) -> Kinematics {
         let i = i as usize;
         let age = t.saturating_since(self.now).as_secs_f64();
         Kinematics { position: self.pos[i] + self.vel[i] * age, velocity: self.vel[i] }
     }
 
-    fn reschedule(&mut self, i: u32, t: SimTime) {
-        let at = self.protocols[i as usize].poll_at().max(t);
-        if at < self.wake[i as usize] {
-            self.wake[i as usize] = at;
-            self.queue.push(at, EventClass::Timer, Event::Timer(i));
-        }
-    }
-
-    fn on_timer(&mut self, i: u32, t: SimTime) {
-        if self.wake[i as usize] != t {
-            return; // superseded by an earlier wake-up
-        }
-        self.wake[i as usize] = SimTime::NEVER;
-        if self.protocols[i as usize].poll_at() <= t {
-            let k = self.kinematics(i, t);
-            let mut out = std::mem::take(&mut self.out_buf);
-            self.protocols[i as usize].on_timer(t, &k, &mut out);
-            self.send_all(i, t, &mut out);
-            self.out_buf = out;
-        }
-        self.reschedule(i, t);
-    }
-
-    fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
-        for o in out.drain(..) {
-            let c = o.channel.index();
-            self.ifaces[i as usize][c].queue.push_back(o.bytes);
-            if self.ifaces[i as usize][c].sending.is_none() {
-                self.start_tx(i, o.channel, t);
-            }
-        }
-    }
-
-    fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
-        let c = channel.index();
-        let Some(bytes) = self.ifaces[i as usize][c].queue.pop_front() else { return };
-        self.net.count_tx(channel, &bytes);
-        let end = t + self.channels[c].airtime(bytes.len());
-        let id = self.free_txs.pop().unwrap_or_else(|| {
-            self.txs.push(None);
-            (self.txs.len() - 1) as u32
-        });
-        let half_duplex = self.cfg.radio.half_duplex;
-        let collisions = self.cfg.radio.collisions;
-        if half_duplex {
-            // The sender stops hearing whatever it was receiving.
-            for a in &self.ifaces[i as usize][c].active {
-                if let Some(tx) = self.txs[a.tx as usize].as_mut() {
-                    let rx = &mut tx.receivers[a.slot as usize];
-                    if rx.fate == Fate::Ok {
-                        rx.fate = Fate::HalfDuplex;
-                    }
-                }
-            }
-        }
-        self.ifaces[i as usize][c].sending = Some(id);
-
-        let here = self.kinematics(i, t).position;
-        let mut cands = std::mem::take(&mut self.cand_buf);
-        cands.clear();
-        let reach = self.channels[c].reach();
-        self.grids[c].for_each_within(here, reach + self.margin, |j, _, _| {
-            if j != i {
-                cands.push((j, 0.0));
-            }
-        });
-        for cand in &mut cands {
-            cand.1 = self.kinematics(cand.0, t).position.distance(here);
-        }
-        let mut receivers = Vec::with_capacity(cands.len());
-        for &(j, d) in &cands {
-            if channel == Channel::Long && !self.long_on[j as usize] {
-                continue;
-            }
-            if !self.channels[c].receives(d, &mut self.chan_rng[j as usize]) {
-                if d <= self.channels[c].range() {
-                    self.net.lost.fading += 1;
-                }
-                continue;
-            }
-            let slot = receivers.len() as u32;
-            let iface = &mut self.ifaces[j as usize][c];
-            let fate = if half_duplex && iface.sending.is_some() {
-                Fate::HalfDuplex
-            } else {
-                let mut fate = Fate::Ok;
-                if collisions && !iface.active.is_empty() {
-                    fate = Fate::Collided;
-                    for a in &iface.active {
-                        if let Some(tx) = self.txs[a.tx as usize].as_mut() {
-                            let rx = &mut tx.receivers[a.slot as usize];
-                            if rx.fate == Fate::Ok {
-                                rx.fate = Fate::Collided;
-                            }
-                        }
-                    }
-                }
-                iface.active.push(ActiveRx { tx: id, slot });
-                fate
-            };
-            receivers.push(Rx { node: j, fate });
-        }
-        self.cand_buf = cands;
-        self.txs[id as usize] = Some(Transmission { sender: i, channel, bytes, receivers });
-        self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
-    }
-
-    fn on_tx_end(&mut self, id: u32, t: SimTime) {
-        let tx = self.txs[id as usize].take().expect("live transmission");
-        self.free_txs.push(id);
-        let c = tx.channel.index();
-        // The receptions end first, so that nothing starting now overlaps them.
-        for rx in &tx.receivers {
-            let active = &mut self.ifaces[rx.node as usize][c].active;
-            if let Some(k) = active.iter().position(|a| a.tx == id) {
-                active.swap_remove(k);
-            }
-        }
-        // The sender's next queued packet goes on air.
-        let sender = &mut self.ifaces[tx.sender as usize][c];
-        sender.sending = None;
-        if !sender.queue.is_empty() {
-            self.start_tx(tx.sender, tx.channel, t);
-        }
-        let mut out = std::mem::take(&mut self.out_buf);
-        for rx in &tx.receivers {
-            match rx.fate {
-                Fate::Collided => self.net.lost.collision += 1,
-                Fate::HalfDuplex => self.net.lost.half_duplex += 1,
-                Fate::Ok => {
-                    let j = rx.node;
-                    self.net.receptions += 1;
-                    let k = self.kinematics(j, t);
-                    self.protocols[j as usize].on_receive(t, tx.channel, &tx.bytes, &k, &mut out);
-                    self.send_all(j, t, &mut out);
-                    self.reschedule(j, t);
-                }
-            }
-        }
-        self.out_buf = out;
-    }
-
     // ---- phase 2: control ------------------------------------------------
 
     fn control(&self, at: SimTime) -> Vec<DVec2> {
-        if self.cfg.swarm.mobility == Mobility::Static {
-            return Vec::new();
+        match self.cfg.swarm.mobility {
+            Mobility::Static => return Vec::new(),
+            Mobility::Ballistic => return vec![DVec2::ZERO; self.pos.len()],
+            Mobility::Controlled => {}
         }
         let dt = self.cfg.sim.dt_s;
         let mission = Mission {
@@ -571,8 +423,11 @@ impl Simulation {
         Ok(())
     }
 
-    fn sample(&self) -> Sample {
+    fn sample(&mut self) -> Sample {
         let n = self.pos.len();
+        let now = self.now;
+        let routes: usize = self.protocols.iter_mut().map(|p| p.route_count(now)).sum();
+        let pairs = (n * n.saturating_sub(1)).max(1);
         let range = self.channels[0].range();
         let mut uf = UnionFind::new(n);
         let mut links = 0u64;
@@ -600,6 +455,8 @@ impl Simulation {
             min_obstacle_distance_m,
             cumulative_overhead_kbit: self.net.total_bytes() as f64 * 8.0 / 1000.0,
             cumulative_packets_lost: self.net.lost.total(),
+            route_reachability: routes as f64 / pairs as f64,
+            cumulative_data_delivered: self.data.delivered,
         }
     }
 }

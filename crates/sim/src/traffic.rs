@@ -1,0 +1,131 @@
+//! Constant-bit-rate data flows: how routing is shown to work. Each flow
+//! sends packets from a random source to a random destination; every hop
+//! asks its own protocol for the next hop.
+
+use rand::RngExt;
+use serde::Serialize;
+
+use binc_proto::{SimDuration, SimTime};
+
+use crate::config::Config;
+use crate::rng::{Stream, node_stream};
+
+/// One flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flow {
+    /// Source node.
+    pub source: u32,
+    /// Destination node.
+    pub destination: u32,
+    /// First packet.
+    pub first: SimTime,
+    /// Interval between packets.
+    pub interval: SimDuration,
+}
+
+/// The flows of a run. Flow f draws its endpoints and phase from stream
+/// (seed, f, traffic), so adding flows never changes the others.
+pub fn flows(cfg: &Config) -> Vec<Flow> {
+    let t = &cfg.traffic;
+    let n = cfg.swarm.n;
+    let interval = SimDuration::from_secs_f64(1.0 / t.rate_pps).max(SimDuration(1));
+    (0..t.flows)
+        .map(|f| {
+            let mut rng = node_stream(cfg.seed, f, Stream::Traffic);
+            let source = rng.random_range(0..n);
+            let mut destination = rng.random_range(0..n - 1);
+            if destination >= source {
+                destination += 1;
+            }
+            let phase = SimDuration(rng.random_range(0..interval.0));
+            Flow { source, destination, first: SimTime::ZERO + SimDuration::from_secs_f64(t.start_s) + phase, interval }
+        })
+        .collect()
+}
+
+/// Counters of the data traffic.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct DataStats {
+    /// Packets originated.
+    pub sent: u64,
+    /// Packets that reached their destination.
+    pub delivered: u64,
+    /// Dropped: a node on the way had no route.
+    pub dropped_no_route: u64,
+    /// Dropped: TTL ran out.
+    pub dropped_ttl: u64,
+    /// Dropped: the next hop did not receive the frame after every retry.
+    pub dropped_link: u64,
+    /// Unicast frames transmitted (first tries and retries).
+    pub frames: u64,
+    /// Data bytes transmitted (not protocol overhead).
+    pub bytes: u64,
+    /// Sum of hop counts of delivered packets.
+    pub sum_hops: u64,
+    /// Sum of delays of delivered packets, us.
+    pub sum_delay_us: u64,
+}
+
+/// The data section of summary.json.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DataSummary {
+    /// Flows configured.
+    pub flows: u32,
+    /// Packets originated.
+    pub sent: u64,
+    /// Packets delivered.
+    pub delivered: u64,
+    /// delivered / sent (null if nothing was sent).
+    pub delivery_ratio: Option<f64>,
+    /// Mean hops of delivered packets (null if none).
+    pub mean_hops: Option<f64>,
+    /// Mean end-to-end delay of delivered packets, s (null if none).
+    pub mean_delay_s: Option<f64>,
+    /// Dropped for want of a route.
+    pub dropped_no_route: u64,
+    /// Dropped when the TTL ran out.
+    pub dropped_ttl: u64,
+    /// Dropped after every link-layer retry failed.
+    pub dropped_link: u64,
+    /// Still in flight at the end.
+    pub in_flight: u64,
+}
+
+impl DataStats {
+    /// The summary of these counters.
+    pub fn summary(&self, flows: u32) -> DataSummary {
+        let ratio = |a: u64, b: u64| (b > 0).then(|| a as f64 / b as f64);
+        DataSummary {
+            flows,
+            sent: self.sent,
+            delivered: self.delivered,
+            delivery_ratio: ratio(self.delivered, self.sent),
+            mean_hops: ratio(self.sum_hops, self.delivered),
+            mean_delay_s: ratio(self.sum_delay_us, self.delivered).map(|us| us / 1e6),
+            dropped_no_route: self.dropped_no_route,
+            dropped_ttl: self.dropped_ttl,
+            dropped_link: self.dropped_link,
+            in_flight: self.sent - self.delivered - self.dropped_no_route - self.dropped_ttl - self.dropped_link,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ScenarioKind;
+
+    #[test]
+    fn flows_are_distinct_pairs_and_stable() {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 5;
+        cfg.traffic.flows = 50;
+        cfg.traffic.rate_pps = 4.0;
+        let f = flows(&cfg);
+        assert!(f.iter().all(|f| f.source != f.destination && f.source < 5 && f.destination < 5));
+        assert!(f.iter().all(|f| f.first >= SimTime(30_000_000) && f.first < SimTime(30_250_000)));
+        assert_eq!(f[0].interval, SimDuration(250_000));
+        cfg.traffic.flows = 10;
+        assert_eq!(flows(&cfg)[..], f[..10]);
+    }
+}
