@@ -250,10 +250,67 @@ mod tests {
         assert_eq!(PacketRepr::parse_bytes(&v).unwrap(), beacon_repr());
     }
 
+    /// A HELLO (2 blocks), a TC and an unknown private message in one
+    /// packet, laid out by hand from RFC 3626 sections 3.3, 6.1 and 9.1.
+    const MIXED_PACKET: [u8; 68] = [
+        0x00, 0x44, 0x00, 0x01, // packet length 68, seq 1
+        0x01, 0x86, 0x00, 0x20, // HELLO, vtime 6 s, size 32
+        0x0a, 0x00, 0x00, 0x01, // originator 10.0.0.1
+        0x01, 0x00, 0x00, 0x05, // ttl 1, hops 0, seq 5
+        0x00, 0x00, 0x05, 0x03, // reserved, htime 2 s, willingness 3
+        0x0a, 0x00, 0x00, 0x08, // MPR_NEIGH|SYM_LINK, size 8
+        0x0a, 0x00, 0x00, 0x02, //   10.0.0.2
+        0x01, 0x00, 0x00, 0x08, // NOT_NEIGH|ASYM_LINK, size 8
+        0x0a, 0x00, 0x00, 0x03, //   10.0.0.3
+        0x02, 0xe7, 0x00, 0x14, // TC, vtime 15 s, size 20
+        0x0a, 0x00, 0x00, 0x01, // originator 10.0.0.1
+        0xff, 0x00, 0x00, 0x06, // ttl 255, hops 0, seq 6
+        0x00, 0x07, 0x00, 0x00, // ANSN 7, reserved
+        0x0a, 0x00, 0x00, 0x02, //   advertised 10.0.0.2
+        0xc8, 0x86, 0x00, 0x0c, // type 200 (private), size 12: header only
+        0x0a, 0x00, 0x00, 0x01, //
+        0x40, 0x02, 0x00, 0x07, // ttl 64, hops 2, seq 7
+    ];
+
+    #[test]
+    fn mixed_packet_fixture() {
+        use crate::{HelloRepr, LinkBlock, LinkCode, LinkType, NeighborType, TcRepr};
+        let r = PacketRepr::parse_bytes(&MIXED_PACKET).unwrap();
+        assert_eq!(r.messages.len(), 3);
+        let a = |x| Ipv4Addr::new(10, 0, 0, x);
+        assert_eq!(
+            r.messages[0].body,
+            MessageBody::Hello(HelloRepr {
+                htime: 0x05,
+                willingness: 3,
+                blocks: vec![
+                    LinkBlock { code: LinkCode::new(LinkType::Sym, NeighborType::MprNeigh), addrs: vec![a(2)] },
+                    LinkBlock { code: LinkCode::new(LinkType::Asym, NeighborType::NotNeigh), addrs: vec![a(3)] },
+                ],
+            })
+        );
+        assert_eq!(r.messages[1].body, MessageBody::Tc(TcRepr { ansn: 7, advertised: vec![a(2)] }));
+        assert_eq!((r.messages[1].ttl, r.messages[1].sequence), (255, 6));
+        assert_eq!(r.messages[2].body, MessageBody::Unknown(vec![]));
+        assert_eq!((r.messages[2].ttl, r.messages[2].hop_count), (64, 2));
+        assert_eq!(r.to_bytes().unwrap(), MIXED_PACKET);
+    }
+
     proptest::proptest! {
         #[test]
         fn parsing_random_bytes_never_panics(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..200)) {
             let _ = PacketRepr::parse_bytes(&bytes);
+        }
+
+        #[test]
+        fn mutated_mixed_packets_parse_or_fail_cleanly(pos in 0usize..68, val in proptest::num::u8::ANY) {
+            let mut b = MIXED_PACKET;
+            b[pos] = val;
+            if let Ok(repr) = PacketRepr::parse_bytes(&b) {
+                let once = repr.to_bytes().unwrap();
+                let twice = PacketRepr::parse_bytes(&once).unwrap().to_bytes().unwrap();
+                proptest::prop_assert_eq!(once, twice);
+            }
         }
 
         #[test]

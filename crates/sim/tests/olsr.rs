@@ -1,0 +1,147 @@
+//! OLSR on the simulator: routes over random static topologies are
+//! shortest paths, and recover after a link break within the hold times.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use binc_proto::{Route, SimTime};
+use binc_sim::config::{LinkModel, Mobility, ProtocolKind, ScenarioKind};
+use binc_sim::{Config, InitialState, NullObserver, Simulation};
+use glam::DVec2;
+use proptest::prelude::*;
+
+fn csv_file(name: &str, rows: &[[f64; 4]]) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("binc-olsr-{name}-{}.csv", std::process::id()));
+    let text: String = rows.iter().map(|r| format!("{},{},{},{}\n", r[0], r[1], r[2], r[3])).collect();
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn olsr_config(positions: &Path, n: usize, mobility: Mobility) -> Config {
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = n as u32;
+    cfg.swarm.positions_file = positions.display().to_string();
+    cfg.swarm.mobility = mobility;
+    cfg.network.protocol = ProtocolKind::Olsr;
+    cfg.radio.short.model = LinkModel::Disk;
+    cfg.radio.collisions = false;
+    cfg.radio.half_duplex = false;
+    cfg.sim.duration_s = 1000.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    cfg
+}
+
+fn run_until(sim: &mut Simulation, t: f64) {
+    while sim.now() < SimTime((t * 1e6).round() as u64) {
+        sim.step_once(&mut NullObserver).unwrap();
+    }
+}
+
+/// Hop distances from `src` in the disk graph of radius `r`.
+fn bfs(pos: &[DVec2], src: usize, r: f64) -> Vec<Option<u32>> {
+    let mut dist = vec![None; pos.len()];
+    dist[src] = Some(0);
+    let mut q = VecDeque::from([src]);
+    while let Some(a) = q.pop_front() {
+        for b in 0..pos.len() {
+            if dist[b].is_none() && pos[a].distance(pos[b]) <= r {
+                dist[b] = Some(dist[a].unwrap() + 1);
+                q.push_back(b);
+            }
+        }
+    }
+    dist
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// After convergence every pair in one connected component has a route,
+    /// its hop count is the shortest path, and nodes in different
+    /// components have none.
+    #[test]
+    fn routes_are_shortest_paths_on_random_static_topologies(
+        pts in proptest::collection::vec((0.0f64..900.0, 0.0f64..900.0), 8..40),
+        case in 0u32..1_000_000,
+    ) {
+        let rows: Vec<[f64; 4]> = pts.iter().map(|&(x, y)| [x, y, 0.0, 0.0]).collect();
+        let file = csv_file(&format!("static-{case}"), &rows);
+        let cfg = olsr_config(&file, rows.len(), Mobility::Static);
+        let init = InitialState::from_config(&cfg).unwrap();
+        let pos = init.positions.clone();
+        let mut sim = Simulation::new(cfg, init);
+        run_until(&mut sim, 40.0);
+        let snaps = sim.routing_snapshots();
+        for a in 0..pos.len() {
+            let dist = bfs(&pos, a, 200.0);
+            let routes: Vec<Route> = snaps[a].routes.clone();
+            let want: Vec<(u32, u32)> = (0..pos.len())
+                .filter(|&b| b != a)
+                .filter_map(|b| dist[b].map(|d| (b as u32, d)))
+                .collect();
+            let got: Vec<(u32, u32)> = routes.iter().map(|r| (r.destination, r.hops)).collect();
+            prop_assert_eq!(&got, &want, "routes of node {}", a);
+            for r in &routes {
+                // The next hop is a neighbour one hop closer to the destination.
+                let nh = r.next_hop as usize;
+                prop_assert!(pos[a].distance(pos[nh]) <= 200.0);
+                prop_assert_eq!(bfs(&pos, nh, 200.0)[r.destination as usize], Some(r.hops - 1));
+            }
+        }
+        std::fs::remove_file(file).unwrap();
+    }
+}
+
+#[test]
+fn routes_recover_after_a_link_break_within_the_hold_times() {
+    // A and C are joined through B (2 hops) and through D-E (3 hops). B
+    // drifts away at 5 m/s and leaves the range of A and C at 26.4 s.
+    let rows = [
+        [0.0, 0.0, 0.0, 0.0],      // 0: A
+        [150.0, 0.0, 0.0, 5.0],    // 1: B, moving away
+        [300.0, 0.0, 0.0, 0.0],    // 2: C
+        [100.0, -120.0, 0.0, 0.0], // 3: D
+        [200.0, -120.0, 0.0, 0.0], // 4: E
+    ];
+    let file = csv_file("break", &rows);
+    let cfg = olsr_config(&file, rows.len(), Mobility::Ballistic);
+    let init = InitialState::from_config(&cfg).unwrap();
+    let mut sim = Simulation::new(cfg, init);
+    run_until(&mut sim, 20.0);
+    let route = |sim: &mut Simulation| sim.routing_snapshots()[0].routes.iter().find(|r| r.destination == 2).copied();
+    assert_eq!(route(&mut sim), Some(Route { destination: 2, next_hop: 1, hops: 2 }));
+    // Break at 26.4 s; NEIGHB_HOLD_TIME (6 s) + TOP_HOLD_TIME (15 s) later
+    // the route must have moved to the other path.
+    run_until(&mut sim, 26.4 + 6.0 + 15.0);
+    assert_eq!(route(&mut sim), Some(Route { destination: 2, next_hop: 3, hops: 3 }));
+    std::fs::remove_file(file).unwrap();
+}
+
+#[test]
+fn data_flows_are_delivered_over_shortest_routes() {
+    // A static chain of 6 nodes, 150 m apart: one flow from one end to the
+    // other is delivered over 5 hops.
+    let rows: Vec<[f64; 4]> = (0..6).map(|i| [150.0 * f64::from(i), 0.0, 0.0, 0.0]).collect();
+    let file = csv_file("chain", &rows);
+    let mut cfg = olsr_config(&file, rows.len(), Mobility::Static);
+    cfg.traffic.flows = 1;
+    cfg.traffic.rate_pps = 2.0;
+    cfg.traffic.start_s = 30.0;
+    cfg.sim.duration_s = 60.0;
+    let init = InitialState::from_config(&cfg).unwrap();
+    let mut sim = Simulation::new(cfg, init);
+    sim.run(&mut NullObserver, |_| {}).unwrap();
+    let d = sim.data_stats();
+    let s = sim.summary(0.0);
+    let flow_hops = {
+        let f = binc_sim::traffic::flows(sim.config())[0];
+        f.source.abs_diff(f.destination)
+    };
+    assert!(d.sent >= 59, "{d:?}");
+    // Everything sent more than one path delay before the end arrives.
+    assert!(d.delivered + 1 >= d.sent, "{d:?}");
+    assert_eq!(d.sum_hops, d.delivered * u64::from(flow_hops), "{d:?}");
+    assert!(s.data.mean_delay_s.unwrap() < 0.05);
+    assert_eq!(s.packets_lost.total, 0);
+    std::fs::remove_file(file).unwrap();
+}
