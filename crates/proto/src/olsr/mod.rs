@@ -6,29 +6,30 @@
 //! packet as each HELLO, and is counted as its own message type.
 //!
 //! State is named after the RFC; see [`state`] for the repositories and
-//! their sections.
+//! their sections. The repositories are components that the clustered
+//! protocols reuse.
 
 mod mpr;
 mod routing;
 pub mod state;
 
 pub use mpr::select_mprs;
-pub use routing::compute_routes;
+pub use routing::{compute_routes, routes_from};
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{
-    HelloRepr, LinkBlock, LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PACKET_HEADER_LEN, Packet,
-    PacketRepr, TcRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, willingness,
+    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, PACKET_HEADER_LEN, Packet, PacketRepr, TcRepr,
+    addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, willingness,
 };
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
-use self::state::{DuplicateTuple, LinkTuple, Repositories, TopologyTuple};
+use self::state::Repositories;
 use crate::motion::{BeaconOutcome, beacon_message};
 use crate::{
     Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, Route,
-    RoutingSnapshot, SimDuration, SimTime, seq_newer,
+    RoutingSnapshot, SimDuration, SimTime,
 };
 
 /// OLSR constants (RFC 3626 section 18) and binc options.
@@ -78,23 +79,152 @@ impl Default for OlsrParams {
     }
 }
 
+/// Periodic emission with RFC 3626 section 3.5 jitter, a pending-forward
+/// buffer, sequence numbers and packet building: the parts of an OLSR-style
+/// node that do not depend on its message set.
+#[derive(Debug, Clone)]
+pub struct Emitter {
+    /// The node's own random stream.
+    pub rng: Pcg64Mcg,
+    /// MAXJITTER.
+    pub max_jitter: SimDuration,
+    /// Largest packet, bytes.
+    pub max_packet_bytes: usize,
+    message_seq: u16,
+    packet_seq: [u16; 2],
+    forward_at: SimTime,
+    forward_queue: [Vec<MessageRepr>; 2],
+}
+
+impl Emitter {
+    /// A new emitter.
+    pub fn new(rng: Pcg64Mcg, max_jitter: SimDuration, max_packet_bytes: usize) -> Emitter {
+        Emitter {
+            rng,
+            max_jitter,
+            max_packet_bytes,
+            message_seq: 0,
+            packet_seq: [0; 2],
+            forward_at: SimTime::NEVER,
+            forward_queue: [Vec::new(), Vec::new()],
+        }
+    }
+
+    /// A uniformly random start within `interval`.
+    pub fn first(&mut self, interval: SimDuration) -> SimTime {
+        SimTime(self.rng.random_range(0..interval.0.max(1)))
+    }
+
+    /// The next emission time: `interval` minus a jitter in [0, MAXJITTER].
+    pub fn next_after(&mut self, now: SimTime, interval: SimDuration) -> SimTime {
+        let j = SimDuration(self.rng.random_range(0..=self.max_jitter.0.min(interval.0)));
+        now + (interval - j)
+    }
+
+    /// A fresh message sequence number (one counter for every message the
+    /// node originates).
+    pub fn next_seq(&mut self) -> u16 {
+        self.message_seq = self.message_seq.wrapping_add(1);
+        self.message_seq
+    }
+
+    /// Queues a message for forwarding on `channel` after a jitter.
+    pub fn forward(&mut self, now: SimTime, channel: Channel, m: MessageRepr) {
+        if self.forward_queue.iter().all(Vec::is_empty) {
+            self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
+        }
+        self.forward_queue[channel.index()].push(m);
+    }
+
+    /// When pending forwards are due.
+    pub fn forward_at(&self) -> SimTime {
+        self.forward_at
+    }
+
+    /// Sends `own[c]` on each channel c, with the pending forwards if they
+    /// are due or if something goes out on their channel anyway.
+    pub fn flush(&mut self, now: SimTime, mut own: [Vec<MessageRepr>; 2], out: &mut Vec<Outgoing>) {
+        let due = now >= self.forward_at;
+        for ch in Channel::ALL {
+            let c = ch.index();
+            if due || !own[c].is_empty() {
+                own[c].append(&mut self.forward_queue[c]);
+            }
+        }
+        if self.forward_queue.iter().all(Vec::is_empty) {
+            self.forward_at = SimTime::NEVER;
+        }
+        for ch in Channel::ALL {
+            let messages = std::mem::take(&mut own[ch.index()]);
+            self.packets(ch, messages, out);
+        }
+    }
+
+    /// Packs messages into packets of at most `max_packet_bytes`.
+    fn packets(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
+        let mut current: Vec<MessageRepr> = Vec::new();
+        let mut size = PACKET_HEADER_LEN;
+        for m in messages {
+            let len = m.buffer_len();
+            if !current.is_empty() && size + len > self.max_packet_bytes {
+                self.emit_packet(ch, std::mem::take(&mut current), out);
+                size = PACKET_HEADER_LEN;
+            }
+            size += len;
+            current.push(m);
+        }
+        if !current.is_empty() {
+            self.emit_packet(ch, current, out);
+        }
+    }
+
+    fn emit_packet(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
+        let seq = &mut self.packet_seq[ch.index()];
+        *seq = seq.wrapping_add(1);
+        let bytes = PacketRepr { sequence: *seq, messages }.to_bytes().expect("packets fit 64 KiB");
+        out.push(Outgoing { channel: ch, bytes });
+    }
+}
+
+/// The link blocks of a HELLO: one block per link code, codes and addresses
+/// in increasing order.
+pub fn link_blocks(entries: &[(NodeId, LinkCode)]) -> Vec<LinkBlock> {
+    let mut blocks: BTreeMap<LinkCode, Vec<NodeId>> = BTreeMap::new();
+    for &(n, code) in entries {
+        blocks.entry(code).or_default().push(n);
+    }
+    blocks
+        .into_iter()
+        .map(|(code, mut ns)| {
+            ns.sort_unstable();
+            LinkBlock { code, addrs: ns.into_iter().map(node_to_addr).collect() }
+        })
+        .collect()
+}
+
+/// The (neighbour, code) entries of a received HELLO, invalid codes and
+/// addresses that are no node dropped.
+pub fn hello_entries(h: &HelloRepr) -> Vec<(NodeId, LinkCode)> {
+    h.blocks
+        .iter()
+        .filter(|b| b.code.is_valid())
+        .flat_map(|b| b.addrs.iter().filter_map(|a| addr_to_node(*a)).map(move |n| (n, b.code)))
+        .collect()
+}
+
 /// One OLSR node.
 #[derive(Debug, Clone)]
 pub struct Olsr {
     id: NodeId,
     params: OlsrParams,
-    rng: Pcg64Mcg,
+    emitter: Emitter,
     repo: Repositories,
     motion: NeighbourTable,
     next_hello: SimTime,
     next_tc: SimTime,
-    forward_at: SimTime,
-    forward_queue: Vec<MessageRepr>,
     ansn: u16,
     advertised: BTreeSet<NodeId>,
     empty_tc_until: SimTime,
-    message_seq: u16,
-    packet_seq: u16,
     routes: BTreeMap<NodeId, Route>,
     routes_dirty: bool,
     /// The routing table is valid until the first tuple it used expires.
@@ -102,31 +232,24 @@ pub struct Olsr {
     stats: ProtocolStats,
 }
 
-fn before(t: SimTime) -> SimTime {
-    SimTime(t.0.saturating_sub(1))
-}
-
 impl Olsr {
     /// A new node with its own random stream. Its first HELLO and TC timers
     /// fire at uniformly random times within their first interval.
-    pub fn new(id: NodeId, params: OlsrParams, mut rng: Pcg64Mcg) -> Olsr {
-        let next_hello = SimTime(rng.random_range(0..params.hello_interval.0.max(1)));
-        let next_tc = SimTime(rng.random_range(0..params.tc_interval.0.max(1)));
+    pub fn new(id: NodeId, params: OlsrParams, rng: Pcg64Mcg) -> Olsr {
+        let mut emitter = Emitter::new(rng, params.max_jitter, params.max_packet_bytes);
+        let next_hello = emitter.first(params.hello_interval);
+        let next_tc = emitter.first(params.tc_interval);
         Olsr {
             id,
             params,
-            rng,
+            emitter,
             repo: Repositories::default(),
             motion: NeighbourTable::new(),
             next_hello,
             next_tc,
-            forward_at: SimTime::NEVER,
-            forward_queue: Vec::new(),
             ansn: 0,
             advertised: BTreeSet::new(),
             empty_tc_until: SimTime::ZERO,
-            message_seq: 0,
-            packet_seq: 0,
             routes: BTreeMap::new(),
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
@@ -139,55 +262,19 @@ impl Olsr {
         &self.repo
     }
 
-    /// The MPR set as the next HELLO would advertise it (section 8.3.1 over
-    /// the current symmetric neighbourhood).
+    /// The MPR set as the next HELLO would advertise it.
     pub fn mpr_set(&self, now: SimTime) -> BTreeSet<NodeId> {
-        let n: BTreeMap<NodeId, u8> = self.repo.sym_neighbours(now).collect();
-        let two_hop: BTreeSet<(NodeId, NodeId)> = self.repo.two_hop_pairs(now).collect();
-        select_mprs(self.id, &n, &two_hop, self.params.remove_redundant_mprs)
-    }
-
-    fn jitter(&mut self) -> SimDuration {
-        SimDuration(self.rng.random_range(0..=self.params.max_jitter.0))
-    }
-
-    fn next_seq(&mut self) -> u16 {
-        self.message_seq = self.message_seq.wrapping_add(1);
-        self.message_seq
+        self.repo.nb.compute_mprs(self.id, now, self.params.remove_redundant_mprs)
     }
 
     // ---- section 6.2: HELLO generation ------------------------------------
 
     fn hello_message(&mut self, now: SimTime) -> MessageRepr {
-        self.repo.mprs = self.mpr_set(now);
-        let mut blocks: BTreeMap<LinkCode, Vec<NodeId>> = BTreeMap::new();
-        for (&n, l) in &self.repo.links {
-            if l.time < now {
-                continue;
-            }
-            let link = if l.sym_time >= now {
-                LinkType::Sym
-            } else if l.asym_time >= now {
-                LinkType::Asym
-            } else {
-                LinkType::Lost
-            };
-            let neighbour = if self.repo.mprs.contains(&n) {
-                NeighborType::MprNeigh
-            } else if self.repo.is_sym_neighbour(n, now) {
-                NeighborType::SymNeigh
-            } else {
-                NeighborType::NotNeigh
-            };
-            blocks.entry(LinkCode::new(link, neighbour)).or_default().push(n);
-        }
+        let entries = self.repo.nb.hello_entries(self.id, now, self.params.remove_redundant_mprs);
         let hello = HelloRepr {
             htime: encode_vtime(self.params.hello_interval.as_secs_f64()),
             willingness: self.params.willingness,
-            blocks: blocks
-                .into_iter()
-                .map(|(code, ns)| LinkBlock { code, addrs: ns.into_iter().map(node_to_addr).collect() })
-                .collect(),
+            blocks: link_blocks(&entries),
         };
         MessageRepr {
             msg_type: msg_type::HELLO,
@@ -195,7 +282,7 @@ impl Olsr {
             originator: node_to_addr(self.id),
             ttl: 1,
             hop_count: 0,
-            sequence: self.next_seq(),
+            sequence: self.emitter.next_seq(),
             body: MessageBody::Hello(hello),
         }
     }
@@ -203,7 +290,7 @@ impl Olsr {
     // ---- section 9.3: TC generation ---------------------------------------
 
     fn tc_message(&mut self, now: SimTime) -> Option<MessageRepr> {
-        let selectors: BTreeSet<NodeId> = self.repo.selectors(now).collect();
+        let selectors: BTreeSet<NodeId> = self.repo.nb.selectors(now).collect();
         if selectors != self.advertised {
             self.ansn = self.ansn.wrapping_add(1);
             if selectors.is_empty() {
@@ -221,7 +308,7 @@ impl Olsr {
             originator: node_to_addr(self.id),
             ttl: 255,
             hop_count: 0,
-            sequence: self.next_seq(),
+            sequence: self.emitter.next_seq(),
             body: MessageBody::Tc(TcRepr {
                 ansn: self.ansn,
                 advertised: self.advertised.iter().copied().map(node_to_addr).collect(),
@@ -229,119 +316,42 @@ impl Olsr {
         })
     }
 
-    // ---- sections 7.1.1, 8.1.1, 8.2.1, 8.4.1: HELLO processing -----------
+    // ---- HELLO (7.1.1, 8.1.1, 8.2.1, 8.4.1) and TC (9.5) processing -------
 
     fn process_hello(&mut self, now: SimTime, from: NodeId, vtime: u8, hello: &HelloRepr) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
-        let me = node_to_addr(self.id);
-        let was_sym = self.repo.is_sym_neighbour(from, now);
-        let mut changed = false;
-        let hold = self.params.neighb_hold;
-        // 7.1.1 link sensing.
-        let l = self.repo.links.entry(from).or_insert(LinkTuple {
-            sym_time: before(now),
-            asym_time: now + validity,
-            time: now + validity,
-        });
-        l.asym_time = now + validity;
-        for b in hello.blocks.iter().filter(|b| b.code.is_valid()) {
-            if b.addrs.contains(&me) {
-                match b.code.link_type() {
-                    LinkType::Lost => l.sym_time = before(now),
-                    LinkType::Sym | LinkType::Asym => {
-                        l.sym_time = now + validity;
-                        l.time = l.sym_time + hold;
-                    }
-                    LinkType::Unspec => {}
-                }
-            }
-        }
-        l.time = l.time.max(l.asym_time);
-        // 8.1.1 neighbour set.
-        changed |= self.repo.neighbours.insert(from, hello.willingness) != Some(hello.willingness);
-        changed |= was_sym != self.repo.is_sym_neighbour(from, now);
-        // 8.2.1 2-hop set, only from a symmetric neighbour.
-        if self.repo.is_sym_neighbour(from, now) {
-            for b in hello.blocks.iter().filter(|b| b.code.is_valid()) {
-                for z in b.addrs.iter().filter_map(|a| addr_to_node(*a)) {
-                    match b.code.neighbor_type() {
-                        NeighborType::SymNeigh | NeighborType::MprNeigh if z != self.id => {
-                            let old = self.repo.two_hop.insert((from, z), now + validity);
-                            changed |= old.is_none_or(|t| t < now);
-                        }
-                        NeighborType::NotNeigh => {
-                            changed |= self.repo.two_hop.remove(&(from, z)).is_some();
-                        }
-                        _ => {}
-                    }
-                }
-            }
-        }
-        // 8.4.1 MPR selector set.
-        let selected = hello
-            .blocks
-            .iter()
-            .any(|b| b.code.is_valid() && b.code.neighbor_type() == NeighborType::MprNeigh && b.addrs.contains(&me));
-        if selected {
-            self.repo.mpr_selectors.insert(from, now + validity);
-        }
+        let entries = hello_entries(hello);
+        let nb = &mut self.repo.nb;
+        let changed =
+            nb.process_hello(self.id, now, from, validity, self.params.neighb_hold, hello.willingness, &entries);
         // Refreshed times alone do not change routes; expiry is caught by
         // `routes_valid_until`.
         self.routes_dirty |= changed;
     }
 
-    // ---- section 9.5: TC processing ---------------------------------------
-
     fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, vtime: u8, tc: &TcRepr) {
-        if !self.repo.is_sym_neighbour(sender, now) {
+        // Section 9.5 step 1: only from a symmetric neighbour.
+        if !self.repo.nb.is_sym_neighbour(sender, now) {
             return;
         }
-        let last = (origin, NodeId::MIN)..=(origin, NodeId::MAX);
-        if self.repo.topology.range(last.clone()).any(|(_, t)| t.time >= now && seq_newer(t.seq, tc.ansn)) {
-            return; // out of order
-        }
-        let stale: Vec<_> =
-            self.repo.topology.range(last).filter(|(_, t)| seq_newer(tc.ansn, t.seq)).map(|(k, _)| *k).collect();
-        let mut changed = !stale.is_empty();
-        for k in stale {
-            self.repo.topology.remove(&k);
-        }
-        let time = now + SimDuration::from_secs_f64(decode_vtime(vtime));
-        for dest in tc.advertised.iter().filter_map(|a| addr_to_node(*a)) {
-            let old = self.repo.topology.insert((origin, dest), TopologyTuple { seq: tc.ansn, time });
-            changed |= old.is_none_or(|t| t.time < now);
-        }
-        self.routes_dirty |= changed;
+        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
+        let advertised = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
+        self.routes_dirty |= self.repo.topology.process_tc(now, origin, tc.ansn, advertised, validity);
     }
 
     // ---- section 3.4.1: default forwarding --------------------------------
 
     fn consider_forwarding(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &MessageRepr) {
-        if !self.repo.is_sym_neighbour(sender, now) {
+        if !self.repo.nb.is_sym_neighbour(sender, now) {
             return;
         }
-        let key = (origin, m.sequence);
-        let time = now + self.params.dup_hold;
-        if let Some(d) = self.repo.duplicates.get_mut(&key).filter(|d| d.time >= now) {
-            // Already received on this (the only) interface.
-            d.time = time;
-            return;
-        }
-        let retransmit = self.repo.is_selector(sender, now) && m.ttl > 1;
-        self.repo.duplicates.insert(key, DuplicateTuple { retransmitted: retransmit, time });
-        if retransmit {
+        let from_selector = self.repo.nb.is_selector(sender, now);
+        if self.repo.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, self.params.dup_hold) {
             let mut copy = m.clone();
             copy.ttl -= 1;
             copy.hop_count = copy.hop_count.saturating_add(1);
-            if self.forward_queue.is_empty() {
-                self.forward_at = now + self.jitter();
-            }
-            self.forward_queue.push(copy);
+            self.emitter.forward(now, Channel::Short, copy);
         }
-    }
-
-    fn already_processed(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
-        self.repo.duplicates.get(&(origin, seq)).is_some_and(|d| d.time >= now)
     }
 
     /// Recomputes the routing table (section 10) if a message changed the
@@ -350,64 +360,10 @@ impl Olsr {
         if !self.routes_dirty && now <= self.routes_valid_until {
             return;
         }
-        let r = &self.repo;
-        let mut valid_until = SimTime::NEVER;
-        let sym: BTreeSet<NodeId> = r
-            .links
-            .iter()
-            .filter(|(_, l)| l.sym_time >= now)
-            .map(|(n, l)| {
-                valid_until = valid_until.min(l.sym_time);
-                *n
-            })
-            .collect();
-        let two_hop: BTreeSet<(NodeId, NodeId)> = r
-            .two_hop
-            .iter()
-            .filter(|((via, _), t)| {
-                **t >= now && sym.contains(via) && r.neighbours.get(via) != Some(&willingness::NEVER)
-            })
-            .map(|(k, t)| {
-                valid_until = valid_until.min(*t);
-                *k
-            })
-            .collect();
-        let topology: BTreeSet<(NodeId, NodeId)> = r
-            .topology
-            .iter()
-            .filter(|(_, t)| t.time >= now)
-            .map(|(k, t)| {
-                valid_until = valid_until.min(t.time);
-                *k
-            })
-            .collect();
-        self.routes = compute_routes(self.id, &sym, &two_hop, &topology);
+        let (routes, valid_until) = routes_from(self.id, now, &self.repo.nb, self.repo.topology.edges(now));
+        self.routes = routes;
         self.routes_dirty = false;
         self.routes_valid_until = valid_until;
-    }
-
-    /// Packs messages into packets of at most `max_packet_bytes`.
-    fn packets(&mut self, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
-        let mut current: Vec<MessageRepr> = Vec::new();
-        let mut size = PACKET_HEADER_LEN;
-        for m in messages {
-            let len = m.buffer_len();
-            if !current.is_empty() && size + len > self.params.max_packet_bytes {
-                self.emit_packet(std::mem::take(&mut current), out);
-                size = PACKET_HEADER_LEN;
-            }
-            size += len;
-            current.push(m);
-        }
-        if !current.is_empty() {
-            self.emit_packet(current, out);
-        }
-    }
-
-    fn emit_packet(&mut self, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
-        self.packet_seq = self.packet_seq.wrapping_add(1);
-        let bytes = PacketRepr { sequence: self.packet_seq, messages }.to_bytes().expect("packets fit 64 KiB");
-        out.push(Outgoing { channel: Channel::Short, bytes });
     }
 }
 
@@ -422,25 +378,17 @@ impl Protocol for Olsr {
             }
             messages.push(self.hello_message(now));
             if self.params.beacon {
-                let seq = self.next_seq();
+                let seq = self.emitter.next_seq();
                 messages.push(beacon_message(self.id, seq, self.params.neighb_hold, own));
             }
             self.motion.expire(now);
-            self.next_hello = now + (self.params.hello_interval - self.jitter());
+            self.next_hello = self.emitter.next_after(now, self.params.hello_interval);
         }
         if now >= self.next_tc {
             messages.extend(self.tc_message(now));
-            self.next_tc = now + (self.params.tc_interval - self.jitter());
+            self.next_tc = self.emitter.next_after(now, self.params.tc_interval);
         }
-        // Pending forwards leave with whatever goes out now, or at their
-        // own jittered time.
-        if now >= self.forward_at || (!messages.is_empty() && !self.forward_queue.is_empty()) {
-            messages.append(&mut self.forward_queue);
-            self.forward_at = SimTime::NEVER;
-        }
-        if !messages.is_empty() {
-            self.packets(messages, out);
-        }
+        self.emitter.flush(now, [messages, Vec::new()], out);
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
@@ -466,7 +414,7 @@ impl Protocol for Olsr {
                     }
                 }
                 body => {
-                    if self.already_processed(now, origin, m.sequence) {
+                    if self.repo.duplicates.seen(now, origin, m.sequence) {
                         self.stats.rx_stale += 1;
                     } else if let MessageBody::Tc(tc) = body {
                         self.process_tc(now, rx.source, origin, m.vtime, tc);
@@ -478,7 +426,7 @@ impl Protocol for Olsr {
     }
 
     fn poll_at(&self) -> SimTime {
-        self.next_hello.min(self.next_tc).min(self.forward_at)
+        self.next_hello.min(self.next_tc).min(self.emitter.forward_at())
     }
 
     fn neighbours(&self) -> &NeighbourTable {

@@ -2,7 +2,40 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::{NodeId, Route};
+use binc_wire::willingness;
+
+use super::state::Neighbourhood;
+use crate::{NodeId, Route, SimTime};
+
+/// The routing table of `me` from a neighbourhood and topology edges valid
+/// at `now`, and the time at which the first tuple it used expires (when
+/// the table must be recomputed even if no message changes anything).
+pub fn routes_from(
+    me: NodeId,
+    now: SimTime,
+    nb: &Neighbourhood,
+    topology: impl Iterator<Item = ((NodeId, NodeId), SimTime)>,
+) -> (BTreeMap<NodeId, Route>, SimTime) {
+    let mut valid_until = SimTime::NEVER;
+    let mut sym = BTreeSet::new();
+    for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
+        valid_until = valid_until.min(l.sym_time);
+        sym.insert(*n);
+    }
+    let mut two_hop = BTreeSet::new();
+    for (&(via, z), &t) in &nb.two_hop {
+        if t >= now && sym.contains(&via) && nb.neighbours.get(&via) != Some(&willingness::NEVER) {
+            valid_until = valid_until.min(t);
+            two_hop.insert((via, z));
+        }
+    }
+    let mut edges = BTreeSet::new();
+    for (k, t) in topology {
+        valid_until = valid_until.min(t);
+        edges.insert(k);
+    }
+    (compute_routes(me, &sym, &two_hop, &edges), valid_until)
+}
 
 /// Computes the routing table of `me` from its symmetric neighbours, its
 /// 2-hop pairs (via, two_hop) with `via` symmetric and not WILL_NEVER, and

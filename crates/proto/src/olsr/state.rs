@@ -1,12 +1,17 @@
 //! The information repositories of an OLSR node (RFC 3626 sections 3.4 and
-//! 4), for a node with a single OLSR interface, so that interface and main
-//! addresses coincide and the MID/interface association set is empty.
-//! Expired tuples are treated as absent by every query and removed by
-//! [`Repositories::purge`].
+//! 4), for nodes with a single OLSR interface per channel, so that interface
+//! and main addresses coincide and the interface association set is empty.
+//! Each repository is a component with the RFC's procedures on it, so that
+//! flat OLSR and the clustered protocols (one neighbourhood per channel)
+//! share them. Expired tuples are treated as absent by every query and
+//! removed by `purge`.
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::{NodeId, SimTime};
+use binc_wire::{LinkCode, LinkType, NeighborType};
+
+use super::select_mprs;
+use crate::{NodeId, SimDuration, SimTime, seq_newer};
 
 /// One tuple of the link set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,47 +24,30 @@ pub struct LinkTuple {
     pub time: SimTime,
 }
 
-/// One tuple of the duplicate set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct DuplicateTuple {
-    /// D_retransmitted.
-    pub retransmitted: bool,
-    /// D_time.
-    pub time: SimTime,
+fn before(t: SimTime) -> SimTime {
+    SimTime(t.0.saturating_sub(1))
 }
 
-/// One tuple of the topology set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct TopologyTuple {
-    /// T_seq: the ANSN of the TC that carried it.
-    pub seq: u16,
-    /// T_time.
-    pub time: SimTime,
-}
-
-/// All state of section 4 plus the duplicate set of section 3.4.
+/// The 1-hop and 2-hop neighbourhood of one interface: link set (section
+/// 4.2.1), neighbor set (4.3.1), 2-hop neighbor set (4.3.2), MPR set (8.3)
+/// and MPR selector set (4.3.4).
 #[derive(Debug, Clone, Default)]
-pub struct Repositories {
-    /// Link set (section 4.2.1): neighbour interface address -> tuple.
+pub struct Neighbourhood {
+    /// Link set: neighbour interface address -> tuple.
     pub links: BTreeMap<NodeId, LinkTuple>,
-    /// Neighbor set (section 4.3.1): neighbour main address -> N_willingness.
-    /// N_status is derived from the link set (SYM iff a symmetric link
-    /// exists), so it can never disagree with it.
+    /// Neighbor set: neighbour main address -> N_willingness. N_status is
+    /// derived from the link set (SYM iff a symmetric link exists), so it
+    /// can never disagree with it.
     pub neighbours: BTreeMap<NodeId, u8>,
-    /// 2-hop neighbor set (section 4.3.2): (N_neighbor_main_addr,
-    /// N_2hop_addr) -> N_time.
+    /// 2-hop neighbor set: (N_neighbor_main_addr, N_2hop_addr) -> N_time.
     pub two_hop: BTreeMap<(NodeId, NodeId), SimTime>,
-    /// MPR set (section 4.3.3 / 8.3): the neighbours selected as MPRs.
+    /// MPR set, as last advertised.
     pub mprs: BTreeSet<NodeId>,
-    /// MPR selector set (section 4.3.4): MS_main_addr -> MS_time.
+    /// MPR selector set: MS_main_addr -> MS_time.
     pub mpr_selectors: BTreeMap<NodeId, SimTime>,
-    /// Topology set (section 4.4): (T_last_addr, T_dest_addr) -> tuple.
-    pub topology: BTreeMap<(NodeId, NodeId), TopologyTuple>,
-    /// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple.
-    pub duplicates: BTreeMap<(NodeId, u16), DuplicateTuple>,
 }
 
-impl Repositories {
+impl Neighbourhood {
     /// Whether `n` is a symmetric 1-hop neighbour at `now` (N_status = SYM).
     pub fn is_sym_neighbour(&self, n: NodeId, now: SimTime) -> bool {
         self.links.get(&n).is_some_and(|l| l.sym_time >= now)
@@ -68,6 +56,11 @@ impl Repositories {
     /// Symmetric 1-hop neighbours with their willingness, by id.
     pub fn sym_neighbours(&self, now: SimTime) -> impl Iterator<Item = (NodeId, u8)> + '_ {
         self.neighbours.iter().filter(move |(n, _)| self.is_sym_neighbour(**n, now)).map(|(n, w)| (*n, *w))
+    }
+
+    /// Number of symmetric 1-hop neighbours (the connectivity degree).
+    pub fn degree(&self, now: SimTime) -> usize {
+        self.links.values().filter(|l| l.sym_time >= now).count()
     }
 
     /// 2-hop pairs (via, two_hop) valid at `now` whose first hop is a
@@ -86,19 +79,240 @@ impl Repositories {
         self.mpr_selectors.get(&n).is_some_and(|t| *t >= now)
     }
 
-    /// Removes every expired tuple (sections 4 and 3.4). A neighbour whose
-    /// link tuple is gone is lost: its neighbour tuple, 2-hop tuples and MPR
-    /// selector tuple go with it (section 8.5). Returns whether the
-    /// symmetric neighbourhood, 2-hop set or topology changed.
+    /// The MPR set over the current symmetric neighbourhood (section 8.3.1).
+    pub fn compute_mprs(&self, me: NodeId, now: SimTime, remove_redundant: bool) -> BTreeSet<NodeId> {
+        let n: BTreeMap<NodeId, u8> = self.sym_neighbours(now).collect();
+        let two_hop: BTreeSet<(NodeId, NodeId)> = self.two_hop_pairs(now).collect();
+        select_mprs(me, &n, &two_hop, remove_redundant)
+    }
+
+    /// HELLO processing (sections 7.1.1, 8.1.1, 8.2.1, 8.4.1) of a HELLO
+    /// from `from` valid for `validity`, whose (neighbour, link code)
+    /// entries are `entries` (invalid codes already dropped). Returns
+    /// whether the symmetric neighbourhood or 2-hop set changed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn process_hello(
+        &mut self,
+        me: NodeId,
+        now: SimTime,
+        from: NodeId,
+        validity: SimDuration,
+        neighb_hold: SimDuration,
+        willingness: u8,
+        entries: &[(NodeId, LinkCode)],
+    ) -> bool {
+        let was_sym = self.is_sym_neighbour(from, now);
+        let mut changed = false;
+        // 7.1.1 link sensing.
+        let l = self.links.entry(from).or_insert(LinkTuple {
+            sym_time: before(now),
+            asym_time: now + validity,
+            time: now + validity,
+        });
+        l.asym_time = now + validity;
+        for (_, code) in entries.iter().filter(|(n, _)| *n == me) {
+            match code.link_type() {
+                LinkType::Lost => l.sym_time = before(now),
+                LinkType::Sym | LinkType::Asym => {
+                    l.sym_time = now + validity;
+                    l.time = l.sym_time + neighb_hold;
+                }
+                LinkType::Unspec => {}
+            }
+        }
+        l.time = l.time.max(l.asym_time);
+        // 8.1.1 neighbour set.
+        changed |= self.neighbours.insert(from, willingness) != Some(willingness);
+        changed |= was_sym != self.is_sym_neighbour(from, now);
+        // 8.2.1 2-hop set, only from a symmetric neighbour.
+        if self.is_sym_neighbour(from, now) {
+            for &(z, code) in entries {
+                match code.neighbor_type() {
+                    NeighborType::SymNeigh | NeighborType::MprNeigh if z != me => {
+                        let old = self.two_hop.insert((from, z), now + validity);
+                        changed |= old.is_none_or(|t| t < now);
+                    }
+                    NeighborType::NotNeigh => changed |= self.two_hop.remove(&(from, z)).is_some(),
+                    _ => {}
+                }
+            }
+        }
+        // 8.4.1 MPR selector set.
+        if entries.iter().any(|(n, c)| *n == me && c.neighbor_type() == NeighborType::MprNeigh) {
+            self.mpr_selectors.insert(from, now + validity);
+        }
+        changed
+    }
+
+    /// The (neighbour, link code) entries of the next HELLO (section 6.2),
+    /// after recomputing the MPR set. Neighbours whose link tuple expired
+    /// are left out.
+    pub fn hello_entries(&mut self, me: NodeId, now: SimTime, remove_redundant: bool) -> Vec<(NodeId, LinkCode)> {
+        self.mprs = self.compute_mprs(me, now, remove_redundant);
+        self.links
+            .iter()
+            .filter(|(_, l)| l.time >= now)
+            .map(|(&n, l)| {
+                let link = if l.sym_time >= now {
+                    LinkType::Sym
+                } else if l.asym_time >= now {
+                    LinkType::Asym
+                } else {
+                    LinkType::Lost
+                };
+                let neighbour = if self.mprs.contains(&n) {
+                    NeighborType::MprNeigh
+                } else if l.sym_time >= now {
+                    NeighborType::SymNeigh
+                } else {
+                    NeighborType::NotNeigh
+                };
+                (n, LinkCode::new(link, neighbour))
+            })
+            .collect()
+    }
+
+    /// Removes expired tuples; a neighbour whose link tuple is gone is lost
+    /// with its 2-hop and MPR selector tuples (section 8.5). Returns whether
+    /// links or 2-hop tuples went.
     pub fn purge(&mut self, now: SimTime) -> bool {
-        let before = (self.links.len(), self.two_hop.len(), self.topology.len(), self.mpr_selectors.len());
+        let before = (self.links.len(), self.two_hop.len());
         self.links.retain(|_, l| l.time >= now);
         let links = &self.links;
         self.neighbours.retain(|n, _| links.contains_key(n));
         self.two_hop.retain(|(via, _), t| *t >= now && links.contains_key(via));
         self.mpr_selectors.retain(|n, t| *t >= now && links.contains_key(n));
-        self.topology.retain(|_, t| t.time >= now);
-        self.duplicates.retain(|_, d| d.time >= now);
-        before != (self.links.len(), self.two_hop.len(), self.topology.len(), self.mpr_selectors.len())
+        before != (self.links.len(), self.two_hop.len())
+    }
+}
+
+/// One tuple of the topology set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopologyTuple {
+    /// T_seq: the ANSN of the TC that carried it.
+    pub seq: u16,
+    /// T_time.
+    pub time: SimTime,
+}
+
+/// Topology set (section 4.4): (T_last_addr, T_dest_addr) -> tuple.
+#[derive(Debug, Clone, Default)]
+pub struct TopologySet {
+    /// The tuples.
+    pub tuples: BTreeMap<(NodeId, NodeId), TopologyTuple>,
+}
+
+impl TopologySet {
+    /// TC processing steps 2-4 of section 9.5 (the caller has checked the
+    /// sender): rejects out-of-order ANSNs, drops older tuples of `origin`,
+    /// records the advertised ones. Returns whether the edge set changed.
+    pub fn process_tc(
+        &mut self,
+        now: SimTime,
+        origin: NodeId,
+        ansn: u16,
+        advertised: impl Iterator<Item = NodeId>,
+        validity: SimDuration,
+    ) -> bool {
+        let last = (origin, NodeId::MIN)..=(origin, NodeId::MAX);
+        if self.tuples.range(last.clone()).any(|(_, t)| t.time >= now && seq_newer(t.seq, ansn)) {
+            return false; // out of order
+        }
+        let stale: Vec<_> = self.tuples.range(last).filter(|(_, t)| seq_newer(ansn, t.seq)).map(|(k, _)| *k).collect();
+        let mut changed = !stale.is_empty();
+        for k in stale {
+            self.tuples.remove(&k);
+        }
+        let time = now + validity;
+        for dest in advertised {
+            let old = self.tuples.insert((origin, dest), TopologyTuple { seq: ansn, time });
+            changed |= old.is_none_or(|t| t.time < now);
+        }
+        changed
+    }
+
+    /// Valid (last, dest) edges with their expiry.
+    pub fn edges(&self, now: SimTime) -> impl Iterator<Item = ((NodeId, NodeId), SimTime)> + '_ {
+        self.tuples.iter().filter(move |(_, t)| t.time >= now).map(|(k, t)| (*k, t.time))
+    }
+
+    /// Removes expired tuples; returns whether any went.
+    pub fn purge(&mut self, now: SimTime) -> bool {
+        let n = self.tuples.len();
+        self.tuples.retain(|_, t| t.time >= now);
+        n != self.tuples.len()
+    }
+}
+
+/// One tuple of the duplicate set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DuplicateTuple {
+    /// D_retransmitted.
+    pub retransmitted: bool,
+    /// D_time.
+    pub time: SimTime,
+}
+
+/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple.
+#[derive(Debug, Clone, Default)]
+pub struct DuplicateSet {
+    /// The tuples.
+    pub tuples: BTreeMap<(NodeId, u16), DuplicateTuple>,
+}
+
+impl DuplicateSet {
+    /// Whether (origin, seq) has been processed and is still remembered.
+    pub fn seen(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
+        self.tuples.get(&(origin, seq)).is_some_and(|d| d.time >= now)
+    }
+
+    /// The default forwarding algorithm (section 3.4.1) for one interface:
+    /// given that the sender is a symmetric neighbour, decides whether to
+    /// retransmit (first reception, from an MPR selector, TTL > 1) and
+    /// records the message for `hold`.
+    pub fn consider(
+        &mut self,
+        now: SimTime,
+        origin: NodeId,
+        seq: u16,
+        from_selector: bool,
+        ttl: u8,
+        hold: SimDuration,
+    ) -> bool {
+        let time = now + hold;
+        if let Some(d) = self.tuples.get_mut(&(origin, seq)).filter(|d| d.time >= now) {
+            // Already received on this (the only) interface.
+            d.time = time;
+            return false;
+        }
+        let retransmit = from_selector && ttl > 1;
+        self.tuples.insert((origin, seq), DuplicateTuple { retransmitted: retransmit, time });
+        retransmit
+    }
+
+    /// Removes expired tuples.
+    pub fn purge(&mut self, now: SimTime) {
+        self.tuples.retain(|_, d| d.time >= now);
+    }
+}
+
+/// All state of flat OLSR: sections 3.4 and 4.
+#[derive(Debug, Clone, Default)]
+pub struct Repositories {
+    /// Link, neighbor, 2-hop, MPR and MPR selector sets.
+    pub nb: Neighbourhood,
+    /// Topology set.
+    pub topology: TopologySet,
+    /// Duplicate set.
+    pub duplicates: DuplicateSet,
+}
+
+impl Repositories {
+    /// Removes every expired tuple; returns whether routing inputs changed.
+    pub fn purge(&mut self, now: SimTime) -> bool {
+        self.duplicates.purge(now);
+        let a = self.nb.purge(now);
+        let b = self.topology.purge(now);
+        a || b
     }
 }

@@ -189,7 +189,7 @@ fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
 fn lost_neighbour_expires_and_empty_tc_follows() {
     let mut net = Net::new(3, 4);
     net.run(30.0, &[(0, 1), (1, 2)], None);
-    assert!(net.nodes[1].repositories().selectors(net.now).count() == 2);
+    assert!(net.nodes[1].repositories().nb.selectors(net.now).count() == 2);
     // Both ends vanish: after NEIGHB_HOLD_TIME 1 has no neighbour left and
     // announces an empty TC (section 9.3).
     net.log.clear();
@@ -231,10 +231,10 @@ fn lost_link_code_removes_symmetry_at_once() {
         );
     };
     send(&mut a, hello(LinkCode::new(LinkType::Asym, NeighborType::NotNeigh)), t);
-    assert!(a.repositories().is_sym_neighbour(1, t));
+    assert!(a.repositories().nb.is_sym_neighbour(1, t));
     send(&mut a, hello(LinkCode::new(LinkType::Lost, NeighborType::NotNeigh)), secs(2.0));
-    assert!(!a.repositories().is_sym_neighbour(1, secs(2.0)));
+    assert!(!a.repositories().nb.is_sym_neighbour(1, secs(2.0)));
     // Invalid link codes are ignored entirely.
     send(&mut a, hello(LinkCode(0x12)), secs(3.0));
-    assert!(!a.repositories().is_sym_neighbour(1, secs(3.0)));
+    assert!(!a.repositories().nb.is_sym_neighbour(1, secs(3.0)));
 }
