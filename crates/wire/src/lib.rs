@@ -15,6 +15,8 @@
 mod addr;
 mod addrs;
 mod beacon;
+mod binc;
+mod cursor;
 mod data;
 mod error;
 mod hello;
@@ -25,6 +27,10 @@ mod vtime;
 
 pub use addr::{NodeId, addr_to_node, node_to_addr};
 pub use beacon::BeaconRepr;
+pub use binc::{
+    BincHelloRepr, CHelloRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr, MemberEntry, purpose_split,
+    state_bits,
+};
 pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;
 pub use hello::{HelloRepr, LinkBlock, LinkCode, LinkType, NeighborType, willingness};
@@ -49,6 +55,15 @@ pub mod msg_type {
     pub const HNA: u8 = 4;
     /// binc state beacon: position and velocity of the originator.
     pub const BEACON: u8 = 128;
+    /// BINC fused HELLO (short channel). 130 is skipped: Wireshark reads it
+    /// as olsrd's name service.
+    pub const BINC_HELLO: u8 = 129;
+    /// BINC C-HELLO between heads (long channel).
+    pub const C_HELLO: u8 = 131;
+    /// BINC cluster member notification (short channel).
+    pub const CMN: u8 = 132;
+    /// BINC hierarchical TC between heads (long channel).
+    pub const HTC: u8 = 133;
 
     /// A short stable name for a message type, used as a key in outputs.
     pub fn name(t: u8) -> &'static str {
@@ -58,6 +73,10 @@ pub mod msg_type {
             MID => "MID",
             HNA => "HNA",
             BEACON => "BEACON",
+            BINC_HELLO => "BINC_HELLO",
+            C_HELLO => "C_HELLO",
+            CMN => "CMN",
+            HTC => "HTC",
             0..=127 => "OTHER_STANDARD",
             _ => "OTHER_PRIVATE",
         }

@@ -17,6 +17,7 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
+use crate::binc::{BincHelloRepr, CHelloRepr, CmnRepr, HtcRepr};
 use crate::hello::HelloRepr;
 use crate::tc::{HnaRepr, MidRepr, TcRepr};
 use crate::{Result, WireError, msg_type};
@@ -159,6 +160,14 @@ pub enum MessageBody {
     Hna(HnaRepr),
     /// binc state beacon (type [`msg_type::BEACON`]).
     Beacon(BeaconRepr),
+    /// BINC fused HELLO.
+    BincHello(BincHelloRepr),
+    /// BINC C-HELLO.
+    CHello(CHelloRepr),
+    /// BINC CMN.
+    Cmn(CmnRepr),
+    /// BINC HTC.
+    Htc(HtcRepr),
     /// A type this crate does not decode; kept as bytes so that the default
     /// forwarding algorithm of RFC 3626 section 3.4 can still relay it.
     Unknown(Vec<u8>),
@@ -172,6 +181,10 @@ impl MessageBody {
             MessageBody::Mid(m) => m.buffer_len(),
             MessageBody::Hna(h) => h.buffer_len(),
             MessageBody::Beacon(_) => BeaconRepr::BUFFER_LEN,
+            MessageBody::BincHello(h) => h.buffer_len(),
+            MessageBody::CHello(c) => c.buffer_len(),
+            MessageBody::Cmn(c) => c.buffer_len(),
+            MessageBody::Htc(h) => h.buffer_len(),
             MessageBody::Unknown(b) => b.len(),
         }
     }
@@ -206,6 +219,10 @@ impl MessageRepr {
             msg_type::MID => MessageBody::Mid(MidRepr::parse(m.body())?),
             msg_type::HNA => MessageBody::Hna(HnaRepr::parse(m.body())?),
             msg_type::BEACON => MessageBody::Beacon(BeaconRepr::parse(m.body())?),
+            msg_type::BINC_HELLO => MessageBody::BincHello(BincHelloRepr::parse(m.body())?),
+            msg_type::C_HELLO => MessageBody::CHello(CHelloRepr::parse(m.body())?),
+            msg_type::CMN => MessageBody::Cmn(CmnRepr::parse(m.body())?),
+            msg_type::HTC => MessageBody::Htc(HtcRepr::parse(m.body())?),
             _ => MessageBody::Unknown(m.body().to_vec()),
         };
         Ok(MessageRepr {
@@ -245,6 +262,10 @@ impl MessageRepr {
             MessageBody::Mid(m) => m.emit(out),
             MessageBody::Hna(h) => h.emit(out),
             MessageBody::Beacon(b) => b.emit(out),
+            MessageBody::BincHello(h) => h.emit(out)?,
+            MessageBody::CHello(c) => c.emit(out)?,
+            MessageBody::Cmn(c) => c.emit(out)?,
+            MessageBody::Htc(h) => h.emit(out)?,
             MessageBody::Unknown(bytes) => out.extend_from_slice(bytes),
         }
         Ok(())
