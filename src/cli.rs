@@ -230,6 +230,38 @@ fn print_summary(s: &Summary) {
     for (k, v) in rows {
         println!("  {k:<34} {v}");
     }
+    if let Some(c) = &s.clustering {
+        println!(
+            "  {:<34} {} at the end (peak {}, mean {:.1}), {} unclustered, mean size {:.1}, max {}",
+            "clusters",
+            c.final_clusters,
+            c.peak_clusters,
+            c.mean_clusters,
+            c.final_unclustered,
+            c.final_mean_cluster_size,
+            c.final_max_cluster_size
+        );
+        println!(
+            "  {:<34} {} ({:.3} per node, {:.2} per cluster), head changes {}, max head hops {}",
+            "cluster switches",
+            c.cluster_switches,
+            c.cluster_switches_per_node,
+            c.cluster_switches_per_cluster,
+            c.head_changes,
+            c.max_head_hops_seen
+        );
+        let o = &s.overhead_kbps_per_node;
+        println!(
+            "  {:<34} layer 1 {:.3} (routing {:.3}, control {:.3}), layer 2 {:.3} (routing {:.3}, control {:.3})",
+            "overhead by layer and purpose",
+            o.layer1.total,
+            o.layer1.routing,
+            o.layer1.control,
+            o.layer2.total,
+            o.layer2.routing,
+            o.layer2.control
+        );
+    }
     if s.data.flows > 0 {
         let opt =
             |v: Option<f64>, scale: f64, unit: &str| v.map_or("-".to_string(), |v| format!("{:.2}{unit}", v * scale));

@@ -12,6 +12,7 @@
 //! only; the [`NeighbourTable`] it builds is what the node's controller sees.
 
 mod beacon;
+pub mod binc;
 mod motion;
 mod neighbours;
 pub mod olsr;
@@ -19,6 +20,7 @@ mod seq;
 mod time;
 
 pub use beacon::{BeaconParams, BeaconProtocol};
+pub use binc::{Binc, BincParams};
 pub use motion::{BeaconOutcome, beacon_message};
 pub use neighbours::{NeighbourReport, NeighbourTable};
 pub use olsr::{Olsr, OlsrParams};
@@ -97,6 +99,28 @@ pub struct NextHop {
     pub channel: Channel,
 }
 
+/// A node's role in a cluster hierarchy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum ClusterRole {
+    /// Not in a cluster.
+    Unclustered,
+    /// A cluster member.
+    Member,
+    /// A cluster head.
+    Head,
+}
+
+/// What a clustered protocol reports about its node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClusterView {
+    /// The role.
+    pub role: ClusterRole,
+    /// The cluster head (the node itself for a head).
+    pub head: Option<NodeId>,
+    /// Hops to the head as the node believes (0 for a head).
+    pub hops: u8,
+}
+
 /// One routing table entry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Route {
@@ -158,9 +182,9 @@ pub trait Protocol: Send + Sync {
         RoutingSnapshot::default()
     }
 
-    /// Number of destinations with a route.
-    fn route_count(&mut self, now: SimTime) -> usize {
-        self.routing_snapshot(now).routes.len()
+    /// The node's place in a cluster hierarchy, for protocols that have one.
+    fn cluster(&self) -> Option<ClusterView> {
+        None
     }
 
     /// Input counters.

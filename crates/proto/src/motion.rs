@@ -41,13 +41,26 @@ impl NeighbourTable {
     /// `now`; a report is replaced only by a newer sequence number (or once
     /// it has expired).
     pub fn accept_beacon(&mut self, now: SimTime, me: NodeId, m: &MessageRepr, b: &BeaconRepr) -> BeaconOutcome {
+        self.accept_report(now, me, m, b.position, b.velocity)
+    }
+
+    /// Folds the position and velocity carried by any message (a BEACON, a
+    /// fused HELLO) into the table, valid for the message's Vtime.
+    pub fn accept_report(
+        &mut self,
+        now: SimTime,
+        me: NodeId,
+        m: &MessageRepr,
+        position: [f32; 2],
+        velocity: [f32; 2],
+    ) -> BeaconOutcome {
         let Some(from) = addr_to_node(m.originator) else { return BeaconOutcome::Ignored };
         if from == me {
             return BeaconOutcome::Ignored;
         }
         let report = NeighbourReport {
-            position: DVec2::new(f64::from(b.position[0]), f64::from(b.position[1])),
-            velocity: DVec2::new(f64::from(b.velocity[0]), f64::from(b.velocity[1])),
+            position: DVec2::new(f64::from(position[0]), f64::from(position[1])),
+            velocity: DVec2::new(f64::from(velocity[0]), f64::from(velocity[1])),
             heard_at: now,
             expires_at: now + SimDuration::from_secs_f64(decode_vtime(m.vtime)),
             sequence: m.sequence,

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use binc_wire::{PACKET_HEADER_LEN, Packet, msg_type};
+use binc_wire::{PACKET_HEADER_LEN, Packet, msg_type, purpose_split};
 use glam::DVec2;
 use serde::Serialize;
 
@@ -55,6 +55,11 @@ pub struct NetStats {
     pub lost: Losses,
     /// Transmitted packets that did not parse (a protocol bug if non-zero).
     pub malformed_tx: u64,
+    /// Routing bytes (packet and message headers, routing fields), per
+    /// channel.
+    pub routing_bytes: [u64; 2],
+    /// Control bytes (fields that carry control data), per channel.
+    pub control_bytes: [u64; 2],
 }
 
 impl NetStats {
@@ -67,12 +72,17 @@ impl NetStats {
             return;
         };
         self.packet_header_bytes += PACKET_HEADER_LEN as u64;
+        let ch = channel.index();
+        self.routing_bytes[ch] += PACKET_HEADER_LEN as u64;
         for m in p.messages() {
             match m {
                 Ok(m) => {
                     let c = self.by_type.entry(m.message_type()).or_default();
                     c.messages += 1;
                     c.bytes += u64::from(m.message_size());
+                    let (routing, control) = purpose_split(m.message_type(), usize::from(m.message_size()));
+                    self.routing_bytes[ch] += routing as u64;
+                    self.control_bytes[ch] += control as u64;
                 }
                 Err(_) => self.malformed_tx += 1,
             }
@@ -101,9 +111,18 @@ impl NetStats {
         for (t, c) in &self.by_type {
             *by_type.entry(msg_type::name(*t).to_string()).or_insert(0.0) += k(c.bytes);
         }
+        let layer = |c: usize| LayerOverhead {
+            total: k(self.bytes_sent[c]),
+            routing: k(self.routing_bytes[c]),
+            control: k(self.control_bytes[c]),
+        };
         Overhead {
             total: k(self.total_bytes()),
             packet_header: k(self.packet_header_bytes),
+            routing: k(self.routing_bytes.iter().sum()),
+            control: k(self.control_bytes.iter().sum()),
+            layer1: layer(0),
+            layer2: layer(1),
             by_type,
             by_channel: BTreeMap::from([
                 (Channel::Short.name().to_string(), k(self.bytes_sent[0])),
@@ -113,6 +132,17 @@ impl NetStats {
     }
 }
 
+/// Per-node overhead of one layer (channel), kbit/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LayerOverhead {
+    /// Everything sent on the channel.
+    pub total: f64,
+    /// Routing bytes (headers and routing fields).
+    pub routing: f64,
+    /// Control bytes (fields carrying control data).
+    pub control: f64,
+}
+
 /// Per-node overhead, kbit/s.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Overhead {
@@ -120,6 +150,14 @@ pub struct Overhead {
     pub total: f64,
     /// The 4-byte RFC 3626 packet headers.
     pub packet_header: f64,
+    /// Routing bytes, both channels.
+    pub routing: f64,
+    /// Control bytes, both channels.
+    pub control: f64,
+    /// Layer 1: the short channel.
+    pub layer1: LayerOverhead,
+    /// Layer 2: the long channel.
+    pub layer2: LayerOverhead,
     /// Per message type (message headers included).
     pub by_type: BTreeMap<String, f64>,
     /// Per channel.
@@ -218,10 +256,23 @@ pub struct Sample {
     pub cumulative_overhead_kbit: f64,
     /// Receptions lost so far, all causes.
     pub cumulative_packets_lost: u64,
-    /// Fraction of ordered node pairs (a, b) for which a has a route to b.
+    /// Fraction of the sampled ordered node pairs (a, b) for which following
+    /// each node's next hop from a reaches b over links that exist.
     pub route_reachability: f64,
     /// Data packets delivered so far.
     pub cumulative_data_delivered: u64,
+    /// Cluster heads (empty for protocols without clusters).
+    pub clusters: Option<usize>,
+    /// Nodes in no cluster.
+    pub unclustered: Option<usize>,
+    /// Mean UAVs per cluster, head included.
+    pub mean_cluster_size: Option<f64>,
+    /// Largest cluster.
+    pub max_cluster_size: Option<usize>,
+    /// Largest true hop distance of a member from its head (5: more than 4).
+    pub max_head_hops: Option<u8>,
+    /// Cluster switches so far.
+    pub cumulative_cluster_switches: Option<u64>,
 }
 
 #[cfg(test)]
@@ -255,6 +306,10 @@ mod tests {
         let o = s.overhead_kbps_per_node(2, 1.0);
         assert!((o.total - 0.192).abs() < 1e-12);
         assert!((o.by_type["BEACON"] + o.by_type["OTHER_PRIVATE"] + o.packet_header - o.total).abs() < 1e-12);
+        // The beacon (28 bytes) is control; headers and the unknown type routing.
+        assert_eq!((s.control_bytes[0], s.routing_bytes[0]), (28, 20));
+        assert!((o.layer1.control + o.layer1.routing - o.layer1.total).abs() < 1e-12);
+        assert_eq!(o.layer2.total, 0.0);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Building each node's protocol instance from the configuration.
 
-use binc_proto::{BeaconParams, BeaconProtocol, Olsr, OlsrParams, Protocol, SimDuration};
+use binc_proto::{BeaconParams, BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
 use crate::rng::{Stream, node_stream};
@@ -20,6 +20,7 @@ pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
             Box::new(BeaconProtocol::new(id, params, rng))
         }
         ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
+        ProtocolKind::Binc => Box::new(Binc::new(id, binc_params(cfg), rng)),
     }
 }
 
@@ -36,5 +37,26 @@ pub fn olsr_params(cfg: &Config) -> OlsrParams {
         max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
         willingness: n.willingness,
         ..OlsrParams::default()
+    }
+}
+
+/// BINC timing from the `[network]` section (Table I).
+pub fn binc_params(cfg: &Config) -> BincParams {
+    let n = &cfg.network;
+    let s = SimDuration::from_secs_f64;
+    BincParams {
+        hello_interval: s(n.hello_interval_s),
+        c_hello_interval: s(n.c_hello_interval_s),
+        tc_interval: s(n.tc_interval_s),
+        htc_interval: s(n.htc_interval_s),
+        cmn_interval: s(n.cmn_interval_s),
+        max_waiting_time: s(n.max_waiting_time_s),
+        neighb_hold: s(n.neighbour_hold_s),
+        top_hold: s(n.topology_hold_s),
+        dup_hold: s(n.duplicate_hold_s),
+        max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
+        willingness: n.willingness,
+        election_delay: s(3.0 * n.hello_interval_s),
+        ..BincParams::default()
     }
 }

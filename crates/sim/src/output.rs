@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 use binc_proto::SimTime;
 use glam::DVec2;
 
+use binc_proto::ClusterRole;
+
+use crate::clusters::ClusterEvent;
 use crate::config::Config;
 use crate::engine::Observer;
 use crate::metrics::Sample;
@@ -24,6 +27,8 @@ pub mod files {
     pub const TIMESERIES: &str = "timeseries.csv";
     /// Positions and velocities per snapshot.
     pub const TRAJECTORIES: &str = "trajectories.csv";
+    /// Role and head changes (clustered protocols).
+    pub const CLUSTER_EVENTS: &str = "cluster_events.csv";
 }
 
 /// An output directory being written.
@@ -32,6 +37,7 @@ pub struct RunOutput {
     tmp_dir: PathBuf,
     timeseries: csv::Writer<BufWriter<File>>,
     trajectories: Option<BufWriter<File>>,
+    cluster_events: BufWriter<File>,
     done: bool,
 }
 
@@ -55,10 +61,12 @@ impl RunOutput {
             final_dir: dir.to_path_buf(),
             timeseries: csv::Writer::from_writer(BufWriter::new(File::create(tmp_dir.join(files::TIMESERIES))?)),
             trajectories: None,
+            cluster_events: BufWriter::new(File::create(tmp_dir.join(files::CLUSTER_EVENTS))?),
             tmp_dir,
             done: false,
         };
         fs::write(out.tmp_dir.join(files::CONFIG), cfg.to_toml())?;
+        writeln!(out.cluster_events, "time_s,node,old_role,new_role,old_head,new_head")?;
         if cfg.output.trajectory_interval_s > 0.0 {
             let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::TRAJECTORIES))?);
             writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps")?;
@@ -79,6 +87,7 @@ impl RunOutput {
         if let Some(w) = self.trajectories.as_mut() {
             w.flush()?;
         }
+        self.cluster_events.flush()?;
         let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
         fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
         if self.final_dir.exists() {
@@ -105,6 +114,28 @@ impl Drop for RunOutput {
 impl Observer for RunOutput {
     fn sample(&mut self, s: &Sample) -> io::Result<()> {
         self.timeseries.serialize(s).map_err(io::Error::other)
+    }
+
+    fn cluster_events(&mut self, t: SimTime, events: &[ClusterEvent]) -> io::Result<()> {
+        let ts = t.as_secs_f64();
+        let role = |r: ClusterRole| match r {
+            ClusterRole::Unclustered => "unclustered",
+            ClusterRole::Member => "member",
+            ClusterRole::Head => "head",
+        };
+        let head = |h: Option<u32>| h.map_or(String::new(), |h| h.to_string());
+        for e in events {
+            writeln!(
+                self.cluster_events,
+                "{ts},{},{},{},{},{}",
+                e.node,
+                role(e.old_role),
+                role(e.new_role),
+                head(e.old_head),
+                head(e.new_head)
+            )?;
+        }
+        Ok(())
     }
 
     fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()> {

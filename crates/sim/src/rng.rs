@@ -17,6 +17,8 @@ pub enum Stream {
     Channel = 3,
     /// Endpoints and phase of data flow `id` (the id is the flow's).
     Traffic = 4,
+    /// The node pairs on which route reachability is measured.
+    Reachability = 5,
 }
 
 fn splitmix64(mut z: u64) -> u64 {

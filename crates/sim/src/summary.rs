@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use std::collections::BTreeMap;
 
+use crate::clusters::ClusterSummary;
 use crate::metrics::{Losses, Overhead, Sample};
 use crate::traffic::DataSummary;
 
@@ -138,8 +139,10 @@ pub struct Summary {
     pub messages_by_type: BTreeMap<String, u64>,
     /// Data traffic.
     pub data: DataSummary,
-    /// Fraction of ordered node pairs with a route, at the end.
+    /// Route reachability over the sampled pairs, at the end.
     pub final_route_reachability: f64,
+    /// Cluster statistics (null for protocols without clusters).
+    pub clustering: Option<ClusterSummary>,
     /// Smallest distance of any UAV to the obstacle centre over the run, m
     /// (null without obstacle).
     pub min_obstacle_distance_m: Option<f64>,

@@ -43,6 +43,27 @@ pub fn flows(cfg: &Config) -> Vec<Flow> {
         .collect()
 }
 
+/// The fixed sample of ordered node pairs on which route reachability is
+/// measured: `output.reachability_pairs` pairs from stream (seed, 0,
+/// reachability), the same for every protocol on the same seed.
+pub fn reach_pairs(cfg: &Config) -> Vec<(u32, u32)> {
+    let n = cfg.swarm.n;
+    if n < 2 {
+        return Vec::new();
+    }
+    let mut rng = node_stream(cfg.seed, 0, Stream::Reachability);
+    (0..cfg.output.reachability_pairs)
+        .map(|_| {
+            let a = rng.random_range(0..n);
+            let mut b = rng.random_range(0..n - 1);
+            if b >= a {
+                b += 1;
+            }
+            (a, b)
+        })
+        .collect()
+}
+
 /// Counters of the data traffic.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct DataStats {

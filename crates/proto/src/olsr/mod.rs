@@ -446,11 +446,6 @@ impl Protocol for Olsr {
         }
     }
 
-    fn route_count(&mut self, now: SimTime) -> usize {
-        self.refresh(now);
-        self.routes.len()
-    }
-
     fn stats(&self) -> ProtocolStats {
         self.stats
     }

@@ -222,6 +222,8 @@ pub enum ProtocolKind {
     /// Flat RFC 3626 OLSR on the short channel, with a BEACON for control
     /// data in every HELLO packet.
     Olsr,
+    /// BINC: two-hop clusters, fused messages, hierarchical routing.
+    Binc,
 }
 
 /// `[network]`: protocol choice and the Table I message periods.
@@ -336,6 +338,9 @@ pub struct OutputConfig {
     pub sample_interval_s: f64,
     /// Interval between trajectories.csv snapshots, s; 0 disables. Default 5.
     pub trajectory_interval_s: f64,
+    /// Ordered node pairs on which route reachability is measured at each
+    /// sample. Default 256.
+    pub reachability_pairs: u32,
 }
 
 impl Config {
@@ -403,7 +408,7 @@ impl Config {
                 pigeon: PigeonConfig { r_rep_m: 100.0, r_al_m: 150.0, r_att_m: 200.0, a: 0.5 },
                 starling: StarlingConfig { r_rep_m: 200.0, r_al_m: 400.0, r_att_m: 600.0, alpha: 1.0 },
             },
-            output: OutputConfig { sample_interval_s: 1.0, trajectory_interval_s: 5.0 },
+            output: OutputConfig { sample_interval_s: 1.0, trajectory_interval_s: 5.0, reachability_pairs: 256 },
         }
     }
 

@@ -147,6 +147,9 @@ impl Config {
         c.positive("control.starling.alpha", s.alpha);
         c.within("output.sample_interval_s", self.output.sample_interval_s, self.sim.dt_s, 1e7);
         c.non_negative("output.trajectory_interval_s", self.output.trajectory_interval_s);
+        if self.output.reachability_pairs > 1_000_000 {
+            c.fail("output.reachability_pairs", self.output.reachability_pairs, "must be between 0 and 1000000");
+        }
         match c.first {
             Some(e) => Err(e),
             None => Ok(()),

@@ -21,6 +21,7 @@ use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
+use crate::clusters::{ClusterEvent, ClusterSample, ClusterTracker};
 use crate::config::{Config, ControlAlgorithm, Mobility};
 use crate::event::{EventClass, EventQueue};
 use crate::grid::Grid;
@@ -30,7 +31,7 @@ use crate::radio::ChannelModel;
 use crate::rng::{Stream, node_stream};
 use crate::scenario::InitialState;
 use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
-use crate::traffic::{DataStats, Flow, flows};
+use crate::traffic::{DataStats, Flow, flows, reach_pairs};
 
 mod mac;
 
@@ -43,6 +44,10 @@ pub trait Observer {
     fn sample(&mut self, s: &Sample) -> io::Result<()>;
     /// Positions and velocities of every node at `t`.
     fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()>;
+    /// Role and head changes seen at the end of the step ending at `t`.
+    fn cluster_events(&mut self, _t: SimTime, _events: &[ClusterEvent]) -> io::Result<()> {
+        Ok(())
+    }
 }
 
 /// An observer that records nothing (benchmarks).
@@ -90,6 +95,9 @@ pub struct Simulation {
     data: DataStats,
     tap: Option<Box<dyn PacketTap>>,
     tap_error: Option<io::Error>,
+    clusters: ClusterTracker,
+    last_clusters: Option<ClusterSample>,
+    reach_pairs: Vec<(u32, u32)>,
 }
 
 impl Simulation {
@@ -142,6 +150,9 @@ impl Simulation {
             data: DataStats::default(),
             tap: None,
             tap_error: None,
+            clusters: ClusterTracker::new(n),
+            last_clusters: None,
+            reach_pairs: reach_pairs(&cfg),
             cfg,
         };
         for i in 0..n as u32 {
@@ -244,6 +255,10 @@ impl Simulation {
         if let Some(e) = self.tap_error.take() {
             return Err(e);
         }
+        let events = self.clusters.observe(&self.protocols);
+        if !events.is_empty() {
+            obs.cluster_events(end, &events)?;
+        }
         let forces = self.control(end);
         self.integrate(&forces);
         self.now = end;
@@ -287,6 +302,7 @@ impl Simulation {
             messages_by_type: self.net.messages_by_type(),
             data: self.data.summary(self.cfg.traffic.flows),
             final_route_reachability: last.route_reachability,
+            clustering: self.clusters.summary(self.last_clusters.as_ref()),
             min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(self.totals.min_obstacle_distance_m),
             obstacle_intrusions: self.totals.intrusion_uav_s,
             obstacle_intruders: self.ever_inside.iter().filter(|b| **b).count(),
@@ -425,9 +441,9 @@ impl Simulation {
 
     fn sample(&mut self) -> Sample {
         let n = self.pos.len();
-        let now = self.now;
-        let routes: usize = self.protocols.iter_mut().map(|p| p.route_count(now)).sum();
-        let pairs = (n * n.saturating_sub(1)).max(1);
+        let reachability = self.reachability();
+        let cl = self.clusters.sample(&self.pos, &self.grids[0], self.channels[0].range());
+        self.last_clusters = cl;
         let range = self.channels[0].range();
         let mut uf = UnionFind::new(n);
         let mut links = 0u64;
@@ -455,8 +471,47 @@ impl Simulation {
             min_obstacle_distance_m,
             cumulative_overhead_kbit: self.net.total_bytes() as f64 * 8.0 / 1000.0,
             cumulative_packets_lost: self.net.lost.total(),
-            route_reachability: routes as f64 / pairs as f64,
+            route_reachability: reachability,
             cumulative_data_delivered: self.data.delivered,
+            clusters: cl.map(|c| c.clusters),
+            unclustered: cl.map(|c| c.unclustered),
+            mean_cluster_size: cl.map(|c| c.mean_cluster_size),
+            max_cluster_size: cl.map(|c| c.max_cluster_size),
+            max_head_hops: cl.map(|c| c.max_head_hops),
+            cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
         }
+    }
+
+    /// The fraction of the sampled pairs (a, b) for which following each
+    /// node's own next hop from a reaches b, loop-free within 64 hops, over
+    /// links no longer than the channel's nominal range.
+    fn reachability(&mut self) -> f64 {
+        if self.reach_pairs.is_empty() {
+            return 0.0;
+        }
+        let now = self.now;
+        let mut ok = 0usize;
+        let mut path = Vec::with_capacity(64);
+        for k in 0..self.reach_pairs.len() {
+            let (src, dst) = self.reach_pairs[k];
+            path.clear();
+            let mut at = src;
+            for _ in 0..64 {
+                if at == dst {
+                    ok += 1;
+                    break;
+                }
+                path.push(at);
+                let Some(h) = self.protocols[at as usize].next_hop(now, dst) else { break };
+                let c = h.channel.index();
+                let d = self.pos[at as usize].distance(self.pos[h.node as usize]);
+                let radios = c == 0 || (self.long_on[at as usize] && self.long_on[h.node as usize]);
+                if d > self.channels[c].range() || !radios || path.contains(&h.node) {
+                    break;
+                }
+                at = h.node;
+            }
+        }
+        ok as f64 / self.reach_pairs.len() as f64
     }
 }

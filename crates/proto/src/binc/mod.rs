@@ -1,0 +1,742 @@
+//! BINC networking (Section IV-B): two-hop clusters around the
+//! highest-degree node, shared with formation control; the fused message set
+//! (BINC HELLO, C-HELLO, CMN, intra-cluster TC, HTC); clustering rounds and
+//! maintenance (split, overlap, merge); hierarchical routing.
+//!
+//! Every node runs OLSR's link sensing, 2-hop set and MPR selection on the
+//! short channel, from BINC HELLOs. Heads also run them on the long channel,
+//! from C-HELLOs, and flood HTCs over the head graph through long-channel
+//! MPRs. Control fields (positions, velocities, group state, ranks, forces)
+//! ride in the same messages; the formation controller reads them.
+
+pub mod cluster;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use binc_wire::{
+    BincHelloRepr, CHelloRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr, LinkCode, MemberEntry, MessageBody,
+    MessageRepr, Packet, TcRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, state_bits,
+    willingness,
+};
+use glam::DVec2;
+use rand_pcg::Pcg64Mcg;
+
+use self::cluster::{Role, steps_down, switches_to, wins_election};
+use crate::olsr::state::{DuplicateSet, Neighbourhood, TopologySet};
+use crate::olsr::{Emitter, routes_from};
+use crate::{
+    Channel, ClusterRole, ClusterView, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats,
+    Received, Route, RoutingSnapshot, SimDuration, SimTime,
+};
+
+/// Timing and options of BINC networking (Table I defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BincParams {
+    /// T_HELLO. Default 2 s.
+    pub hello_interval: SimDuration,
+    /// T_C-HELLO. Default 2 s.
+    pub c_hello_interval: SimDuration,
+    /// T_TC. Default 5 s.
+    pub tc_interval: SimDuration,
+    /// T_HTC. Default 5 s.
+    pub htc_interval: SimDuration,
+    /// T_CMN. Default 2 s.
+    pub cmn_interval: SimDuration,
+    /// T_MWT, MAX_WAITING_TIME. Default 10 s.
+    pub max_waiting_time: SimDuration,
+    /// Vtime of HELLO, C-HELLO and CMN. Default 6 s.
+    pub neighb_hold: SimDuration,
+    /// Vtime of TC and HTC. Default 15 s.
+    pub top_hold: SimDuration,
+    /// DUP_HOLD_TIME. Default 30 s.
+    pub dup_hold: SimDuration,
+    /// MAXJITTER. Default 0.5 s.
+    pub max_jitter: SimDuration,
+    /// Willingness. Default 3.
+    pub willingness: u8,
+    /// When the first clustering round starts: enough HELLO rounds for
+    /// 2-hop degrees to be known. Default 6 s (3 x T_HELLO).
+    pub election_delay: SimDuration,
+    /// Largest packet, bytes. Default 1472.
+    pub max_packet_bytes: usize,
+}
+
+impl Default for BincParams {
+    fn default() -> Self {
+        let s = SimDuration::from_secs_f64;
+        BincParams {
+            hello_interval: s(2.0),
+            c_hello_interval: s(2.0),
+            tc_interval: s(5.0),
+            htc_interval: s(5.0),
+            cmn_interval: s(2.0),
+            max_waiting_time: s(10.0),
+            neighb_hold: s(6.0),
+            top_hold: s(15.0),
+            dup_hold: s(30.0),
+            max_jitter: s(0.5),
+            willingness: willingness::DEFAULT,
+            election_delay: s(6.0),
+            max_packet_bytes: 1472,
+        }
+    }
+}
+
+/// What a node learnt from a neighbour's last BINC HELLO.
+#[derive(Debug, Clone, PartialEq)]
+struct NeighbourInfo {
+    degree: u16,
+    state: u8,
+    head: Option<NodeId>,
+    expires: SimTime,
+    /// The neighbour's own neighbours: (id, flags, degree, position).
+    entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+}
+
+/// A neighbouring group as its head's C-HELLO describes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroupInfo {
+    /// Group centre, m.
+    pub center: DVec2,
+    /// Equivalent radius, m.
+    pub radius: f64,
+    /// Group velocity, m/s.
+    pub velocity: DVec2,
+    /// UAVs in the group.
+    pub members: u16,
+    /// When the C-HELLO was heard.
+    pub heard_at: SimTime,
+    /// When this report expires.
+    pub expires: SimTime,
+}
+
+/// One BINC node.
+#[derive(Debug, Clone)]
+pub struct Binc {
+    id: NodeId,
+    params: BincParams,
+    emitter: Emitter,
+    short: Neighbourhood,
+    long: Neighbourhood,
+    info: BTreeMap<NodeId, NeighbourInfo>,
+    motion: NeighbourTable,
+    role: Role,
+    intra: TopologySet,
+    head_graph: TopologySet,
+    cluster_of: BTreeMap<NodeId, (NodeId, SimTime)>,
+    groups: BTreeMap<NodeId, GroupInfo>,
+    duplicates: DuplicateSet,
+    next_hello: SimTime,
+    next_tc: SimTime,
+    next_chello: SimTime,
+    next_htc: SimTime,
+    next_cmn: SimTime,
+    tc_ansn: u16,
+    tc_advertised: BTreeSet<NodeId>,
+    tc_empty_until: SimTime,
+    htc_ansn: u16,
+    htc_advertised: BTreeSet<NodeId>,
+    intra_routes: BTreeMap<NodeId, Route>,
+    head_routes: BTreeMap<NodeId, Route>,
+    routes_dirty: bool,
+    routes_valid_until: SimTime,
+    stats: ProtocolStats,
+}
+
+fn f32x2(v: DVec2) -> [f32; 2] {
+    [v.x as f32, v.y as f32]
+}
+
+fn dv(v: [f32; 2]) -> DVec2 {
+    DVec2::new(f64::from(v[0]), f64::from(v[1]))
+}
+
+impl Binc {
+    /// A new, unclustered node with its own random stream.
+    pub fn new(id: NodeId, params: BincParams, rng: Pcg64Mcg) -> Binc {
+        let mut emitter = Emitter::new(rng, params.max_jitter, params.max_packet_bytes);
+        let next_hello = emitter.first(params.hello_interval);
+        let next_tc = emitter.first(params.tc_interval);
+        let next_chello = emitter.first(params.c_hello_interval);
+        let next_htc = emitter.first(params.htc_interval);
+        let next_cmn = emitter.first(params.cmn_interval);
+        Binc {
+            id,
+            params,
+            emitter,
+            short: Neighbourhood::default(),
+            long: Neighbourhood::default(),
+            info: BTreeMap::new(),
+            motion: NeighbourTable::new(),
+            role: Role::Unclustered { round: 1, since: SimTime::ZERO + params.election_delay },
+            intra: TopologySet::default(),
+            head_graph: TopologySet::default(),
+            cluster_of: BTreeMap::new(),
+            groups: BTreeMap::new(),
+            duplicates: DuplicateSet::default(),
+            next_hello,
+            next_tc,
+            next_chello,
+            next_htc,
+            next_cmn,
+            tc_ansn: 0,
+            tc_advertised: BTreeSet::new(),
+            tc_empty_until: SimTime::ZERO,
+            htc_ansn: 0,
+            htc_advertised: BTreeSet::new(),
+            intra_routes: BTreeMap::new(),
+            head_routes: BTreeMap::new(),
+            routes_dirty: false,
+            routes_valid_until: SimTime::NEVER,
+            stats: ProtocolStats::default(),
+        }
+    }
+
+    /// The node's role.
+    pub fn role(&self) -> Role {
+        self.role
+    }
+
+    /// Neighbouring groups heard on the long channel (heads only).
+    pub fn groups(&self) -> &BTreeMap<NodeId, GroupInfo> {
+        &self.groups
+    }
+
+    fn my_head(&self) -> Option<NodeId> {
+        self.role.head(self.id)
+    }
+
+    fn info_of(&self, n: NodeId, now: SimTime) -> Option<&NeighbourInfo> {
+        self.info.get(&n).filter(|i| i.expires >= now)
+    }
+
+    fn is_unclustered_neighbour(&self, n: NodeId, now: SimTime) -> bool {
+        self.info_of(n, now).is_some_and(|i| i.state & state_bits::CLUSTERED == 0)
+    }
+
+    /// The degree this node advertises: symmetric neighbours, or, in the
+    /// clustering rounds after the first, its unclustered symmetric
+    /// neighbours only.
+    fn advertised_degree(&self, now: SimTime) -> u16 {
+        let n = match self.role {
+            Role::Unclustered { round, .. } if round >= 2 => {
+                self.short.sym_neighbours(now).filter(|(n, _)| self.is_unclustered_neighbour(*n, now)).count()
+            }
+            _ => self.short.degree(now),
+        };
+        u16::try_from(n).unwrap_or(u16::MAX)
+    }
+
+    fn state_bits(&self) -> u8 {
+        match self.role {
+            Role::Unclustered { .. } => 0,
+            Role::Member { .. } => state_bits::CLUSTERED,
+            Role::Head { .. } => state_bits::CLUSTERED | state_bits::HEAD,
+        }
+    }
+
+    fn become_member(&mut self, head: NodeId, hops: u8, now: SimTime) {
+        if self.role.is_head() {
+            // Stepping down: the long channel and what it taught go.
+            self.long = Neighbourhood::default();
+            self.head_graph = TopologySet::default();
+            self.cluster_of.clear();
+            self.groups.clear();
+        }
+        self.role = Role::Member { head, hops, last_cmn: now };
+        self.routes_dirty = true;
+    }
+
+    // ---- IV-B-2/3: rounds, election and splitting -------------------------
+
+    fn maintain(&mut self, now: SimTime) {
+        match self.role {
+            Role::Member { last_cmn, .. } if now > last_cmn + self.params.max_waiting_time => {
+                // Splitting: no CMN for MAX_WAITING_TIME starts a new
+                // head-selection round that ignores clustered neighbours.
+                self.role = Role::Unclustered { round: 2, since: now };
+                self.routes_dirty = true;
+            }
+            Role::Unclustered { round, since } if now >= since => {
+                let degree = self.advertised_degree(now);
+                let mut candidates: Vec<(NodeId, u16)> = Vec::new();
+                for (n, _) in self.short.sym_neighbours(now) {
+                    let Some(i) = self.info_of(n, now) else { continue };
+                    if i.state & state_bits::CLUSTERED == 0 {
+                        candidates.push((n, i.degree));
+                    }
+                    for &(z, flags, d, _) in &i.entries {
+                        if flags & state_bits::CLUSTERED == 0 {
+                            candidates.push((z, d));
+                        }
+                    }
+                }
+                if wins_election(self.id, degree, candidates) {
+                    self.role = Role::Head { round };
+                    self.next_cmn = now;
+                    self.next_chello = now;
+                    self.routes_dirty = true;
+                } else if now >= since + self.params.max_waiting_time {
+                    self.role = Role::Unclustered { round: round.saturating_add(1), since: now };
+                }
+            }
+            _ => {}
+        }
+    }
+
+    // ---- message generation ------------------------------------------------
+
+    fn header(&mut self, t: u8, ttl: u8, vtime: SimDuration, body: MessageBody) -> MessageRepr {
+        MessageRepr {
+            msg_type: t,
+            vtime: encode_vtime(vtime.as_secs_f64()),
+            originator: node_to_addr(self.id),
+            ttl,
+            hop_count: 0,
+            sequence: self.emitter.next_seq(),
+            body,
+        }
+    }
+
+    fn hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let my_head = self.my_head();
+        let links = self.short.hello_entries(self.id, now, true);
+        let entries = links
+            .iter()
+            .map(|&(n, code)| {
+                let (mut flags, degree, head) =
+                    self.info_of(n, now).map_or((0, 0, None), |i| (i.state & 0x03, i.degree, i.head));
+                if head.is_some() && head == my_head {
+                    flags |= state_bits::SAME_CLUSTER;
+                }
+                let position = self.motion.get(n).map_or([0.0; 2], |r| f32x2(r.position_at(now)));
+                HelloEntry { neighbour: node_to_addr(n), code, flags, degree, position }
+            })
+            .collect();
+        let (round, hops) = match self.role {
+            Role::Unclustered { round, .. } => (round, u8::MAX),
+            Role::Member { hops, .. } => (0, hops),
+            Role::Head { round } => (round, 0),
+        };
+        let body = BincHelloRepr {
+            degree: self.advertised_degree(now),
+            state: self.state_bits(),
+            round,
+            willingness: self.params.willingness,
+            hops_to_head: hops,
+            social_level: u8::MAX,
+            head: my_head.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
+            leader: std::net::Ipv4Addr::UNSPECIFIED,
+            follow: FollowTag::default(),
+            position: f32x2(own.position),
+            velocity: f32x2(own.velocity),
+            entries,
+        };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::BINC_HELLO, 1, hold, MessageBody::BincHello(body))
+    }
+
+    /// The head's members and their hops: 1-hop symmetric neighbours that
+    /// name it as head, and the neighbours those report in the same cluster.
+    fn members(&self, now: SimTime) -> BTreeMap<NodeId, u8> {
+        let mut m = BTreeMap::new();
+        for (n, _) in self.short.sym_neighbours(now) {
+            let Some(i) = self.info_of(n, now).filter(|i| i.head == Some(self.id)) else { continue };
+            m.insert(n, 1);
+            for &(z, flags, _, _) in &i.entries {
+                if flags & state_bits::SAME_CLUSTER != 0 && z != self.id {
+                    m.entry(z).or_insert(2);
+                }
+            }
+        }
+        m
+    }
+
+    fn cmn(&mut self, now: SimTime) -> MessageRepr {
+        let Role::Head { round } = self.role else { unreachable!("only heads send CMN") };
+        let members = self
+            .members(now)
+            .into_iter()
+            .map(|(n, hops)| MemberEntry { member: node_to_addr(n), hops, rank: u8::MAX })
+            .collect();
+        let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
+        let body = CmnRepr { force: [0.0; 2], degree, round, members };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::CMN, 2, hold, MessageBody::Cmn(body))
+    }
+
+    /// The group's centre and radius (equations for P_m and R_m) from the
+    /// positions members reported in their HELLOs.
+    fn group_shape(&self, now: SimTime, own: &Kinematics) -> (DVec2, f64, u16) {
+        let mut pts = vec![own.position];
+        for (n, hops) in self.members(now) {
+            let p = if hops == 1 {
+                self.motion.get(n).map(|r| r.position_at(now))
+            } else {
+                self.info.values().flat_map(|i| i.entries.iter()).find(|e| e.0 == n).map(|e| dv(e.3))
+            };
+            pts.extend(p);
+        }
+        let center = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
+        let radius = pts.iter().map(|p| p.distance(center)).fold(0.0, f64::max);
+        (center, radius, u16::try_from(pts.len()).unwrap_or(u16::MAX))
+    }
+
+    fn c_hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let (center, radius, members) = self.group_shape(now, own);
+        let links = self.long.hello_entries(self.id, now, true);
+        let groups = links
+            .iter()
+            .map(|&(h, code)| {
+                let g = self.groups.get(&h).copied();
+                GroupEntry {
+                    head: node_to_addr(h),
+                    code,
+                    members: g.map_or(0, |g| g.members),
+                    center: g.map_or([0.0; 2], |g| f32x2(g.center)),
+                    radius: g.map_or(0.0, |g| g.radius as f32),
+                    velocity: g.map_or([0.0; 2], |g| f32x2(g.velocity)),
+                }
+            })
+            .collect();
+        let body = CHelloRepr {
+            center: f32x2(center),
+            radius: radius as f32,
+            velocity: f32x2(own.velocity),
+            leader: std::net::Ipv4Addr::UNSPECIFIED,
+            follow: FollowTag::default(),
+            degree: u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX),
+            members,
+            groups,
+        };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::C_HELLO, 1, hold, MessageBody::CHello(body))
+    }
+
+    /// Intra-cluster TC: the MPR selectors of the node's own cluster.
+    fn tc(&mut self, now: SimTime) -> Option<MessageRepr> {
+        let head = self.my_head();
+        let selectors: BTreeSet<NodeId> = self
+            .short
+            .selectors(now)
+            .filter(|s| head.is_some() && self.info_of(*s, now).is_some_and(|i| i.head == head))
+            .collect();
+        if selectors != self.tc_advertised {
+            self.tc_ansn = self.tc_ansn.wrapping_add(1);
+            if selectors.is_empty() {
+                self.tc_empty_until = now + self.params.top_hold;
+            }
+            self.tc_advertised = selectors;
+        }
+        if self.tc_advertised.is_empty() && now >= self.tc_empty_until {
+            return None;
+        }
+        let body =
+            TcRepr { ansn: self.tc_ansn, advertised: self.tc_advertised.iter().copied().map(node_to_addr).collect() };
+        let hold = self.params.top_hold;
+        Some(self.header(msg_type::TC, 255, hold, MessageBody::Tc(body)))
+    }
+
+    fn htc(&mut self, now: SimTime) -> MessageRepr {
+        let selectors: BTreeSet<NodeId> = self.long.selectors(now).collect();
+        if selectors != self.htc_advertised {
+            self.htc_ansn = self.htc_ansn.wrapping_add(1);
+            self.htc_advertised = selectors;
+        }
+        let body = HtcRepr {
+            ansn: self.htc_ansn,
+            heads: self.htc_advertised.iter().copied().map(node_to_addr).collect(),
+            members: self.members(now).into_keys().map(node_to_addr).collect(),
+        };
+        let hold = self.params.top_hold;
+        self.header(msg_type::HTC, 255, hold, MessageBody::Htc(body))
+    }
+
+    // ---- message processing ------------------------------------------------
+
+    fn on_hello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, h: &BincHelloRepr) {
+        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+        let mut links = Vec::with_capacity(h.entries.len());
+        let mut entries = Vec::with_capacity(h.entries.len());
+        for e in &h.entries {
+            let Some(n) = addr_to_node(e.neighbour) else { continue };
+            if e.code.is_valid() {
+                links.push((n, e.code));
+            }
+            if n != self.id && e.code.link_type() == binc_wire::LinkType::Sym {
+                entries.push((n, e.flags, e.degree, e.position));
+            }
+        }
+        let hold = self.params.neighb_hold;
+        self.routes_dirty |= self.short.process_hello(self.id, now, from, validity, hold, h.willingness, &links);
+        let head = if h.state & state_bits::CLUSTERED != 0 { addr_to_node(h.head) } else { None };
+        let info = NeighbourInfo { degree: h.degree, state: h.state, head, expires: now + validity, entries };
+        if self.info.insert(from, info).is_none_or(|old| old.head != head) {
+            self.routes_dirty = true;
+        }
+        self.motion.accept_report(now, self.id, m, h.position, h.velocity);
+    }
+
+    fn on_chello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, c: &CHelloRepr) {
+        if !self.role.is_head() {
+            return;
+        }
+        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+        let links: Vec<(NodeId, LinkCode)> = c
+            .groups
+            .iter()
+            .filter(|g| g.code.is_valid())
+            .filter_map(|g| addr_to_node(g.head).map(|h| (h, g.code)))
+            .collect();
+        let hold = self.params.neighb_hold;
+        self.routes_dirty |= self.long.process_hello(self.id, now, from, validity, hold, willingness::DEFAULT, &links);
+        self.groups.insert(
+            from,
+            GroupInfo {
+                center: dv(c.center),
+                radius: f64::from(c.radius),
+                velocity: dv(c.velocity),
+                members: c.members,
+                heard_at: now,
+                expires: now + validity,
+            },
+        );
+    }
+
+    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, c: &CmnRepr) {
+        let hops = m.hop_count.saturating_add(1);
+        if hops > 2 {
+            return;
+        }
+        match self.role {
+            Role::Unclustered { .. } => self.become_member(head, hops, now),
+            Role::Member { head: h, .. } if h == head => self.role = Role::Member { head, hops, last_cmn: now },
+            Role::Member { hops: current, .. } => {
+                if switches_to(current, hops) {
+                    self.become_member(head, hops, now);
+                }
+            }
+            Role::Head { .. } => {
+                let mine = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
+                if steps_down(self.id, mine, head, c.degree) {
+                    self.become_member(head, hops, now);
+                }
+            }
+        }
+    }
+
+    fn same_cluster(&self, n: NodeId, now: SimTime) -> bool {
+        let head = self.my_head();
+        head.is_some() && (n == head.unwrap_or(NodeId::MAX) || self.info_of(n, now).is_some_and(|i| i.head == head))
+    }
+
+    /// Flooding through the MPRs of `channel`'s neighbourhood (RFC 3626
+    /// section 3.4.1). Intra-cluster TCs only cross nodes of one cluster.
+    fn consider_forwarding(&mut self, now: SimTime, rx: &Received<'_>, origin: NodeId, m: &MessageRepr) {
+        let nb = match rx.channel {
+            Channel::Short => &self.short,
+            Channel::Long => &self.long,
+        };
+        if !nb.is_sym_neighbour(rx.source, now) {
+            return;
+        }
+        if m.msg_type == msg_type::TC && !self.same_cluster(rx.source, now) {
+            return;
+        }
+        let from_selector = nb.is_selector(rx.source, now);
+        if self.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, self.params.dup_hold) {
+            let mut copy = m.clone();
+            copy.ttl -= 1;
+            copy.hop_count = copy.hop_count.saturating_add(1);
+            self.emitter.forward(now, rx.channel, copy);
+        }
+    }
+
+    fn refresh_routes(&mut self, now: SimTime) {
+        if !self.routes_dirty && now <= self.routes_valid_until {
+            return;
+        }
+        let (intra, a) = routes_from(self.id, now, &self.short, self.intra.edges(now));
+        let (heads, b) = if self.role.is_head() {
+            routes_from(self.id, now, &self.long, self.head_graph.edges(now))
+        } else {
+            (BTreeMap::new(), SimTime::NEVER)
+        };
+        self.intra_routes = intra;
+        self.head_routes = heads;
+        self.routes_dirty = false;
+        self.routes_valid_until = a.min(b);
+    }
+
+    fn purge(&mut self, now: SimTime) {
+        let mut changed = self.short.purge(now);
+        changed |= self.long.purge(now);
+        changed |= self.intra.purge(now);
+        changed |= self.head_graph.purge(now);
+        self.duplicates.purge(now);
+        self.info.retain(|_, i| i.expires >= now);
+        self.cluster_of.retain(|_, (_, t)| *t >= now);
+        self.groups.retain(|_, g| g.expires >= now);
+        self.motion.expire(now);
+        self.routes_dirty |= changed;
+    }
+}
+
+impl Protocol for Binc {
+    fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>) {
+        let mut short = Vec::new();
+        let mut long = Vec::new();
+        if now >= self.next_hello {
+            self.purge(now);
+            self.maintain(now);
+            short.push(self.hello(now, own));
+            self.next_hello = self.emitter.next_after(now, self.params.hello_interval);
+        }
+        if now >= self.next_cmn {
+            if self.role.is_head() {
+                short.push(self.cmn(now));
+            }
+            self.next_cmn = self.emitter.next_after(now, self.params.cmn_interval);
+        }
+        if now >= self.next_tc {
+            short.extend(self.tc(now));
+            self.next_tc = self.emitter.next_after(now, self.params.tc_interval);
+        }
+        if now >= self.next_chello {
+            if self.role.is_head() {
+                long.push(self.c_hello(now, own));
+            }
+            self.next_chello = self.emitter.next_after(now, self.params.c_hello_interval);
+        }
+        if now >= self.next_htc {
+            if self.role.is_head() {
+                long.push(self.htc(now));
+            }
+            self.next_htc = self.emitter.next_after(now, self.params.htc_interval);
+        }
+        self.emitter.flush(now, [short, long], out);
+    }
+
+    fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
+        let Ok(packet) = Packet::new_checked(rx.bytes) else {
+            self.stats.rx_malformed += 1;
+            return;
+        };
+        for m in packet.messages() {
+            let Ok(m) = m.and_then(|m| MessageRepr::parse(&m)) else {
+                self.stats.rx_malformed += 1;
+                return;
+            };
+            let Some(origin) = addr_to_node(m.originator) else { continue };
+            if m.ttl == 0 || origin == self.id {
+                continue;
+            }
+            match (&m.body, rx.channel) {
+                (MessageBody::BincHello(h), Channel::Short) => self.on_hello(now, origin, &m, h),
+                (MessageBody::CHello(c), Channel::Long) => self.on_chello(now, origin, &m, c),
+                (MessageBody::BincHello(_) | MessageBody::CHello(_), _) => {}
+                (body, _) => {
+                    if self.duplicates.seen(now, origin, m.sequence) {
+                        self.stats.rx_stale += 1;
+                    } else {
+                        match body {
+                            MessageBody::Cmn(c) if rx.channel == Channel::Short => self.on_cmn(now, origin, &m, c),
+                            MessageBody::Tc(tc)
+                                if rx.channel == Channel::Short
+                                    && self.short.is_sym_neighbour(rx.source, now)
+                                    && self.same_cluster(rx.source, now) =>
+                            {
+                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+                                let adv = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
+                                self.routes_dirty |= self.intra.process_tc(now, origin, tc.ansn, adv, v);
+                            }
+                            MessageBody::Htc(h)
+                                if rx.channel == Channel::Long
+                                    && self.role.is_head()
+                                    && self.long.is_sym_neighbour(rx.source, now) =>
+                            {
+                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+                                let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
+                                self.routes_dirty |= self.head_graph.process_tc(now, origin, h.ansn, adv, v);
+                                for member in h.members.iter().filter_map(|a| addr_to_node(*a)) {
+                                    self.cluster_of.insert(member, (origin, now + v));
+                                }
+                                self.cluster_of.insert(origin, (origin, now + v));
+                            }
+                            _ => {}
+                        }
+                    }
+                    self.consider_forwarding(now, &rx, origin, &m);
+                }
+            }
+        }
+    }
+
+    fn poll_at(&self) -> SimTime {
+        self.next_hello
+            .min(self.next_tc)
+            .min(self.next_cmn)
+            .min(self.next_chello)
+            .min(self.next_htc)
+            .min(self.emitter.forward_at())
+    }
+
+    fn neighbours(&self) -> &NeighbourTable {
+        &self.motion
+    }
+
+    fn long_channel_enabled(&self) -> bool {
+        self.role.is_head()
+    }
+
+    /// Hierarchical routing (IV-B-4): inside the cluster (and the 2-hop
+    /// neighbourhood) directly; a member sends everything else to its head;
+    /// a head looks the destination's cluster up in the HTC member lists
+    /// and routes to its head over the long channel.
+    fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
+        self.refresh_routes(now);
+        if let Some(r) = self.intra_routes.get(&dest) {
+            return Some(NextHop { node: r.next_hop, channel: Channel::Short });
+        }
+        match self.role {
+            Role::Unclustered { .. } => None,
+            Role::Member { head, .. } => {
+                self.intra_routes.get(&head).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+            }
+            Role::Head { .. } => {
+                let (target, _) = *self.cluster_of.get(&dest).filter(|(_, t)| *t >= now)?;
+                let r = self.head_routes.get(&target)?;
+                Some(NextHop { node: r.next_hop, channel: Channel::Long })
+            }
+        }
+    }
+
+    fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
+        self.refresh_routes(now);
+        let mut routes: BTreeMap<NodeId, Route> = self.intra_routes.clone();
+        if let Role::Head { .. } = self.role {
+            for (&dest, &(head, t)) in &self.cluster_of {
+                if t < now || routes.contains_key(&dest) || dest == self.id {
+                    continue;
+                }
+                if let Some(r) = self.head_routes.get(&head) {
+                    routes.insert(dest, Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                }
+            }
+        }
+        let mprs = self.short.compute_mprs(self.id, now, true).into_iter().collect();
+        RoutingSnapshot { mprs, routes: routes.into_values().collect() }
+    }
+
+    fn cluster(&self) -> Option<ClusterView> {
+        Some(match self.role {
+            Role::Unclustered { .. } => ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX },
+            Role::Member { head, hops, .. } => ClusterView { role: ClusterRole::Member, head: Some(head), hops },
+            Role::Head { .. } => ClusterView { role: ClusterRole::Head, head: Some(self.id), hops: 0 },
+        })
+    }
+
+    fn stats(&self) -> ProtocolStats {
+        self.stats
+    }
+}

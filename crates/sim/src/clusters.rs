@@ -1,0 +1,222 @@
+//! Cluster metrics: what the hierarchy looks like over time, measured from
+//! what each node's protocol says of itself, and the true hop distance of
+//! members from their heads.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use binc_proto::{ClusterRole, ClusterView, Protocol};
+use glam::DVec2;
+use serde::Serialize;
+
+use crate::grid::Grid;
+
+/// One change in a node's place in the hierarchy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ClusterEvent {
+    /// The node.
+    pub node: u32,
+    /// Role before.
+    pub old_role: ClusterRole,
+    /// Role after.
+    pub new_role: ClusterRole,
+    /// Head before.
+    pub old_head: Option<u32>,
+    /// Head after.
+    pub new_head: Option<u32>,
+}
+
+/// Running cluster statistics.
+#[derive(Debug, Clone, Default)]
+pub struct ClusterTracker {
+    prev: Vec<Option<ClusterView>>,
+    joined: Vec<bool>,
+    switches: Vec<u32>,
+    head_changes: u64,
+    role_changes: u64,
+    samples: u64,
+    sum_clusters: f64,
+    max_hops_seen: u8,
+    peak_clusters: usize,
+}
+
+/// Cluster state at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ClusterSample {
+    /// Cluster heads.
+    pub clusters: usize,
+    /// Nodes in no cluster.
+    pub unclustered: usize,
+    /// Mean UAVs per cluster, head included.
+    pub mean_cluster_size: f64,
+    /// Largest cluster.
+    pub max_cluster_size: usize,
+    /// Largest true hop distance (short-channel disk graph) of a member
+    /// from its head; 5 means "more than 4".
+    pub max_head_hops: u8,
+    /// Cluster switches so far (all nodes).
+    pub cumulative_switches: u64,
+}
+
+/// The clustering section of summary.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClusterSummary {
+    /// Clusters at the end.
+    pub final_clusters: usize,
+    /// Clusters averaged over samples.
+    pub mean_clusters: f64,
+    /// Most clusters at any sample.
+    pub peak_clusters: usize,
+    /// Unclustered nodes at the end.
+    pub final_unclustered: usize,
+    /// Mean cluster size at the end.
+    pub final_mean_cluster_size: f64,
+    /// Largest cluster at the end.
+    pub final_max_cluster_size: usize,
+    /// Times a node's head changed after it first joined a cluster.
+    pub cluster_switches: u64,
+    /// cluster_switches / N.
+    pub cluster_switches_per_node: f64,
+    /// cluster_switches / mean_clusters (the paper's "averaged over clusters").
+    pub cluster_switches_per_cluster: f64,
+    /// Nodes becoming or ceasing to be heads.
+    pub head_changes: u64,
+    /// All role changes.
+    pub role_changes: u64,
+    /// Largest true head-to-member hop distance seen at any sample (5 =
+    /// more than 4).
+    pub max_head_hops_seen: u8,
+}
+
+impl ClusterTracker {
+    /// A tracker for `n` nodes.
+    pub fn new(n: usize) -> Self {
+        ClusterTracker { prev: vec![None; n], joined: vec![false; n], switches: vec![0; n], ..Default::default() }
+    }
+
+    /// Compares every node's view with the last one; returns the changes.
+    pub fn observe(&mut self, protocols: &[Box<dyn Protocol>]) -> Vec<ClusterEvent> {
+        let mut events = Vec::new();
+        for (i, p) in protocols.iter().enumerate() {
+            let Some(v) = p.cluster() else { continue };
+            let old = self.prev[i].unwrap_or(ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX });
+            if old.role != v.role || old.head != v.head {
+                if old.role != v.role {
+                    self.role_changes += 1;
+                    if old.role == ClusterRole::Head || v.role == ClusterRole::Head {
+                        self.head_changes += 1;
+                    }
+                }
+                if let Some(h) = v.head {
+                    if self.joined[i] && old.head.is_some() && old.head != Some(h) {
+                        self.switches[i] += 1;
+                    }
+                    self.joined[i] = true;
+                }
+                events.push(ClusterEvent {
+                    node: i as u32,
+                    old_role: old.role,
+                    new_role: v.role,
+                    old_head: old.head,
+                    new_head: v.head,
+                });
+            }
+            self.prev[i] = Some(v);
+        }
+        events
+    }
+
+    /// The cluster state now; `grid` indexes the positions with cells of at
+    /// least `range`.
+    pub fn sample(&mut self, pos: &[DVec2], grid: &Grid, range: f64) -> Option<ClusterSample> {
+        if self.prev.iter().all(Option::is_none) {
+            return None;
+        }
+        let mut sizes: BTreeMap<u32, usize> = BTreeMap::new();
+        let mut unclustered = 0;
+        for v in self.prev.iter().flatten() {
+            match (v.role, v.head) {
+                (ClusterRole::Head, Some(h)) | (ClusterRole::Member, Some(h)) => *sizes.entry(h).or_default() += 1,
+                _ => unclustered += 1,
+            }
+        }
+        let heads: Vec<u32> = self
+            .prev
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.is_some_and(|v| v.role == ClusterRole::Head))
+            .map(|(i, _)| i as u32)
+            .collect();
+        let max_head_hops = self.max_member_hops(&heads, pos, grid, range);
+        self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
+        let clusters = heads.len();
+        self.samples += 1;
+        self.sum_clusters += clusters as f64;
+        self.peak_clusters = self.peak_clusters.max(clusters);
+        let members: usize = sizes.values().sum();
+        Some(ClusterSample {
+            clusters,
+            unclustered,
+            mean_cluster_size: if clusters > 0 { members as f64 / clusters as f64 } else { 0.0 },
+            max_cluster_size: sizes.values().copied().max().unwrap_or(0),
+            max_head_hops,
+            cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
+        })
+    }
+
+    /// Breadth-first search from each head, at most 4 hops deep, over the
+    /// true short-channel graph; members not reached count as 5.
+    fn max_member_hops(&self, heads: &[u32], pos: &[DVec2], grid: &Grid, range: f64) -> u8 {
+        let mut members: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+        for (i, v) in self.prev.iter().enumerate() {
+            if let Some(ClusterView { role: ClusterRole::Member, head: Some(h), .. }) = v {
+                members.entry(*h).or_default().push(i as u32);
+            }
+        }
+        let mut worst = 0u8;
+        let mut dist: BTreeMap<u32, u8> = BTreeMap::new();
+        let mut queue = VecDeque::new();
+        for &h in heads {
+            let Some(ms) = members.get(&h) else { continue };
+            dist.clear();
+            dist.insert(h, 0);
+            queue.push_back(h);
+            while let Some(a) = queue.pop_front() {
+                let d = dist[&a];
+                if d == 4 {
+                    continue;
+                }
+                grid.for_each_within(pos[a as usize], range, |b, _, _| {
+                    if let std::collections::btree_map::Entry::Vacant(e) = dist.entry(b) {
+                        e.insert(d + 1);
+                        queue.push_back(b);
+                    }
+                });
+            }
+            for m in ms {
+                worst = worst.max(dist.get(m).copied().unwrap_or(5));
+            }
+        }
+        worst
+    }
+
+    /// The summary, if any node reported a cluster view.
+    pub fn summary(&self, last: Option<&ClusterSample>) -> Option<ClusterSummary> {
+        let last = last?;
+        let total: u64 = self.switches.iter().map(|s| u64::from(*s)).sum();
+        let mean_clusters = self.sum_clusters / self.samples.max(1) as f64;
+        Some(ClusterSummary {
+            final_clusters: last.clusters,
+            mean_clusters,
+            peak_clusters: self.peak_clusters,
+            final_unclustered: last.unclustered,
+            final_mean_cluster_size: last.mean_cluster_size,
+            final_max_cluster_size: last.max_cluster_size,
+            cluster_switches: total,
+            cluster_switches_per_node: total as f64 / self.prev.len().max(1) as f64,
+            cluster_switches_per_cluster: if mean_clusters > 0.0 { total as f64 / mean_clusters } else { 0.0 },
+            head_changes: self.head_changes,
+            role_changes: self.role_changes,
+            max_head_hops_seen: self.max_hops_seen,
+        })
+    }
+}
