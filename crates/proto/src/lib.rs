@@ -119,6 +119,9 @@ pub struct ClusterView {
     pub head: Option<NodeId>,
     /// Hops to the head as the node believes (0 for a head).
     pub hops: u8,
+    /// Unclustered: when it lost its cluster (or clustering began); member:
+    /// when it last heard its head's CMN; head: when it was elected.
+    pub since: SimTime,
 }
 
 /// One routing table entry.

@@ -98,7 +98,12 @@ impl ClusterTracker {
         let mut events = Vec::new();
         for (i, p) in protocols.iter().enumerate() {
             let Some(v) = p.cluster() else { continue };
-            let old = self.prev[i].unwrap_or(ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX });
+            let old = self.prev[i].unwrap_or(ClusterView {
+                role: ClusterRole::Unclustered,
+                head: None,
+                hops: u8::MAX,
+                since: binc_proto::SimTime::ZERO,
+            });
             if old.role != v.role || old.head != v.head {
                 if old.role != v.role {
                     self.role_changes += 1;

@@ -186,3 +186,28 @@ fn with_collisions_tables_never_invent_neighbours() {
     assert!(sim.net_stats().lost.collision > 0, "dense enough to collide");
     assert!(got_total as f64 >= 0.95 * want_total as f64, "{got_total} of {want_total}");
 }
+
+#[test]
+fn a_frame_lost_to_half_duplex_still_interferes() {
+    // 1 sends at T; 0 sends at T+100 (1 cannot take it: half duplex) and is
+    // on air at 1 until T+452; 2 sends at T+400, after 1 has finished. At 1,
+    // 2's frame overlaps 0's: both are lost, although 0's was never taken.
+    let layout = [(0.0, 0.0), (150.0, 0.0), (300.0, 0.0)];
+    let sim = three_nodes(&layout, [&[1_000_100], &[1_000_000], &[1_000_400]], true, true);
+    let s = sim.net_stats();
+    assert_eq!(s.receptions, 1, "only 1 -> 2 arrives");
+    assert_eq!(s.lost.half_duplex, 2, "1 -> 0 and 0 -> 1");
+    assert_eq!(s.lost.collision, 1, "2 -> 1 overlaps 0's frame");
+}
+
+#[test]
+fn a_frame_ending_at_t_does_not_overlap_one_starting_at_t() {
+    // 0 queues two frames at T; 2 (hidden from 0) sends one at T. At 1 the
+    // first pair collides; 0's second frame starts at T+352, the instant
+    // 2's frame ends, and must arrive intact.
+    let layout = [(0.0, 0.0), (150.0, 0.0), (300.0, 0.0)];
+    let sim = three_nodes(&layout, [&[1_000_000, 1_000_000], &[], &[1_000_000]], true, true);
+    let s = sim.net_stats();
+    assert_eq!(s.lost.collision, 2);
+    assert_eq!(s.receptions, 1);
+}

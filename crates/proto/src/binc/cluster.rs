@@ -13,6 +13,8 @@ pub enum Role {
         round: u8,
         /// When the round started.
         since: SimTime,
+        /// When the node last lost its cluster (or the first round began).
+        lost_at: SimTime,
     },
     /// Member of `head`'s cluster, `hops` away from it.
     Member {
@@ -27,6 +29,8 @@ pub enum Role {
     Head {
         /// The round of the election.
         round: u8,
+        /// When it became head.
+        since: SimTime,
     },
 }
 

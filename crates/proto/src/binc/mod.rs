@@ -168,7 +168,11 @@ impl Binc {
             long: Neighbourhood::default(),
             info: BTreeMap::new(),
             motion: NeighbourTable::new(),
-            role: Role::Unclustered { round: 1, since: SimTime::ZERO + params.election_delay },
+            role: Role::Unclustered {
+                round: 1,
+                since: SimTime::ZERO + params.election_delay,
+                lost_at: SimTime::ZERO + params.election_delay,
+            },
             intra: TopologySet::default(),
             head_graph: TopologySet::default(),
             cluster_of: BTreeMap::new(),
@@ -254,10 +258,10 @@ impl Binc {
             Role::Member { last_cmn, .. } if now > last_cmn + self.params.max_waiting_time => {
                 // Splitting: no CMN for MAX_WAITING_TIME starts a new
                 // head-selection round that ignores clustered neighbours.
-                self.role = Role::Unclustered { round: 2, since: now };
+                self.role = Role::Unclustered { round: 2, since: now, lost_at: now };
                 self.routes_dirty = true;
             }
-            Role::Unclustered { round, since } if now >= since => {
+            Role::Unclustered { round, since, lost_at } if now >= since => {
                 let degree = self.advertised_degree(now);
                 let mut candidates: Vec<(NodeId, u16)> = Vec::new();
                 for (n, _) in self.short.sym_neighbours(now) {
@@ -272,12 +276,12 @@ impl Binc {
                     }
                 }
                 if wins_election(self.id, degree, candidates) {
-                    self.role = Role::Head { round };
+                    self.role = Role::Head { round, since: now };
                     self.next_cmn = now;
                     self.next_chello = now;
                     self.routes_dirty = true;
                 } else if now >= since + self.params.max_waiting_time {
-                    self.role = Role::Unclustered { round: round.saturating_add(1), since: now };
+                    self.role = Role::Unclustered { round: round.saturating_add(1), since: now, lost_at };
                 }
             }
             _ => {}
@@ -316,7 +320,7 @@ impl Binc {
         let (round, hops) = match self.role {
             Role::Unclustered { round, .. } => (round, u8::MAX),
             Role::Member { hops, .. } => (0, hops),
-            Role::Head { round } => (round, 0),
+            Role::Head { round, .. } => (round, 0),
         };
         let body = BincHelloRepr {
             degree: self.advertised_degree(now),
@@ -353,7 +357,7 @@ impl Binc {
     }
 
     fn cmn(&mut self, now: SimTime) -> MessageRepr {
-        let Role::Head { round } = self.role else { unreachable!("only heads send CMN") };
+        let Role::Head { round, .. } = self.role else { unreachable!("only heads send CMN") };
         let members = self
             .members(now)
             .into_iter()
@@ -730,9 +734,13 @@ impl Protocol for Binc {
 
     fn cluster(&self) -> Option<ClusterView> {
         Some(match self.role {
-            Role::Unclustered { .. } => ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX },
-            Role::Member { head, hops, .. } => ClusterView { role: ClusterRole::Member, head: Some(head), hops },
-            Role::Head { .. } => ClusterView { role: ClusterRole::Head, head: Some(self.id), hops: 0 },
+            Role::Unclustered { lost_at, .. } => {
+                ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX, since: lost_at }
+            }
+            Role::Member { head, hops, last_cmn } => {
+                ClusterView { role: ClusterRole::Member, head: Some(head), hops, since: last_cmn }
+            }
+            Role::Head { since, .. } => ClusterView { role: ClusterRole::Head, head: Some(self.id), hops: 0, since },
         })
     }
 

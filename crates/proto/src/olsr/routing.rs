@@ -40,7 +40,8 @@ pub fn routes_from(
 /// Computes the routing table of `me` from its symmetric neighbours, its
 /// 2-hop pairs (via, two_hop) with `via` symmetric and not WILL_NEVER, and
 /// its topology set (last, dest). Entries are found in rounds of increasing
-/// hop count (section 10, steps 2-3); within a round, the lowest-id
+/// hop count (section 10, steps 2-3, topology edges used from 2-hop
+/// destinations on); within a round, the lowest-id
 /// predecessor wins, so the table is a function of its inputs. Every route
 /// has the minimal hop count over the known links.
 pub fn compute_routes(
@@ -68,8 +69,10 @@ pub fn compute_routes(
     for &(last, dest) in topology {
         from.entry(last).or_default().push(dest);
     }
-    let mut frontier: Vec<Route> = table.values().copied().collect();
-    let mut h = 1;
+    // Section 10 step 3 extends routes from h = 2: a TC edge from a 1-hop
+    // neighbour never overrides what the 2-hop set says.
+    let mut frontier: Vec<Route> = table.values().copied().filter(|r| r.hops >= 2).collect();
+    let mut h = 2;
     while !frontier.is_empty() {
         // Routes of h hops reached so far extend to h + 1.
         let mut next = Vec::new();
@@ -83,7 +86,6 @@ pub fn compute_routes(
                 }
             }
         }
-        // 2-hop entries found above join the frontier of round 2.
         frontier.retain(|r| r.hops > h);
         frontier.extend(next);
         h += 1;
@@ -100,6 +102,14 @@ mod tests {
     }
 
     #[test]
+    fn a_tc_edge_from_a_neighbour_does_not_make_a_two_hop_route() {
+        // 1's TC still lists 2, but 1's HELLO no longer does (the 2-hop set
+        // is empty): no route to 2 (section 10 extends from h = 2).
+        let t = compute_routes(0, &s(&[1]), &s(&[]), &s(&[(1, 2)]));
+        assert_eq!(t.keys().copied().collect::<Vec<_>>(), vec![1]);
+    }
+
+    #[test]
     fn routes_over_neighbours_two_hops_and_topology() {
         // 0 - 1 - 2 - 3 - 4, at 0: neighbour 1, 2-hop 2 via 1, and TCs:
         // 3 advertises 2 and 4 (last 3 -> dest 2, 4), 2 advertises 1 and 3.
@@ -110,12 +120,12 @@ mod tests {
 
     #[test]
     fn shortest_path_wins_over_a_longer_one() {
-        // Two ways to 5: 0-1-5 (via TC of 1... 1 advertises 5) and
-        // 0-2-3-4-5. The route must be 2 hops.
-        let topo = s(&[(1, 5), (2, 3), (3, 4), (4, 5)]);
-        let t = compute_routes(0, &s(&[1, 2]), &s(&[(2, 3)]), &topo);
-        assert_eq!(t[&5], Route { destination: 5, next_hop: 1, hops: 2 });
-        assert_eq!(t[&4].hops, 3);
+        // Two ways to 6: 0-1-5-6 (1 reaches 5; 5 advertises 6) and
+        // 0-2-3-4-6. The route must be 3 hops, through 1.
+        let topo = s(&[(5, 6), (3, 4), (4, 6)]);
+        let t = compute_routes(0, &s(&[1, 2]), &s(&[(1, 5), (2, 3)]), &topo);
+        assert_eq!(t[&6], Route { destination: 6, next_hop: 1, hops: 3 });
+        assert_eq!(t[&4], Route { destination: 4, next_hop: 2, hops: 3 });
     }
 
     #[test]

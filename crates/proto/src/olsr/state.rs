@@ -69,14 +69,15 @@ impl Neighbourhood {
         self.two_hop.iter().filter(move |((via, _), t)| **t >= now && self.is_sym_neighbour(*via, now)).map(|(k, _)| *k)
     }
 
-    /// MPR selectors valid at `now`.
+    /// MPR selectors valid at `now` (a selector whose link is no longer
+    /// symmetric is lost, section 8.5).
     pub fn selectors(&self, now: SimTime) -> impl Iterator<Item = NodeId> + '_ {
-        self.mpr_selectors.iter().filter(move |(_, t)| **t >= now).map(|(n, _)| *n)
+        self.mpr_selectors.iter().filter(move |(n, t)| **t >= now && self.is_sym_neighbour(**n, now)).map(|(n, _)| *n)
     }
 
     /// Whether `n` currently selects this node as MPR.
     pub fn is_selector(&self, n: NodeId, now: SimTime) -> bool {
-        self.mpr_selectors.get(&n).is_some_and(|t| *t >= now)
+        self.mpr_selectors.get(&n).is_some_and(|t| *t >= now) && self.is_sym_neighbour(n, now)
     }
 
     /// The MPR set over the current symmetric neighbourhood (section 8.3.1).
@@ -112,6 +113,8 @@ impl Neighbourhood {
         l.asym_time = now + validity;
         for (_, code) in entries.iter().filter(|(n, _)| *n == me) {
             match code.link_type() {
+                // The neighbour is lost now: so are its 2-hop and selector
+                // tuples (section 8.5), below.
                 LinkType::Lost => l.sym_time = before(now),
                 LinkType::Sym | LinkType::Asym => {
                     l.sym_time = now + validity;
@@ -124,6 +127,10 @@ impl Neighbourhood {
         // 8.1.1 neighbour set.
         changed |= self.neighbours.insert(from, willingness) != Some(willingness);
         changed |= was_sym != self.is_sym_neighbour(from, now);
+        if was_sym && !self.is_sym_neighbour(from, now) {
+            self.two_hop.retain(|(via, _), _| *via != from);
+            self.mpr_selectors.remove(&from);
+        }
         // 8.2.1 2-hop set, only from a symmetric neighbour.
         if self.is_sym_neighbour(from, now) {
             for &(z, code) in entries {
@@ -172,16 +179,18 @@ impl Neighbourhood {
             .collect()
     }
 
-    /// Removes expired tuples; a neighbour whose link tuple is gone is lost
-    /// with its 2-hop and MPR selector tuples (section 8.5). Returns whether
+    /// Removes expired tuples. A neighbour whose link is no longer
+    /// symmetric is lost: its 2-hop and MPR selector tuples go (section
+    /// 8.5); its neighbour tuple goes with its link tuple. Returns whether
     /// links or 2-hop tuples went.
     pub fn purge(&mut self, now: SimTime) -> bool {
         let before = (self.links.len(), self.two_hop.len());
         self.links.retain(|_, l| l.time >= now);
         let links = &self.links;
+        let sym = |n: &NodeId| links.get(n).is_some_and(|l| l.sym_time >= now);
         self.neighbours.retain(|n, _| links.contains_key(n));
-        self.two_hop.retain(|(via, _), t| *t >= now && links.contains_key(via));
-        self.mpr_selectors.retain(|n, t| *t >= now && links.contains_key(n));
+        self.two_hop.retain(|(via, _), t| *t >= now && sym(via));
+        self.mpr_selectors.retain(|n, t| *t >= now && sym(n));
         before != (self.links.len(), self.two_hop.len())
     }
 }

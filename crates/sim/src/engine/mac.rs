@@ -65,6 +65,9 @@ pub(super) struct Transmission {
 struct ActiveRx {
     tx: u32,
     slot: u32,
+    /// When that transmission ends: one ending at t does not overlap one
+    /// starting at t, even before its end event has been handled.
+    end: SimTime,
 }
 
 /// One radio interface of one node.
@@ -178,7 +181,7 @@ impl Simulation {
         let collisions = self.cfg.radio.collisions;
         if half_duplex {
             // The sender stops hearing whatever it was receiving.
-            for a in &self.ifaces[i as usize][c].active {
+            for a in self.ifaces[i as usize][c].active.iter().filter(|a| a.end > t) {
                 if let Some(tx) = self.txs[a.tx as usize].as_mut() {
                     let rx = &mut tx.receivers[a.slot as usize];
                     if rx.fate == Fate::Ok {
@@ -215,24 +218,24 @@ impl Simulation {
             }
             let slot = receivers.len() as u32;
             let iface = &mut self.ifaces[j as usize][c];
-            let fate = if half_duplex && iface.sending.is_some() {
-                Fate::HalfDuplex
-            } else {
-                let mut fate = Fate::Ok;
-                if collisions && !iface.active.is_empty() {
-                    fate = Fate::Collided;
-                    for a in &iface.active {
-                        if let Some(tx) = self.txs[a.tx as usize].as_mut() {
-                            let rx = &mut tx.receivers[a.slot as usize];
-                            if rx.fate == Fate::Ok {
-                                rx.fate = Fate::Collided;
-                            }
+            let mut fate = Fate::Ok;
+            if collisions && iface.active.iter().any(|a| a.end > t) {
+                fate = Fate::Collided;
+                for a in iface.active.iter().filter(|a| a.end > t) {
+                    if let Some(tx) = self.txs[a.tx as usize].as_mut() {
+                        let rx = &mut tx.receivers[a.slot as usize];
+                        if rx.fate == Fate::Ok {
+                            rx.fate = Fate::Collided;
                         }
                     }
                 }
-                iface.active.push(ActiveRx { tx: id, slot });
-                fate
-            };
+            }
+            if half_duplex && iface.sending.is_some() {
+                fate = Fate::HalfDuplex;
+            }
+            // Every frame on air at a receiver interferes, even one it
+            // cannot take.
+            iface.active.push(ActiveRx { tx: id, slot, end });
             receivers.push(Rx { node: j, fate });
         }
         self.cand_buf = cands;
