@@ -262,15 +262,18 @@ impl Binc {
                 self.routes_dirty = true;
             }
             Role::Unclustered { round, since, lost_at } if now >= since => {
+                // Round 1 compares with the whole 2-hop neighbourhood; the
+                // later rounds ignore clustered nodes (IV-B-2).
                 let degree = self.advertised_degree(now);
+                let counts = |flags: u8| round == 1 || flags & state_bits::CLUSTERED == 0;
                 let mut candidates: Vec<(NodeId, u16)> = Vec::new();
                 for (n, _) in self.short.sym_neighbours(now) {
                     let Some(i) = self.info_of(n, now) else { continue };
-                    if i.state & state_bits::CLUSTERED == 0 {
+                    if counts(i.state) {
                         candidates.push((n, i.degree));
                     }
                     for &(z, flags, d, _) in &i.entries {
-                        if flags & state_bits::CLUSTERED == 0 {
+                        if counts(flags) {
                             candidates.push((z, d));
                         }
                     }

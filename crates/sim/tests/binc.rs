@@ -1,0 +1,177 @@
+//! BINC clustering on hand-built topologies with known heads, and the
+//! maintenance rules (merge, split, overlap) under scripted motion.
+
+use std::path::PathBuf;
+
+use binc_proto::{ClusterRole, ClusterView, SimTime};
+use binc_sim::config::{LinkModel, Mobility, ProtocolKind, ScenarioKind};
+use binc_sim::{Config, InitialState, NullObserver, Simulation};
+
+fn csv_file(name: &str, rows: &[[f64; 4]]) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("binc-cl-{name}-{}.csv", std::process::id()));
+    let text: String = rows.iter().map(|r| format!("{},{},{},{}\n", r[0], r[1], r[2], r[3])).collect();
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
+    let file = csv_file(name, rows);
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = rows.len() as u32;
+    cfg.swarm.positions_file = file.display().to_string();
+    cfg.swarm.mobility = mobility;
+    cfg.network.protocol = ProtocolKind::Binc;
+    cfg.radio.short.model = LinkModel::Disk;
+    cfg.radio.long.model = LinkModel::Disk;
+    cfg.radio.collisions = false;
+    cfg.radio.half_duplex = false;
+    cfg.sim.duration_s = 1000.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    let init = InitialState::from_config(&cfg).unwrap();
+    std::fs::remove_file(file).unwrap();
+    Simulation::new(cfg, init)
+}
+
+fn run_until(sim: &mut Simulation, t: f64) {
+    while sim.now() < SimTime((t * 1e6).round() as u64) {
+        sim.step_once(&mut NullObserver).unwrap();
+    }
+}
+
+fn view(sim: &Simulation, i: u32) -> ClusterView {
+    sim.protocol(i).cluster().expect("BINC reports its cluster")
+}
+
+/// (heads, head of every node) now.
+fn clusters(sim: &Simulation) -> (Vec<u32>, Vec<Option<u32>>) {
+    let n = sim.positions().len() as u32;
+    let heads = (0..n).filter(|&i| view(sim, i).role == ClusterRole::Head).collect();
+    (heads, (0..n).map(|i| view(sim, i).head).collect())
+}
+
+fn still(points: &[(f64, f64)]) -> Vec<[f64; 4]> {
+    points.iter().map(|&(x, y)| [x, y, 0.0, 0.0]).collect()
+}
+
+#[test]
+fn line_heads_are_the_highest_degree_then_the_next_round() {
+    // 0-1-2-3-4-5-6, 150 m apart. Round 1: node 1 (degree 2, lowest id
+    // among the degree-2 nodes) takes 0, 2, 3. Round 2 counts unclustered
+    // neighbours only: 5 (two of them) takes 4 and 6.
+    let rows = still(&(0..7).map(|i| (150.0 * f64::from(i), 0.0)).collect::<Vec<_>>());
+    let mut sim = binc_sim("line", &rows, Mobility::Static);
+    run_until(&mut sim, 14.0);
+    let (heads, _) = clusters(&sim);
+    assert_eq!(heads, vec![1], "after round 1");
+    run_until(&mut sim, 60.0);
+    let (heads, of) = clusters(&sim);
+    assert_eq!(heads, vec![1, 5]);
+    assert_eq!(of, vec![Some(1), Some(1), Some(1), Some(1), Some(5), Some(5), Some(5)]);
+    assert_eq!(view(&sim, 3).hops, 2);
+}
+
+#[test]
+fn two_dense_groups_joined_by_a_bridge() {
+    // Group A: 0 at the origin and 1..=5 on a 40 m circle; group B the
+    // same around (600, 0) with ids 6..=11; bridge 12, 13, 14 at x = 190,
+    // 300, 410. The centres have the highest degree (ties to the lower id).
+    let mut pts = Vec::new();
+    for c in [0.0, 600.0] {
+        pts.push((c, 0.0));
+        for k in 0..5 {
+            let a = std::f64::consts::TAU * f64::from(k) / 5.0;
+            pts.push((c + 40.0 * a.cos(), 40.0 * a.sin()));
+        }
+    }
+    pts.extend([(190.0, 0.0), (300.0, 0.0), (410.0, 0.0)]);
+    let mut sim = binc_sim("bridge", &still(&pts), Mobility::Static);
+    run_until(&mut sim, 40.0);
+    let (heads, of) = clusters(&sim);
+    assert_eq!(heads, vec![0, 6]);
+    for i in 0..6 {
+        assert_eq!(of[i], Some(0), "A node {i}");
+        assert_eq!(of[i + 6], Some(6), "B node {}", i + 6);
+    }
+    assert_eq!(of[12], Some(0));
+    assert_eq!(of[14], Some(6));
+    assert!(of[13] == Some(0) || of[13] == Some(6), "the middle of the bridge is 2 hops from both");
+    assert_eq!(view(&sim, 13).hops, 2);
+}
+
+#[test]
+fn grid_clusters_by_rounds_and_isolated_nodes_head_their_own() {
+    // 4 x 4 grid, 150 m spacing (diagonals 212 m: no link), ids row-major.
+    // Round 1: 5 (degree 4, lowest id) takes everything within 2 hops.
+    // Later rounds: 15 (two unclustered neighbours) takes 11 and 14; then 3
+    // and 12, with no unclustered neighbour left, win too. Their CMNs reach
+    // 2, 7 (1 hop from 3) and 8, 13 (1 hop from 12), which were 2 hops from
+    // 5: the overlap rule moves them to the nearer head.
+    let pts: Vec<(f64, f64)> = (0..16).map(|i| (150.0 * f64::from(i % 4), 150.0 * f64::from(i / 4))).collect();
+    let mut sim = binc_sim("grid", &still(&pts), Mobility::Static);
+    run_until(&mut sim, 80.0);
+    let (heads, of) = clusters(&sim);
+    assert_eq!(heads, vec![3, 5, 12, 15]);
+    let want = [5, 5, 3, 3, 5, 5, 5, 3, 12, 5, 5, 15, 12, 12, 15, 15];
+    assert_eq!(of, want.iter().map(|h| Some(*h)).collect::<Vec<_>>());
+    // 10 is 2 hops from both 5 and 15: a tie keeps its first head.
+    assert_eq!(view(&sim, 10).hops, 2);
+}
+
+#[test]
+fn merge_the_lower_degree_head_steps_down() {
+    // Star A: head 0 with four leaves 100 m out. Star B: head 5 with two
+    // leaves, 500 m to the right, drifting left at 5 m/s. From t = 40 s, 5
+    // is 2 hops from 0 through leaf 1: it hears 0's CMN and, with the lower
+    // degree, joins 0.
+    let mut rows = still(&[(0.0, 0.0), (100.0, 0.0), (0.0, 100.0), (-100.0, 0.0), (0.0, -100.0)]);
+    rows.extend([[500.0, 0.0, -5.0, 0.0], [500.0, 100.0, -5.0, 0.0], [500.0, -100.0, -5.0, 0.0]]);
+    let mut sim = binc_sim("merge", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 30.0);
+    assert_eq!(clusters(&sim).0, vec![0, 5], "two clusters before they meet");
+    run_until(&mut sim, 60.0);
+    let v = view(&sim, 5);
+    assert_eq!((v.role, v.head), (ClusterRole::Member, Some(0)), "5 stepped down");
+    assert!(v.hops <= 2);
+    assert_eq!(view(&sim, 0).role, ClusterRole::Head);
+}
+
+#[test]
+fn split_a_member_that_leaves_heads_its_own_cluster_after_the_waiting_time() {
+    // Head 0 with four leaves; leaf 4 flies away at 10 m/s and has no
+    // neighbour from t = 10 s. It keeps its head until MAX_WAITING_TIME
+    // (10 s) without CMN has passed, then starts a round and, alone, wins.
+    let mut rows = still(&[(0.0, 0.0), (100.0, 0.0), (0.0, 100.0), (-100.0, 0.0)]);
+    rows.push([0.0, -100.0, 0.0, -10.0]);
+    let mut sim = binc_sim("split", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 9.0);
+    assert_eq!(view(&sim, 4).head, Some(0));
+    run_until(&mut sim, 17.0);
+    assert_eq!(view(&sim, 4).role, ClusterRole::Member, "still waiting for a CMN");
+    run_until(&mut sim, 26.0);
+    let v = view(&sim, 4);
+    assert_eq!((v.role, v.head), (ClusterRole::Head, Some(4)));
+    assert!(v.since.0 >= 20_000_000, "it left only after the waiting time: {:?}", v.since);
+}
+
+#[test]
+fn overlap_a_member_switches_only_to_a_nearer_head() {
+    // Heads 0 (at the origin) and 7 (at x = 500), 3 hops apart through Q
+    // (4, at 150) and R (6, at 350). M (5) starts 1 hop from 0 and flies
+    // right at 4 m/s: it hears 7 at 2 hops (stays), then 0 at 2 hops and 7
+    // at 2 hops (a tie: stays), then 7 at 1 hop (switches).
+    let mut rows = still(&[(0.0, 0.0), (-100.0, 0.0), (0.0, 100.0), (0.0, -100.0), (150.0, 0.0)]);
+    rows.push([100.0, 30.0, 4.0, 0.0]);
+    rows.extend(still(&[(350.0, 0.0), (500.0, 0.0), (600.0, 0.0), (500.0, 100.0), (500.0, -100.0)]));
+    let mut sim = binc_sim("overlap", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 20.0);
+    assert_eq!(clusters(&sim).0, vec![0, 7]);
+    let v = view(&sim, 5);
+    assert_eq!((v.head, v.hops), (Some(0), 1), "nearer to 0");
+    run_until(&mut sim, 45.0);
+    let v = view(&sim, 5);
+    assert_eq!((v.head, v.hops), (Some(0), 2), "a tie keeps the current head");
+    run_until(&mut sim, 60.0);
+    let v = view(&sim, 5);
+    assert_eq!((v.head, v.hops), (Some(7), 1), "1 hop beats 2");
+    assert_eq!(clusters(&sim).0, vec![0, 7], "no merge: the heads never came within 2 hops");
+}
