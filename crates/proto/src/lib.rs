@@ -119,8 +119,8 @@ pub struct ClusterView {
     pub head: Option<NodeId>,
     /// Hops to the head as the node believes (0 for a head).
     pub hops: u8,
-    /// Unclustered: when it lost its cluster (or clustering began); member:
-    /// when it last heard its head's CMN; head: when it was elected.
+    /// Unclustered: when its current clustering round began; member: when
+    /// it last heard its head's CMN; head: when it was elected.
     pub since: SimTime,
 }
 

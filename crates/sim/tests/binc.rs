@@ -175,3 +175,135 @@ fn overlap_a_member_switches_only_to_a_nearer_head() {
     assert_eq!((v.head, v.hops), (Some(7), 1), "1 hop beats 2");
     assert_eq!(clusters(&sim).0, vec![0, 7], "no merge: the heads never came within 2 hops");
 }
+
+/// Hop distances from `src` over links of at most 200 m.
+fn hops_from(pos: &[glam::DVec2], src: usize) -> Vec<Option<u32>> {
+    let mut d = vec![None; pos.len()];
+    d[src] = Some(0);
+    let mut q = std::collections::VecDeque::from([src]);
+    while let Some(a) = q.pop_front() {
+        for b in 0..pos.len() {
+            if d[b].is_none() && pos[a].distance(pos[b]) <= 200.0 {
+                d[b] = Some(d[a].unwrap() + 1);
+                q.push_back(b);
+            }
+        }
+    }
+    d
+}
+
+/// On random mobile runs (fixed seeds), at every step: an unclustered node
+/// is waiting in a clustering round that began less than MAX_WAITING_TIME
+/// ago (plus the HELLO interval at which it re-evaluates); a node that lost
+/// its cluster is in one again within three rounds, and the initial
+/// clustering is over within four; a member hears its head's CMN at least
+/// every MAX_WAITING_TIME; a member more than 2 hops from its head leaves it
+/// within the same bound.
+#[test]
+fn clustered_or_waiting_and_never_far_from_the_head_for_long() {
+    for seed in [1u64, 2, 3, 5, 8, 13, 7021] {
+        check_mobile_run(seed).unwrap();
+    }
+}
+
+fn check_mobile_run(seed: u64) -> Result<(), proptest::test_runner::TestCaseError> {
+    {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.seed = seed;
+        cfg.swarm.n = 60;
+        cfg.swarm.area_side_m = 900.0;
+        cfg.swarm.initial_velocity = binc_sim::config::InitialVelocity::Random;
+        cfg.network.protocol = ProtocolKind::Binc;
+        cfg.radio.short.model = LinkModel::Disk;
+        cfg.radio.long.model = LinkModel::Disk;
+        cfg.sim.duration_s = 90.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        let init = InitialState::from_config(&cfg).unwrap();
+        let mut sim = Simulation::new(cfg, init);
+        // MAX_WAITING_TIME + HELLO interval + jitter slack.
+        let bound = 10.0 + 2.0 + 0.5;
+        let mut far_since: Vec<Option<f64>> = vec![None; 60];
+        let mut ever_clustered = [false; 60];
+        let mut lost_at: Vec<Option<f64>> = vec![None; 60];
+        let mut clustered_steps = 0u64;
+        while !sim.finished() {
+            sim.step_once(&mut NullObserver).unwrap();
+            let now = sim.now().as_secs_f64();
+            let pos = sim.positions().to_vec();
+            let mut hop_cache: std::collections::BTreeMap<u32, Vec<Option<u32>>> = Default::default();
+            for i in 0..60u32 {
+                let v = view(&sim, i);
+                let since = v.since.as_secs_f64();
+                match v.role {
+                    ClusterRole::Unclustered => {
+                        proptest::prop_assert!(
+                            now - since <= bound,
+                            "seed {} t {:.1}: node {} in a round since {:.1}",
+                            seed,
+                            now,
+                            i,
+                            since
+                        );
+                        if ever_clustered[i as usize] {
+                            let lost = *lost_at[i as usize].get_or_insert(now);
+                            proptest::prop_assert!(
+                                now - lost <= 3.0 * 10.0,
+                                "seed {} t {:.1}: node {} unclustered since {:.1}",
+                                seed,
+                                now,
+                                i,
+                                lost
+                            );
+                        } else {
+                            proptest::prop_assert!(
+                                now <= 6.0 + 4.0 * 10.0,
+                                "seed {} t {:.1}: node {} never clustered",
+                                seed,
+                                now,
+                                i
+                            );
+                        }
+                        far_since[i as usize] = None;
+                    }
+                    ClusterRole::Member => {
+                        clustered_steps += 1;
+                        ever_clustered[i as usize] = true;
+                        lost_at[i as usize] = None;
+                        proptest::prop_assert!(
+                            now - since <= bound,
+                            "seed {} t {:.1}: node {} heard no CMN since {:.1}",
+                            seed,
+                            now,
+                            i,
+                            since
+                        );
+                        let h = v.head.unwrap();
+                        let d = hop_cache.entry(h).or_insert_with(|| hops_from(&pos, h as usize))[i as usize];
+                        if d.is_none_or(|d| d > 2) {
+                            let start = *far_since[i as usize].get_or_insert(now);
+                            proptest::prop_assert!(
+                                now - start <= bound,
+                                "seed {} t {:.1}: node {} more than 2 hops from {} since {:.1}",
+                                seed,
+                                now,
+                                i,
+                                h,
+                                start
+                            );
+                        } else {
+                            far_since[i as usize] = None;
+                        }
+                    }
+                    ClusterRole::Head => {
+                        clustered_steps += 1;
+                        ever_clustered[i as usize] = true;
+                        lost_at[i as usize] = None;
+                        far_since[i as usize] = None;
+                    }
+                }
+            }
+        }
+        proptest::prop_assert!(clustered_steps > 0);
+    }
+    Ok(())
+}

@@ -737,8 +737,8 @@ impl Protocol for Binc {
 
     fn cluster(&self) -> Option<ClusterView> {
         Some(match self.role {
-            Role::Unclustered { lost_at, .. } => {
-                ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX, since: lost_at }
+            Role::Unclustered { since, .. } => {
+                ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX, since }
             }
             Role::Member { head, hops, last_cmn } => {
                 ClusterView { role: ClusterRole::Member, head: Some(head), hops, since: last_cmn }
