@@ -1,9 +1,10 @@
-//! Wireshark's own dissector reads our capture: no malformed packets, and
-//! its HELLO and TC counts equal the simulator's. Needs `tshark` (Debian
+//! Wireshark's own dissector reads our captures: no malformed packets, and
+//! its per-type message counts equal the simulator's. Needs `tshark` (Debian
 //! package `tshark`); ignored by plain `cargo test`, run by `.ci/run`.
 
 use std::collections::BTreeMap;
 use std::fs;
+use std::path::PathBuf;
 use std::process::Command;
 
 fn tshark(args: &[&str]) -> String {
@@ -12,26 +13,41 @@ fn tshark(args: &[&str]) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
-#[test]
-#[ignore = "needs tshark; .ci/run runs it"]
-fn tshark_dissects_a_50_node_olsr_capture() {
-    let d = std::env::temp_dir().join(format!("binc-tshark-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
+struct Capture {
+    dir: PathBuf,
+    pcap: String,
+    summary: serde_json::Value,
+    /// tshark's count of OLSR messages by type.
+    counts: BTreeMap<u32, u64>,
+}
+
+impl Capture {
+    fn ours(&self, name: &str) -> u64 {
+        self.summary["messages_by_type"][name].as_u64().unwrap_or(0)
+    }
+    fn theirs(&self, t: u32) -> u64 {
+        self.counts.get(&t).copied().unwrap_or(0)
+    }
+}
+
+/// Runs 50 UAVs with `protocol`, captures, and dissects.
+fn capture(protocol: &str) -> Capture {
+    let dir = std::env::temp_dir().join(format!("binc-tshark-{protocol}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    fs::create_dir_all(&dir).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_binc"))
-        .args(["run", "--quiet", "--out", "run", "--pcap", "olsr.pcap"])
+        .args(["run", "--quiet", "--out", "run", "--pcap", "capture.pcap"])
         .args(["--set", "swarm.n=50", "--set", "swarm.area_side_m=800", "--set", "sim.duration_s=60"])
-        .args(["--set", "network.protocol=olsr", "--set", "traffic.flows=5", "--set", "traffic.start_s=20"])
-        .current_dir(&d)
+        .args(["--set", &format!("network.protocol={protocol}")])
+        .args(["--set", "traffic.flows=5", "--set", "traffic.start_s=20"])
+        .current_dir(&dir)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let pcap = d.join("olsr.pcap");
-    let pcap = pcap.to_str().unwrap();
-
+    let pcap = dir.join("capture.pcap").to_str().unwrap().to_string();
     let bad = tshark(&[
         "-r",
-        pcap,
+        &pcap,
         "-Y",
         "_ws.malformed || _ws.expert.severity == error",
         "-T",
@@ -39,23 +55,42 @@ fn tshark_dissects_a_50_node_olsr_capture() {
         "-e",
         "frame.number",
     ]);
-    assert!(bad.trim().is_empty(), "malformed frames: {bad}");
-
-    let mut counts: BTreeMap<u32, u64> = BTreeMap::new();
-    for line in tshark(&["-r", pcap, "-Y", "olsr", "-T", "fields", "-e", "olsr.message_type"]).lines() {
+    assert!(bad.trim().is_empty(), "{protocol}: malformed frames: {bad}");
+    let mut counts = BTreeMap::new();
+    for line in tshark(&["-r", &pcap, "-Y", "olsr", "-T", "fields", "-e", "olsr.message_type"]).lines() {
         for t in line.split(',').filter(|t| !t.is_empty()) {
             *counts.entry(t.parse().unwrap()).or_default() += 1;
         }
     }
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(d.join("run/summary.json")).unwrap()).unwrap();
-    let ours = |k: &str| summary["messages_by_type"][k].as_u64().unwrap_or(0);
-    assert!(ours("HELLO") > 1000 && ours("TC") > 100, "{}", summary["messages_by_type"]);
-    assert_eq!(counts.get(&1).copied().unwrap_or(0), ours("HELLO"), "HELLO");
-    assert_eq!(counts.get(&2).copied().unwrap_or(0), ours("TC"), "TC");
-    assert_eq!(counts.get(&128).copied().unwrap_or(0), ours("BEACON"), "BEACON");
+    let summary = serde_json::from_str(&fs::read_to_string(dir.join("run/summary.json")).unwrap()).unwrap();
+    Capture { dir, pcap, summary, counts }
+}
+
+#[test]
+#[ignore = "needs tshark; .ci/run runs it"]
+fn tshark_dissects_a_50_node_olsr_capture() {
+    let c = capture("olsr");
+    assert!(c.ours("HELLO") > 1000 && c.ours("TC") > 100, "{}", c.summary["messages_by_type"]);
+    for (t, name) in [(1, "HELLO"), (2, "TC"), (128, "BEACON")] {
+        assert_eq!(c.theirs(t), c.ours(name), "{name}");
+    }
     // Data packets are in the capture too, as UDP to port 5001.
-    let data = tshark(&["-r", pcap, "-Y", "udp.dstport == 5001", "-T", "fields", "-e", "frame.number"]);
-    assert!(data.lines().count() as u64 >= summary["data"]["delivered"].as_u64().unwrap());
-    fs::remove_dir_all(&d).unwrap();
+    let data = tshark(&["-r", &c.pcap, "-Y", "udp.dstport == 5001", "-T", "fields", "-e", "frame.number"]);
+    assert!(data.lines().count() as u64 >= c.summary["data"]["delivered"].as_u64().unwrap());
+    fs::remove_dir_all(&c.dir).unwrap();
+}
+
+#[test]
+#[ignore = "needs tshark; .ci/run runs it"]
+fn tshark_dissects_a_50_node_binc_capture() {
+    let c = capture("binc");
+    assert!(
+        c.ours("BINC_HELLO") > 1000 && c.ours("CMN") > 10 && c.ours("C_HELLO") > 10,
+        "{}",
+        c.summary["messages_by_type"]
+    );
+    for (t, name) in [(129, "BINC_HELLO"), (131, "C_HELLO"), (132, "CMN"), (133, "HTC"), (2, "TC")] {
+        assert_eq!(c.theirs(t), c.ours(name), "{name}");
+    }
+    fs::remove_dir_all(&c.dir).unwrap();
 }
