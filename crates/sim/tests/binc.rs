@@ -1,18 +1,12 @@
 //! BINC clustering on hand-built topologies with known heads, and the
 //! maintenance rules (merge, split, overlap) under scripted motion.
 
-use std::path::PathBuf;
-
-use binc_proto::{ClusterRole, ClusterView, SimTime};
+use binc_proto::{ClusterRole, ClusterView};
 use binc_sim::config::{LinkModel, Mobility, ProtocolKind, ScenarioKind};
-use binc_sim::{Config, InitialState, NullObserver, Simulation};
+mod common;
 
-fn csv_file(name: &str, rows: &[[f64; 4]]) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("binc-cl-{name}-{}.csv", std::process::id()));
-    let text: String = rows.iter().map(|r| format!("{},{},{},{}\n", r[0], r[1], r[2], r[3])).collect();
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use binc_sim::{Config, InitialState, NullObserver, Simulation};
+use common::{csv_file, run_until};
 
 fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
     let file = csv_file(name, rows);
@@ -30,12 +24,6 @@ fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
     let init = InitialState::from_config(&cfg).unwrap();
     std::fs::remove_file(file).unwrap();
     Simulation::new(cfg, init)
-}
-
-fn run_until(sim: &mut Simulation, t: f64) {
-    while sim.now() < SimTime((t * 1e6).round() as u64) {
-        sim.step_once(&mut NullObserver).unwrap();
-    }
 }
 
 fn view(sim: &Simulation, i: u32) -> ClusterView {

@@ -2,20 +2,16 @@
 //! shortest paths, and recover after a link break within the hold times.
 
 use std::collections::VecDeque;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use binc_proto::{Route, SimTime};
+use binc_proto::Route;
 use binc_sim::config::{LinkModel, Mobility, ProtocolKind, ScenarioKind};
+mod common;
+
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
+use common::{csv_file, run_until};
 use glam::DVec2;
 use proptest::prelude::*;
-
-fn csv_file(name: &str, rows: &[[f64; 4]]) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("binc-olsr-{name}-{}.csv", std::process::id()));
-    let text: String = rows.iter().map(|r| format!("{},{},{},{}\n", r[0], r[1], r[2], r[3])).collect();
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 fn olsr_config(positions: &Path, n: usize, mobility: Mobility) -> Config {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
@@ -29,12 +25,6 @@ fn olsr_config(positions: &Path, n: usize, mobility: Mobility) -> Config {
     cfg.sim.duration_s = 1000.0;
     cfg.output.trajectory_interval_s = 0.0;
     cfg
-}
-
-fn run_until(sim: &mut Simulation, t: f64) {
-    while sim.now() < SimTime((t * 1e6).round() as u64) {
-        sim.step_once(&mut NullObserver).unwrap();
-    }
 }
 
 /// Hop distances from `src` in the disk graph of radius `r`.
