@@ -36,20 +36,35 @@ fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
 #[test]
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let d = scratch("det");
-    for (out, threads) in [("a", "1"), ("b", "2")] {
-        let mut args = vec!["--threads", threads, "run", "--quiet", "--out", out];
-        args.extend_from_slice(SMALL);
-        args.extend_from_slice(&["--set", "swarm.initial_velocity=random"]);
-        let o = binc(&args, &d);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for protocol in ["beacon", "olsr", "binc"] {
+        for (out, threads) in [("a", "1"), ("b", "2")] {
+            let out = format!("{protocol}-{out}");
+            let p = format!("network.protocol={protocol}");
+            let mut args = vec!["--threads", threads, "run", "--quiet", "--out", &out, "--pcap", "x.pcap"];
+            args.extend_from_slice(SMALL);
+            args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p]);
+            args.extend_from_slice(&["--set", "traffic.flows=4", "--set", "traffic.start_s=5", "--dump-routing"]);
+            let o = binc(&args, &d);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            fs::rename(d.join("x.pcap"), d.join(&out).join("capture.pcap")).unwrap();
+        }
+        let (a, b) = (d.join(format!("{protocol}-a")), d.join(format!("{protocol}-b")));
+        for f in [
+            "config.toml",
+            "timeseries.csv",
+            "trajectories.csv",
+            "cluster_events.csv",
+            "routes.csv",
+            "mpr.csv",
+            "capture.pcap",
+        ] {
+            let x = fs::read(a.join(f)).unwrap();
+            assert!(!x.is_empty());
+            assert!(x == fs::read(b.join(f)).unwrap(), "{protocol}: {f} differs between runs");
+        }
+        assert_eq!(summary_without_wall_time(&a), summary_without_wall_time(&b), "{protocol}");
     }
-    for f in ["config.toml", "timeseries.csv", "trajectories.csv"] {
-        let a = fs::read(d.join("a").join(f)).unwrap();
-        let b = fs::read(d.join("b").join(f)).unwrap();
-        assert!(!a.is_empty());
-        assert!(a == b, "{f} differs between runs");
-    }
-    assert_eq!(summary_without_wall_time(&d.join("a")), summary_without_wall_time(&d.join("b")));
+    fs::rename(d.join("beacon-a"), d.join("a")).unwrap();
 
     // A different seed gives a different run.
     let o = run_small(&d, "c", &["--set", "seed=2", "--set", "swarm.initial_velocity=random"]);
