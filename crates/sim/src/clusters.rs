@@ -29,7 +29,8 @@ pub struct ClusterEvent {
 #[derive(Debug, Clone, Default)]
 pub struct ClusterTracker {
     prev: Vec<Option<ClusterView>>,
-    joined: Vec<bool>,
+    /// The last head each node had (kept while it is unclustered).
+    last_head: Vec<Option<u32>>,
     switches: Vec<u32>,
     head_changes: u64,
     role_changes: u64,
@@ -50,6 +51,9 @@ pub struct ClusterSample {
     pub mean_cluster_size: f64,
     /// Largest cluster.
     pub max_cluster_size: usize,
+    /// Members whose head is no longer a head (waiting out
+    /// MAX_WAITING_TIME); not counted in any cluster.
+    pub detached: usize,
     /// Largest true hop distance (short-channel disk graph) of a member
     /// from its head; 5 means "more than 4".
     pub max_head_hops: u8,
@@ -90,7 +94,7 @@ pub struct ClusterSummary {
 impl ClusterTracker {
     /// A tracker for `n` nodes.
     pub fn new(n: usize) -> Self {
-        ClusterTracker { prev: vec![None; n], joined: vec![false; n], switches: vec![0; n], ..Default::default() }
+        ClusterTracker { prev: vec![None; n], last_head: vec![None; n], switches: vec![0; n], ..Default::default() }
     }
 
     /// Compares every node's view with the last one; returns the changes.
@@ -111,11 +115,13 @@ impl ClusterTracker {
                         self.head_changes += 1;
                     }
                 }
+                // A switch: a head other than the last one the node had,
+                // directly or after a spell unclustered.
                 if let Some(h) = v.head {
-                    if self.joined[i] && old.head.is_some() && old.head != Some(h) {
+                    if self.last_head[i].is_some_and(|last| last != h) {
                         self.switches[i] += 1;
                     }
-                    self.joined[i] = true;
+                    self.last_head[i] = Some(h);
                 }
                 events.push(ClusterEvent {
                     node: i as u32,
@@ -136,14 +142,6 @@ impl ClusterTracker {
         if self.prev.iter().all(Option::is_none) {
             return None;
         }
-        let mut sizes: BTreeMap<u32, usize> = BTreeMap::new();
-        let mut unclustered = 0;
-        for v in self.prev.iter().flatten() {
-            match (v.role, v.head) {
-                (ClusterRole::Head, Some(h)) | (ClusterRole::Member, Some(h)) => *sizes.entry(h).or_default() += 1,
-                _ => unclustered += 1,
-            }
-        }
         let heads: Vec<u32> = self
             .prev
             .iter()
@@ -151,6 +149,16 @@ impl ClusterTracker {
             .filter(|(_, v)| v.is_some_and(|v| v.role == ClusterRole::Head))
             .map(|(i, _)| i as u32)
             .collect();
+        let mut sizes: BTreeMap<u32, usize> = heads.iter().map(|h| (*h, 0)).collect();
+        let mut unclustered = 0;
+        let mut detached = 0;
+        for v in self.prev.iter().flatten() {
+            match (v.role, v.head.and_then(|h| sizes.get_mut(&h))) {
+                (ClusterRole::Unclustered, _) => unclustered += 1,
+                (_, Some(size)) => *size += 1,
+                (_, None) => detached += 1,
+            }
+        }
         let max_head_hops = self.max_member_hops(&heads, pos, grid, range);
         self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
         let clusters = heads.len();
@@ -163,6 +171,7 @@ impl ClusterTracker {
             unclustered,
             mean_cluster_size: if clusters > 0 { members as f64 / clusters as f64 } else { 0.0 },
             max_cluster_size: sizes.values().copied().max().unwrap_or(0),
+            detached,
             max_head_hops,
             cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
         })

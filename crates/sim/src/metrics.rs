@@ -60,6 +60,9 @@ pub struct NetStats {
     pub routing_bytes: [u64; 2],
     /// Control bytes (fields that carry control data), per channel.
     pub control_bytes: [u64; 2],
+    /// Queued long-channel frames dropped because the radio was switched
+    /// off before they went on air.
+    pub dropped_radio_off: u64,
 }
 
 impl NetStats {
@@ -269,6 +272,8 @@ pub struct Sample {
     pub mean_cluster_size: Option<f64>,
     /// Largest cluster.
     pub max_cluster_size: Option<usize>,
+    /// Members whose head is no longer a head (waiting out MAX_WAITING_TIME).
+    pub detached_members: Option<usize>,
     /// Largest true hop distance of a member from its head (5: more than 4).
     pub max_head_hops: Option<u8>,
     /// Cluster switches so far.

@@ -295,3 +295,38 @@ fn check_mobile_run(seed: u64) -> Result<(), proptest::test_runner::TestCaseErro
     }
     Ok(())
 }
+
+#[test]
+fn after_a_merge_members_do_not_bounce_traffic_off_their_old_head() {
+    // Star A: head 0 and four leaves. Star B: head 5 with bridge member 6
+    // and leaves 7, 8, drifting left at 5 m/s; node 9 alone far away. When
+    // 5 steps down and joins 0, 6 (1 hop from both heads: a tie) keeps 5 as
+    // its head until MAX_WAITING_TIME passes; meanwhile its traffic must
+    // not loop 6 -> 5 -> 6.
+    let mut rows = still(&[(0.0, 0.0), (0.0, 90.0), (-90.0, 0.0), (0.0, -90.0), (-64.0, 64.0)]);
+    rows.extend([
+        [500.0, 0.0, -5.0, 0.0],
+        [400.0, 0.0, -5.0, 0.0],
+        [500.0, 95.0, -5.0, 0.0],
+        [500.0, -95.0, -5.0, 0.0],
+    ]);
+    rows.push([-800.0, 0.0, 0.0, 0.0]);
+    let mut sim = binc_sim("bounce", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 30.0);
+    let before: Vec<Option<u32>> = (0..10).map(|i| view(&sim, i).head).collect();
+    assert_eq!(before[6], Some(5));
+    for t in 31..=80 {
+        run_until(&mut sim, f64::from(t));
+        let now = sim.now();
+        let h6 = sim.protocol_mut(6).next_hop(now, 9).map(|h| h.node);
+        let h5 = sim.protocol_mut(5).next_hop(now, 9).map(|h| h.node);
+        assert!(!(h6 == Some(5) && h5 == Some(6)), "t {t}: 6 and 5 hand traffic for 9 to each other");
+    }
+    assert_eq!(view(&sim, 5).head, Some(0), "5 stepped down");
+    // Every change of head is a switch, also through a spell unclustered.
+    let after: Vec<Option<u32>> = (0..10).map(|i| view(&sim, i).head).collect();
+    let moved = before.iter().zip(&after).filter(|(b, a)| b.is_some() && a.is_some() && b != a).count() as u64;
+    let switches = sim.last_cluster_sample().unwrap().cumulative_switches;
+    assert!(moved >= 4, "5, 6, 7, 8 end up with 0: {after:?}");
+    assert!(switches >= moved, "{switches} switches counted, {moved} nodes changed head");
+}

@@ -363,7 +363,8 @@ impl HtcRepr {
 /// Splits a message of `msg_type` and total `size` (header included) into
 /// (routing bytes, control bytes). Fused BINC messages count their header
 /// as routing; a BEACON is control data as a whole; RFC 3626 messages are
-/// routing. Sizes that do not match a layout count as routing.
+/// routing. The entry count is derived from the size, so a size that is
+/// not a whole layout rounds down to whole entries.
 pub fn purpose_split(msg_type: u8, size: usize) -> (usize, usize) {
     let body = size.saturating_sub(MESSAGE_HEADER_LEN);
     let entries = |fixed: usize, each: usize| body.saturating_sub(fixed) / each;

@@ -123,7 +123,14 @@ pub struct Binc {
     role: Role,
     intra: TopologySet,
     head_graph: TopologySet,
-    cluster_of: BTreeMap<NodeId, (NodeId, SimTime)>,
+    /// HTC member lists by originating head: (ANSN, expiry, members). A
+    /// newer HTC replaces its head's list.
+    htc_members: BTreeMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
+    /// Destination -> its cluster head, rebuilt from `htc_members`.
+    cluster_of: BTreeMap<NodeId, NodeId>,
+    cluster_of_dirty: bool,
+    /// Own degree as sent in the last CMN (merging compares like with like).
+    last_cmn_degree: u16,
     groups: BTreeMap<NodeId, GroupInfo>,
     duplicates: DuplicateSet,
     next_hello: SimTime,
@@ -136,6 +143,9 @@ pub struct Binc {
     tc_empty_until: SimTime,
     htc_ansn: u16,
     htc_advertised: BTreeSet<NodeId>,
+    htc_members_sent: Vec<NodeId>,
+    /// A head that stepped down says so once on the long channel.
+    farewell: Option<MessageRepr>,
     intra_routes: BTreeMap<NodeId, Route>,
     head_routes: BTreeMap<NodeId, Route>,
     routes_dirty: bool,
@@ -175,7 +185,10 @@ impl Binc {
             },
             intra: TopologySet::default(),
             head_graph: TopologySet::default(),
+            htc_members: BTreeMap::new(),
             cluster_of: BTreeMap::new(),
+            cluster_of_dirty: false,
+            last_cmn_degree: 0,
             groups: BTreeMap::new(),
             duplicates: DuplicateSet::default(),
             next_hello,
@@ -188,6 +201,8 @@ impl Binc {
             tc_empty_until: SimTime::ZERO,
             htc_ansn: 0,
             htc_advertised: BTreeSet::new(),
+            htc_members_sent: Vec::new(),
+            farewell: None,
             intra_routes: BTreeMap::new(),
             head_routes: BTreeMap::new(),
             routes_dirty: false,
@@ -241,9 +256,18 @@ impl Binc {
 
     fn become_member(&mut self, head: NodeId, hops: u8, now: SimTime) {
         if self.role.is_head() {
-            // Stepping down: the long channel and what it taught go.
+            // Stepping down: one last, empty HTC tells the other heads that
+            // this cluster is gone; then the long channel and what it
+            // taught go.
+            self.htc_ansn = self.htc_ansn.wrapping_add(1);
+            self.htc_advertised.clear();
+            self.htc_members_sent.clear();
+            let body = HtcRepr { ansn: self.htc_ansn, heads: Vec::new(), members: Vec::new() };
+            let hold = self.params.top_hold;
+            self.farewell = Some(self.header(msg_type::HTC, 255, hold, MessageBody::Htc(body)));
             self.long = Neighbourhood::default();
             self.head_graph = TopologySet::default();
+            self.htc_members.clear();
             self.cluster_of.clear();
             self.groups.clear();
         }
@@ -367,6 +391,7 @@ impl Binc {
             .map(|(n, hops)| MemberEntry { member: node_to_addr(n), hops, rank: u8::MAX })
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
+        self.last_cmn_degree = degree;
         let body = CmnRepr { force: [0.0; 2], degree, round, members };
         let hold = self.params.neighb_hold;
         self.header(msg_type::CMN, 2, hold, MessageBody::Cmn(body))
@@ -446,14 +471,16 @@ impl Binc {
 
     fn htc(&mut self, now: SimTime) -> MessageRepr {
         let selectors: BTreeSet<NodeId> = self.long.selectors(now).collect();
-        if selectors != self.htc_advertised {
+        let members: Vec<NodeId> = self.members(now).into_keys().collect();
+        if selectors != self.htc_advertised || members != self.htc_members_sent {
             self.htc_ansn = self.htc_ansn.wrapping_add(1);
             self.htc_advertised = selectors;
+            self.htc_members_sent = members;
         }
         let body = HtcRepr {
             ansn: self.htc_ansn,
             heads: self.htc_advertised.iter().copied().map(node_to_addr).collect(),
-            members: self.members(now).into_keys().map(node_to_addr).collect(),
+            members: self.htc_members_sent.iter().copied().map(node_to_addr).collect(),
         };
         let hold = self.params.top_hold;
         self.header(msg_type::HTC, 255, hold, MessageBody::Htc(body))
@@ -511,7 +538,9 @@ impl Binc {
     }
 
     fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, c: &CmnRepr) {
-        let hops = m.hop_count.saturating_add(1);
+        // A head that is a symmetric neighbour is 1 hop away even when a
+        // relayed copy of its CMN arrived first.
+        let hops = if self.short.is_sym_neighbour(head, now) { 1 } else { m.hop_count.saturating_add(1) };
         if hops > 2 {
             return;
         }
@@ -524,8 +553,7 @@ impl Binc {
                 }
             }
             Role::Head { .. } => {
-                let mine = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
-                if steps_down(self.id, mine, head, c.degree) {
+                if steps_down(self.id, self.last_cmn_degree, head, c.degree) {
                     self.become_member(head, hops, now);
                 }
             }
@@ -559,7 +587,81 @@ impl Binc {
         }
     }
 
+    /// Processes every message of a received packet.
+    fn receive(&mut self, now: SimTime, rx: Received<'_>) {
+        let Ok(packet) = Packet::new_checked(rx.bytes) else {
+            self.stats.rx_malformed += 1;
+            return;
+        };
+        for m in packet.messages() {
+            let Ok(m) = m.and_then(|m| MessageRepr::parse(&m)) else {
+                self.stats.rx_malformed += 1;
+                return;
+            };
+            let Some(origin) = addr_to_node(m.originator) else { continue };
+            if m.ttl == 0 || origin == self.id {
+                continue;
+            }
+            match (&m.body, rx.channel) {
+                // One-hop messages come from their originator, or not at all.
+                (MessageBody::BincHello(h), Channel::Short) if origin == rx.source => self.on_hello(now, origin, &m, h),
+                (MessageBody::CHello(c), Channel::Long) if origin == rx.source => self.on_chello(now, origin, &m, c),
+                (MessageBody::BincHello(_) | MessageBody::CHello(_), _) => {}
+                (body, _) => {
+                    if self.duplicates.seen(now, origin, m.sequence) {
+                        self.stats.rx_stale += 1;
+                    } else {
+                        match body {
+                            MessageBody::Cmn(c) if rx.channel == Channel::Short => self.on_cmn(now, origin, &m, c),
+                            MessageBody::Tc(tc)
+                                if rx.channel == Channel::Short
+                                    && self.short.is_sym_neighbour(rx.source, now)
+                                    && self.same_cluster(rx.source, now) =>
+                            {
+                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+                                let adv = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
+                                self.routes_dirty |= self.intra.process_tc(now, origin, tc.ansn, adv, v);
+                            }
+                            MessageBody::Htc(h)
+                                if rx.channel == Channel::Long
+                                    && self.role.is_head()
+                                    && self.long.is_sym_neighbour(rx.source, now) =>
+                            {
+                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
+                                let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
+                                self.routes_dirty |= self.head_graph.process_tc(now, origin, h.ansn, adv, v);
+                                let newer = self
+                                    .htc_members
+                                    .get(&origin)
+                                    .is_none_or(|(ansn, t, _)| *t < now || !crate::seq_newer(*ansn, h.ansn));
+                                if newer {
+                                    let members = h.members.iter().filter_map(|a| addr_to_node(*a)).collect();
+                                    self.htc_members.insert(origin, (h.ansn, now + v, members));
+                                    self.cluster_of_dirty = true;
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                    self.consider_forwarding(now, &rx, origin, &m);
+                }
+            }
+        }
+    }
+
     fn refresh_routes(&mut self, now: SimTime) {
+        if self.cluster_of_dirty {
+            self.cluster_of.clear();
+            for (&head, (_, t, members)) in &self.htc_members {
+                if *t >= now {
+                    for &m in members {
+                        self.cluster_of.insert(m, head);
+                    }
+                    self.cluster_of.insert(head, head);
+                }
+            }
+            self.cluster_of_dirty = false;
+        }
         if !self.routes_dirty && now <= self.routes_valid_until {
             return;
         }
@@ -582,7 +684,9 @@ impl Binc {
         changed |= self.head_graph.purge(now);
         self.duplicates.purge(now);
         self.info.retain(|_, i| i.expires >= now);
-        self.cluster_of.retain(|_, (_, t)| *t >= now);
+        let before = self.htc_members.len();
+        self.htc_members.retain(|_, (_, t, _)| *t >= now);
+        self.cluster_of_dirty |= before != self.htc_members.len();
         self.groups.retain(|_, g| g.expires >= now);
         self.motion.expire(now);
         self.routes_dirty |= changed;
@@ -624,58 +728,10 @@ impl Protocol for Binc {
         self.emitter.flush(now, [short, long], out);
     }
 
-    fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        let Ok(packet) = Packet::new_checked(rx.bytes) else {
-            self.stats.rx_malformed += 1;
-            return;
-        };
-        for m in packet.messages() {
-            let Ok(m) = m.and_then(|m| MessageRepr::parse(&m)) else {
-                self.stats.rx_malformed += 1;
-                return;
-            };
-            let Some(origin) = addr_to_node(m.originator) else { continue };
-            if m.ttl == 0 || origin == self.id {
-                continue;
-            }
-            match (&m.body, rx.channel) {
-                (MessageBody::BincHello(h), Channel::Short) => self.on_hello(now, origin, &m, h),
-                (MessageBody::CHello(c), Channel::Long) => self.on_chello(now, origin, &m, c),
-                (MessageBody::BincHello(_) | MessageBody::CHello(_), _) => {}
-                (body, _) => {
-                    if self.duplicates.seen(now, origin, m.sequence) {
-                        self.stats.rx_stale += 1;
-                    } else {
-                        match body {
-                            MessageBody::Cmn(c) if rx.channel == Channel::Short => self.on_cmn(now, origin, &m, c),
-                            MessageBody::Tc(tc)
-                                if rx.channel == Channel::Short
-                                    && self.short.is_sym_neighbour(rx.source, now)
-                                    && self.same_cluster(rx.source, now) =>
-                            {
-                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-                                let adv = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
-                                self.routes_dirty |= self.intra.process_tc(now, origin, tc.ansn, adv, v);
-                            }
-                            MessageBody::Htc(h)
-                                if rx.channel == Channel::Long
-                                    && self.role.is_head()
-                                    && self.long.is_sym_neighbour(rx.source, now) =>
-                            {
-                                let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-                                let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
-                                self.routes_dirty |= self.head_graph.process_tc(now, origin, h.ansn, adv, v);
-                                for member in h.members.iter().filter_map(|a| addr_to_node(*a)) {
-                                    self.cluster_of.insert(member, (origin, now + v));
-                                }
-                                self.cluster_of.insert(origin, (origin, now + v));
-                            }
-                            _ => {}
-                        }
-                    }
-                    self.consider_forwarding(now, &rx, origin, &m);
-                }
-            }
+    fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, out: &mut Vec<Outgoing>) {
+        self.receive(now, rx);
+        if let Some(bye) = self.farewell.take() {
+            self.emitter.flush(now, [Vec::new(), vec![bye]], out);
         }
     }
 
@@ -708,10 +764,19 @@ impl Protocol for Binc {
         match self.role {
             Role::Unclustered { .. } => None,
             Role::Member { head, .. } => {
-                self.intra_routes.get(&head).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+                // A head that stepped down says so in its HELLO: while the
+                // member waits out MAX_WAITING_TIME, traffic goes to the
+                // head its old head now names, not back through it.
+                let stepped_down = self.info_of(head, now).filter(|i| i.state & state_bits::HEAD == 0);
+                let via = match stepped_down.and_then(|i| i.head) {
+                    Some(h) if self.intra_routes.contains_key(&h) => h,
+                    _ if stepped_down.is_some() => return None,
+                    _ => head,
+                };
+                self.intra_routes.get(&via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
             }
             Role::Head { .. } => {
-                let (target, _) = *self.cluster_of.get(&dest).filter(|(_, t)| *t >= now)?;
+                let target = *self.cluster_of.get(&dest)?;
                 let r = self.head_routes.get(&target)?;
                 Some(NextHop { node: r.next_hop, channel: Channel::Long })
             }
@@ -722,12 +787,13 @@ impl Protocol for Binc {
         self.refresh_routes(now);
         let mut routes: BTreeMap<NodeId, Route> = self.intra_routes.clone();
         if let Role::Head { .. } = self.role {
-            for (&dest, &(head, t)) in &self.cluster_of {
-                if t < now || routes.contains_key(&dest) || dest == self.id {
+            for (&dest, &head) in &self.cluster_of {
+                if routes.contains_key(&dest) || dest == self.id {
                     continue;
                 }
                 if let Some(r) = self.head_routes.get(&head) {
-                    routes.insert(dest, Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                    let hops = if dest == head { r.hops } else { r.hops + 1 };
+                    routes.insert(dest, Route { destination: dest, next_hop: r.next_hop, hops });
                 }
             }
         }

@@ -407,7 +407,9 @@ impl Protocol for Olsr {
             }
             match &m.body {
                 // One-hop messages: never forwarded, no duplicate record.
-                MessageBody::Hello(h) => self.process_hello(now, origin, m.vtime, h),
+                // A HELLO comes from its originator, or it is not one.
+                MessageBody::Hello(h) if origin == rx.source => self.process_hello(now, origin, m.vtime, h),
+                MessageBody::Hello(_) => {}
                 MessageBody::Beacon(b) => {
                     if self.motion.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale {
                         self.stats.rx_stale += 1;

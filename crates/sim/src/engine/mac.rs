@@ -158,6 +158,15 @@ impl Simulation {
     fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
         let c = channel.index();
         let Some(frame) = self.ifaces[i as usize][c].queue.pop_front() else { return };
+        if channel == Channel::Long && !self.long_on[i as usize] {
+            // The long radio was switched off (a head stepped down) with
+            // frames still queued: they never go on air.
+            self.net.dropped_radio_off += 1;
+            if !self.ifaces[i as usize][c].queue.is_empty() {
+                self.start_tx(i, channel, t);
+            }
+            return;
+        }
         match frame.kind {
             FrameKind::Protocol => self.net.count_tx(channel, &frame.bytes),
             FrameKind::Data => {
@@ -343,6 +352,7 @@ impl Simulation {
             return;
         }
         match self.protocols[node as usize].next_hop(t, dest) {
+            Some(h) if h.node as usize >= self.pos.len() || h.node == node => self.data.dropped_no_route += 1,
             None => self.data.dropped_no_route += 1,
             Some(h) => {
                 let frame = Frame {

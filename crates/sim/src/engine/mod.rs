@@ -200,6 +200,16 @@ impl Simulation {
         self.protocols[i as usize].as_ref()
     }
 
+    /// Node `i`'s protocol instance, mutably (to ask it for routes).
+    pub fn protocol_mut(&mut self, i: u32) -> &mut dyn Protocol {
+        self.protocols[i as usize].as_mut()
+    }
+
+    /// Cluster statistics of the last sample, for clustered protocols.
+    pub fn last_cluster_sample(&self) -> Option<ClusterSample> {
+        self.last_clusters
+    }
+
     /// Traffic counters so far.
     pub fn net_stats(&self) -> &NetStats {
         &self.net
@@ -477,6 +487,7 @@ impl Simulation {
             unclustered: cl.map(|c| c.unclustered),
             mean_cluster_size: cl.map(|c| c.mean_cluster_size),
             max_cluster_size: cl.map(|c| c.max_cluster_size),
+            detached_members: cl.map(|c| c.detached),
             max_head_hops: cl.map(|c| c.max_head_hops),
             cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
         }
@@ -503,6 +514,9 @@ impl Simulation {
                 }
                 path.push(at);
                 let Some(h) = self.protocols[at as usize].next_hop(now, dst) else { break };
+                if h.node as usize >= self.pos.len() {
+                    break;
+                }
                 let c = h.channel.index();
                 let d = self.pos[at as usize].distance(self.pos[h.node as usize]);
                 let radios = c == 0 || (self.long_on[at as usize] && self.long_on[h.node as usize]);
