@@ -6,6 +6,8 @@
 //! step. Nothing here sees the simulated world.
 
 mod boids;
+pub mod pigeon;
+pub mod starling;
 mod types;
 
 pub use boids::{BoidsParams, boids_force};
