@@ -94,3 +94,18 @@ fn tshark_dissects_a_50_node_binc_capture() {
     }
     fs::remove_dir_all(&c.dir).unwrap();
 }
+
+#[test]
+#[ignore = "needs tshark; .ci/run runs it"]
+fn tshark_dissects_a_50_node_holsr_capture() {
+    let c = capture("holsr");
+    assert!(
+        c.ours("HELLO") > 1000 && c.ours("CIA") > 10 && c.ours("CLUSTER_STATE") > 1000,
+        "{}",
+        c.summary["messages_by_type"]
+    );
+    for (t, name) in [(1, "HELLO"), (128, "BEACON"), (133, "HTC"), (134, "CLUSTER_STATE"), (135, "CIA"), (2, "TC")] {
+        assert_eq!(c.theirs(t), c.ours(name), "{name}");
+    }
+    fs::remove_dir_all(&c.dir).unwrap();
+}

@@ -1,5 +1,6 @@
 //! Building each node's protocol instance from the configuration.
 
+use binc_proto::binc::Variant;
 use binc_proto::{BeaconParams, BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
@@ -21,6 +22,7 @@ pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
         }
         ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
         ProtocolKind::Binc => Box::new(Binc::new(id, binc_params(cfg), rng)),
+        ProtocolKind::Holsr => Box::new(Binc::new(id, BincParams { variant: Variant::Holsr, ..binc_params(cfg) }, rng)),
     }
 }
 

@@ -9,12 +9,16 @@ use binc_sim::{Config, InitialState, NullObserver, Simulation};
 use common::{csv_file, run_until};
 
 fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
+    hier_sim(name, rows, mobility, ProtocolKind::Binc)
+}
+
+fn hier_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility, protocol: ProtocolKind) -> Simulation {
     let file = csv_file(name, rows);
     let mut cfg = Config::builtin(ScenarioKind::Straight);
     cfg.swarm.n = rows.len() as u32;
     cfg.swarm.positions_file = file.display().to_string();
     cfg.swarm.mobility = mobility;
-    cfg.network.protocol = ProtocolKind::Binc;
+    cfg.network.protocol = protocol;
     cfg.radio.short.model = LinkModel::Disk;
     cfg.radio.long.model = LinkModel::Disk;
     cfg.radio.collisions = false;
@@ -103,6 +107,28 @@ fn grid_clusters_by_rounds_and_isolated_nodes_head_their_own() {
     assert_eq!(of, want.iter().map(|h| Some(*h)).collect::<Vec<_>>());
     // 10 is 2 hops from both 5 and 15: a tie keeps its first head.
     assert_eq!(view(&sim, 10).hops, 2);
+}
+
+#[test]
+fn holsr_builds_the_same_hierarchy_from_its_own_messages() {
+    // The HOLSR-style baseline runs the same clustering rules from plain
+    // HELLOs plus CLUSTER_STATE and CIA messages: same heads on the grid.
+    let pts: Vec<(f64, f64)> = (0..16).map(|i| (150.0 * f64::from(i % 4), 150.0 * f64::from(i / 4))).collect();
+    let mut sim = hier_sim("grid-holsr", &still(&pts), Mobility::Static, ProtocolKind::Holsr);
+    run_until(&mut sim, 80.0);
+    assert_eq!(clusters(&sim).0, vec![3, 5, 12, 15]);
+    // Head 5 knows 15's members from its HTC and reaches them over the
+    // long channel; member 0 sends off-cluster traffic toward its head.
+    let s = sim.routing_snapshots();
+    assert!(s[5].routes.iter().any(|r| r.destination == 14), "{:?}", s[5].routes);
+    let now = sim.now();
+    let h = sim.protocol_mut(5).next_hop(now, 14).unwrap();
+    assert_eq!((h.node, h.channel), (15, binc_proto::Channel::Long));
+    let h = sim.protocol_mut(0).next_hop(now, 14).unwrap();
+    assert!(h.node == 1 || h.node == 4, "toward head 5: {h:?}");
+    let by_type = sim.net_stats().messages_by_type();
+    assert!(by_type.contains_key("CIA") && by_type.contains_key("CLUSTER_STATE") && by_type.contains_key("BEACON"));
+    assert!(!by_type.contains_key("BINC_HELLO") && !by_type.contains_key("CMN"));
 }
 
 #[test]

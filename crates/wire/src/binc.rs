@@ -360,6 +360,116 @@ impl HtcRepr {
     }
 }
 
+/// Cluster state (type 134, short channel, HOLSR baseline): the clustering
+/// fields of a BINC HELLO without its control data, sent beside a plain RFC
+/// 3626 HELLO. All routing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ClusterStateRepr {
+    /// Connectivity degree (as in BINC HELLO).
+    pub degree: u16,
+    /// [`state_bits`] of the sender.
+    pub state: u8,
+    /// Clustering round.
+    pub round: u8,
+    /// Hops to the head.
+    pub hops_to_head: u8,
+    /// Head id.
+    pub head: Ipv4Addr,
+    /// (neighbour, flags, degree) of each 1-hop neighbour.
+    pub entries: Vec<(Ipv4Addr, u8, u16)>,
+}
+
+impl ClusterStateRepr {
+    /// Parses the body.
+    pub fn parse(body: &[u8]) -> Result<Self> {
+        let mut r = Reader::new(body, msg_type::CLUSTER_STATE);
+        let degree = r.u16()?;
+        let state = r.u8()?;
+        let round = r.u8()?;
+        let hops_to_head = r.u8()?;
+        r.skip(3)?;
+        let head = r.addr()?;
+        let n = r.u16()?;
+        r.skip(2)?;
+        let mut entries = Vec::with_capacity(usize::from(n).min(body.len() / 8));
+        for _ in 0..n {
+            let a = r.addr()?;
+            let flags = r.u8()?;
+            r.skip(1)?;
+            entries.push((a, flags, r.u16()?));
+        }
+        r.finish()?;
+        Ok(ClusterStateRepr { degree, state, round, hops_to_head, head, entries })
+    }
+
+    /// Encoded body length.
+    pub fn buffer_len(&self) -> usize {
+        16 + 8 * self.entries.len()
+    }
+
+    /// Appends the body.
+    pub fn emit(&self, out: &mut Vec<u8>) -> Result<()> {
+        let n = count16(self.entries.len(), "cluster state entries")?;
+        let mut w = Writer(out);
+        w.u16(self.degree).u8(self.state).u8(self.round).u8(self.hops_to_head).zeros(3).addr(self.head);
+        w.u16(n).zeros(2);
+        for (a, flags, d) in &self.entries {
+            w.addr(*a).u8(*flags).zeros(1).u16(*d);
+        }
+        Ok(())
+    }
+}
+
+/// Cluster ID announcement (type 135, short channel, HOLSR baseline): a
+/// head's announcement to the nodes within 2 hops, the CMN without control
+/// data. All routing.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CiaRepr {
+    /// The head's degree (for merging).
+    pub degree: u16,
+    /// Round of the head's election.
+    pub round: u8,
+    /// (member, hops) of the members.
+    pub members: Vec<(Ipv4Addr, u8)>,
+}
+
+impl CiaRepr {
+    /// Parses the body.
+    pub fn parse(body: &[u8]) -> Result<Self> {
+        let mut r = Reader::new(body, msg_type::CIA);
+        let degree = r.u16()?;
+        let round = r.u8()?;
+        r.skip(1)?;
+        let n = r.u16()?;
+        r.skip(2)?;
+        let mut members = Vec::with_capacity(usize::from(n).min(body.len() / 8));
+        for _ in 0..n {
+            let a = r.addr()?;
+            let hops = r.u8()?;
+            r.skip(3)?;
+            members.push((a, hops));
+        }
+        r.finish()?;
+        Ok(CiaRepr { degree, round, members })
+    }
+
+    /// Encoded body length.
+    pub fn buffer_len(&self) -> usize {
+        8 + 8 * self.members.len()
+    }
+
+    /// Appends the body.
+    pub fn emit(&self, out: &mut Vec<u8>) -> Result<()> {
+        let n = count16(self.members.len(), "CIA members")?;
+        let mut w = Writer(out);
+        w.u16(self.degree).u8(self.round).zeros(1).u16(n).zeros(2);
+        for (a, hops) in &self.members {
+            w.addr(*a).u8(*hops).zeros(3);
+        }
+        Ok(())
+    }
+}
+
 /// Splits a message of `msg_type` and total `size` (header included) into
 /// (routing bytes, control bytes). Fused BINC messages count their header
 /// as routing; a BEACON is control data as a whole; RFC 3626 messages are
@@ -492,6 +602,29 @@ mod tests {
         assert_eq!(purpose_split(msg_type::HELLO, 40), (40, 0));
     }
 
+    #[test]
+    fn cluster_state_and_cia_fixtures() {
+        let cs = ClusterStateRepr {
+            degree: 4,
+            state: state_bits::CLUSTERED,
+            round: 1,
+            hops_to_head: 2,
+            head: a(9),
+            entries: vec![(a(2), state_bits::SAME_CLUSTER, 3)],
+        };
+        let mut out = Vec::new();
+        cs.emit(&mut out).unwrap();
+        assert_eq!(out, vec![0, 4, 1, 1, 2, 0, 0, 0, 10, 0, 0, 9, 0, 1, 0, 0, 10, 0, 0, 2, 4, 0, 0, 3]);
+        assert_eq!(ClusterStateRepr::parse(&out).unwrap(), cs);
+        assert_eq!(purpose_split(msg_type::CLUSTER_STATE, 12 + 24), (36, 0));
+        let cia = CiaRepr { degree: 6, round: 2, members: vec![(a(3), 1), (a(4), 2)] };
+        let mut out = Vec::new();
+        cia.emit(&mut out).unwrap();
+        assert_eq!(out, vec![0, 6, 2, 0, 0, 2, 0, 0, 10, 0, 0, 3, 1, 0, 0, 0, 10, 0, 0, 4, 2, 0, 0, 0]);
+        assert_eq!(CiaRepr::parse(&out).unwrap(), cia);
+        assert!(CiaRepr::parse(&out[..23]).is_err());
+    }
+
     proptest::proptest! {
         #[test]
         fn bodies_never_panic(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..120)) {
@@ -499,6 +632,8 @@ mod tests {
             let _ = CHelloRepr::parse(&bytes);
             let _ = CmnRepr::parse(&bytes);
             let _ = HtcRepr::parse(&bytes);
+            let _ = ClusterStateRepr::parse(&bytes);
+            let _ = CiaRepr::parse(&bytes);
         }
     }
 }

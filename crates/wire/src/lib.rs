@@ -28,8 +28,8 @@ mod vtime;
 pub use addr::{NodeId, addr_to_node, node_to_addr};
 pub use beacon::BeaconRepr;
 pub use binc::{
-    BincHelloRepr, CHelloRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr, MemberEntry, purpose_split,
-    state_bits,
+    BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr,
+    MemberEntry, purpose_split, state_bits,
 };
 pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;
@@ -64,6 +64,10 @@ pub mod msg_type {
     pub const CMN: u8 = 132;
     /// BINC hierarchical TC between heads (long channel).
     pub const HTC: u8 = 133;
+    /// HOLSR baseline: clustering state beside a plain HELLO.
+    pub const CLUSTER_STATE: u8 = 134;
+    /// HOLSR baseline: cluster ID announcement.
+    pub const CIA: u8 = 135;
 
     /// A short stable name for a message type, used as a key in outputs.
     pub fn name(t: u8) -> &'static str {
@@ -77,6 +81,8 @@ pub mod msg_type {
             C_HELLO => "C_HELLO",
             CMN => "CMN",
             HTC => "HTC",
+            CLUSTER_STATE => "CLUSTER_STATE",
+            CIA => "CIA",
             0..=127 => "OTHER_STANDARD",
             _ => "OTHER_PRIVATE",
         }

@@ -17,7 +17,7 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
-use crate::binc::{BincHelloRepr, CHelloRepr, CmnRepr, HtcRepr};
+use crate::binc::{BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HtcRepr};
 use crate::hello::HelloRepr;
 use crate::tc::{HnaRepr, MidRepr, TcRepr};
 use crate::{Result, WireError, msg_type};
@@ -168,6 +168,10 @@ pub enum MessageBody {
     Cmn(CmnRepr),
     /// BINC HTC.
     Htc(HtcRepr),
+    /// HOLSR cluster state.
+    ClusterState(ClusterStateRepr),
+    /// HOLSR cluster ID announcement.
+    Cia(CiaRepr),
     /// A type this crate does not decode; kept as bytes so that the default
     /// forwarding algorithm of RFC 3626 section 3.4 can still relay it.
     Unknown(Vec<u8>),
@@ -185,6 +189,8 @@ impl MessageBody {
             MessageBody::CHello(c) => c.buffer_len(),
             MessageBody::Cmn(c) => c.buffer_len(),
             MessageBody::Htc(h) => h.buffer_len(),
+            MessageBody::ClusterState(c) => c.buffer_len(),
+            MessageBody::Cia(c) => c.buffer_len(),
             MessageBody::Unknown(b) => b.len(),
         }
     }
@@ -223,6 +229,8 @@ impl MessageRepr {
             msg_type::C_HELLO => MessageBody::CHello(CHelloRepr::parse(m.body())?),
             msg_type::CMN => MessageBody::Cmn(CmnRepr::parse(m.body())?),
             msg_type::HTC => MessageBody::Htc(HtcRepr::parse(m.body())?),
+            msg_type::CLUSTER_STATE => MessageBody::ClusterState(ClusterStateRepr::parse(m.body())?),
+            msg_type::CIA => MessageBody::Cia(CiaRepr::parse(m.body())?),
             _ => MessageBody::Unknown(m.body().to_vec()),
         };
         Ok(MessageRepr {
@@ -266,6 +274,8 @@ impl MessageRepr {
             MessageBody::CHello(c) => c.emit(out)?,
             MessageBody::Cmn(c) => c.emit(out)?,
             MessageBody::Htc(h) => h.emit(out)?,
+            MessageBody::ClusterState(c) => c.emit(out)?,
+            MessageBody::Cia(c) => c.emit(out)?,
             MessageBody::Unknown(bytes) => out.extend_from_slice(bytes),
         }
         Ok(())

@@ -59,6 +59,21 @@ pub struct BincParams {
     pub election_delay: SimDuration,
     /// Largest packet, bytes. Default 1472.
     pub max_packet_bytes: usize,
+    /// Which message set the hierarchy speaks. Default BINC's fused one.
+    pub variant: Variant,
+}
+
+/// The message sets that run on the same two-level hierarchy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// BINC: fused HELLO, C-HELLO, CMN (control data inside).
+    #[default]
+    Binc,
+    /// HOLSR-style baseline: plain RFC 3626 HELLO on both channels, the
+    /// clustering fields in a CLUSTER_STATE message, a CIA instead of the
+    /// CMN, no group data between heads, and position and velocity in a
+    /// BEACON of their own.
+    Holsr,
 }
 
 impl Default for BincParams {
@@ -78,6 +93,7 @@ impl Default for BincParams {
             willingness: willingness::DEFAULT,
             election_delay: s(6.0),
             max_packet_bytes: 1472,
+            variant: Variant::Binc,
         }
     }
 }
@@ -489,7 +505,6 @@ impl Binc {
     // ---- message processing ------------------------------------------------
 
     fn on_hello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, h: &BincHelloRepr) {
-        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
         let mut links = Vec::with_capacity(h.entries.len());
         let mut entries = Vec::with_capacity(h.entries.len());
         for e in &h.entries {
@@ -501,14 +516,85 @@ impl Binc {
                 entries.push((n, e.flags, e.degree, e.position));
             }
         }
+        self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
+        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head), entries);
+        self.motion.accept_report(now, self.id, m, h.position, h.velocity);
+    }
+
+    /// Link sensing, 2-hop set and MPR selectors of one channel.
+    fn sense(&mut self, ch: Channel, now: SimTime, from: NodeId, vtime: u8, will: u8, links: &[(NodeId, LinkCode)]) {
+        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let hold = self.params.neighb_hold;
-        self.routes_dirty |= self.short.process_hello(self.id, now, from, validity, hold, h.willingness, &links);
-        let head = if h.state & state_bits::CLUSTERED != 0 { addr_to_node(h.head) } else { None };
-        let info = NeighbourInfo { degree: h.degree, state: h.state, head, expires: now + validity, entries };
+        let nb = match ch {
+            Channel::Short => &mut self.short,
+            Channel::Long => &mut self.long,
+        };
+        self.routes_dirty |= nb.process_hello(self.id, now, from, validity, hold, will, links);
+    }
+
+    /// What a neighbour said of its own clustering state and neighbours.
+    fn record_info(
+        &mut self,
+        now: SimTime,
+        from: NodeId,
+        vtime: u8,
+        (degree, state, head): (u16, u8, std::net::Ipv4Addr),
+        entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+    ) {
+        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
+        let head = if state & state_bits::CLUSTERED != 0 { addr_to_node(head) } else { None };
+        let info = NeighbourInfo { degree, state, head, expires: now + validity, entries };
         if self.info.insert(from, info).is_none_or(|old| old.head != head) {
             self.routes_dirty = true;
         }
-        self.motion.accept_report(now, self.id, m, h.position, h.velocity);
+    }
+
+    // ---- the HOLSR-style message set ----------------------------------------
+
+    /// A plain RFC 3626 HELLO on `ch` from that channel's neighbourhood.
+    fn plain_hello(&mut self, ch: Channel, now: SimTime) -> MessageRepr {
+        let nb = match ch {
+            Channel::Short => &mut self.short,
+            Channel::Long => &mut self.long,
+        };
+        let entries = nb.hello_entries(self.id, now, true);
+        let body = binc_wire::HelloRepr {
+            htime: encode_vtime(self.params.hello_interval.as_secs_f64()),
+            willingness: self.params.willingness,
+            blocks: crate::olsr::link_blocks(&entries),
+        };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::HELLO, 1, hold, MessageBody::Hello(body))
+    }
+
+    fn cluster_state(&mut self, now: SimTime) -> MessageRepr {
+        let MessageBody::BincHello(h) = self.hello(now, &Kinematics::default()).body else { unreachable!() };
+        let body = binc_wire::ClusterStateRepr {
+            degree: h.degree,
+            state: h.state,
+            round: h.round,
+            hops_to_head: h.hops_to_head,
+            head: h.head,
+            entries: h
+                .entries
+                .iter()
+                .filter(|e| e.code.link_type() == binc_wire::LinkType::Sym)
+                .map(|e| (e.neighbour, e.flags, e.degree))
+                .collect(),
+        };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::CLUSTER_STATE, 1, hold, MessageBody::ClusterState(body))
+    }
+
+    fn cia(&mut self, now: SimTime) -> MessageRepr {
+        let MessageBody::Cmn(c) = self.cmn(now).body else { unreachable!() };
+        let body = binc_wire::CiaRepr {
+            degree: c.degree,
+            round: c.round,
+            members: c.members.iter().map(|m| (m.member, m.hops)).collect(),
+        };
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::CIA, 2, hold, MessageBody::Cia(body))
     }
 
     fn on_chello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, c: &CHelloRepr) {
@@ -537,7 +623,7 @@ impl Binc {
         );
     }
 
-    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, c: &CmnRepr) {
+    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, head_degree: u16) {
         // A head that is a symmetric neighbour is 1 hop away even when a
         // relayed copy of its CMN arrived first.
         let hops = if self.short.is_sym_neighbour(head, now) { 1 } else { m.hop_count.saturating_add(1) };
@@ -553,7 +639,7 @@ impl Binc {
                 }
             }
             Role::Head { .. } => {
-                if steps_down(self.id, self.last_cmn_degree, head, c.degree) {
+                if steps_down(self.id, self.last_cmn_degree, head, head_degree) {
                     self.become_member(head, hops, now);
                 }
             }
@@ -606,13 +692,42 @@ impl Binc {
                 // One-hop messages come from their originator, or not at all.
                 (MessageBody::BincHello(h), Channel::Short) if origin == rx.source => self.on_hello(now, origin, &m, h),
                 (MessageBody::CHello(c), Channel::Long) if origin == rx.source => self.on_chello(now, origin, &m, c),
-                (MessageBody::BincHello(_) | MessageBody::CHello(_), _) => {}
+                (MessageBody::Hello(h), ch) if origin == rx.source && (ch == Channel::Short || self.role.is_head()) => {
+                    let links = crate::olsr::hello_entries(h);
+                    self.sense(ch, now, origin, m.vtime, h.willingness, &links);
+                }
+                (MessageBody::ClusterState(c), Channel::Short) if origin == rx.source => {
+                    let entries = c
+                        .entries
+                        .iter()
+                        .filter_map(|(a, f, d)| {
+                            addr_to_node(*a).filter(|n| *n != self.id).map(|n| (n, *f, *d, [0.0; 2]))
+                        })
+                        .collect();
+                    self.record_info(now, origin, m.vtime, (c.degree, c.state, c.head), entries);
+                }
+                (MessageBody::Beacon(b), Channel::Short) => {
+                    self.motion.accept_beacon(now, self.id, &m, b);
+                }
+                (
+                    MessageBody::BincHello(_)
+                    | MessageBody::CHello(_)
+                    | MessageBody::Hello(_)
+                    | MessageBody::ClusterState(_)
+                    | MessageBody::Beacon(_),
+                    _,
+                ) => {}
                 (body, _) => {
                     if self.duplicates.seen(now, origin, m.sequence) {
                         self.stats.rx_stale += 1;
                     } else {
                         match body {
-                            MessageBody::Cmn(c) if rx.channel == Channel::Short => self.on_cmn(now, origin, &m, c),
+                            MessageBody::Cmn(c) if rx.channel == Channel::Short => {
+                                self.on_cmn(now, origin, &m, c.degree)
+                            }
+                            MessageBody::Cia(c) if rx.channel == Channel::Short => {
+                                self.on_cmn(now, origin, &m, c.degree)
+                            }
                             MessageBody::Tc(tc)
                                 if rx.channel == Channel::Short
                                     && self.short.is_sym_neighbour(rx.source, now)
@@ -697,15 +812,23 @@ impl Protocol for Binc {
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>) {
         let mut short = Vec::new();
         let mut long = Vec::new();
+        let holsr = self.params.variant == Variant::Holsr;
         if now >= self.next_hello {
             self.purge(now);
             self.maintain(now);
-            short.push(self.hello(now, own));
+            if holsr {
+                short.push(self.plain_hello(Channel::Short, now));
+                short.push(self.cluster_state(now));
+                let seq = self.emitter.next_seq();
+                short.push(crate::motion::beacon_message(self.id, seq, self.params.neighb_hold, own));
+            } else {
+                short.push(self.hello(now, own));
+            }
             self.next_hello = self.emitter.next_after(now, self.params.hello_interval);
         }
         if now >= self.next_cmn {
             if self.role.is_head() {
-                short.push(self.cmn(now));
+                short.push(if holsr { self.cia(now) } else { self.cmn(now) });
             }
             self.next_cmn = self.emitter.next_after(now, self.params.cmn_interval);
         }
@@ -715,7 +838,7 @@ impl Protocol for Binc {
         }
         if now >= self.next_chello {
             if self.role.is_head() {
-                long.push(self.c_hello(now, own));
+                long.push(if holsr { self.plain_hello(Channel::Long, now) } else { self.c_hello(now, own) });
             }
             self.next_chello = self.emitter.next_after(now, self.params.c_hello_interval);
         }

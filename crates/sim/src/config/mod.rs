@@ -224,6 +224,9 @@ pub enum ProtocolKind {
     Olsr,
     /// BINC: two-hop clusters, fused messages, hierarchical routing.
     Binc,
+    /// HOLSR-style baseline: BINC's hierarchy with plain HELLOs, separate
+    /// cluster messages and BEACONs for control data.
+    Holsr,
 }
 
 /// `[network]`: protocol choice and the Table I message periods.
