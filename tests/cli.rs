@@ -36,7 +36,7 @@ fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
 #[test]
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let d = scratch("det");
-    for protocol in ["beacon", "olsr", "binc", "holsr"] {
+    for protocol in ["beacon", "olsr", "binc", "holsr", "clsr"] {
         for (out, threads) in [("a", "1"), ("b", "2")] {
             let out = format!("{protocol}-{out}");
             let p = format!("network.protocol={protocol}");

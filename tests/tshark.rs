@@ -109,3 +109,15 @@ fn tshark_dissects_a_50_node_holsr_capture() {
     }
     fs::remove_dir_all(&c.dir).unwrap();
 }
+
+#[test]
+#[ignore = "needs tshark; .ci/run runs it"]
+fn tshark_dissects_a_50_node_clsr_capture() {
+    let c = capture("clsr");
+    assert!(c.ours("HTC") > 10 && c.ours("CIA") > 10, "{}", c.summary["messages_by_type"]);
+    assert_eq!(c.summary["packets"]["sent_long"], 0, "one channel only");
+    for (t, name) in [(1, "HELLO"), (128, "BEACON"), (133, "HTC"), (134, "CLUSTER_STATE"), (135, "CIA"), (2, "TC")] {
+        assert_eq!(c.theirs(t), c.ours(name), "{name}");
+    }
+    fs::remove_dir_all(&c.dir).unwrap();
+}

@@ -23,6 +23,7 @@ pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
         ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
         ProtocolKind::Binc => Box::new(Binc::new(id, binc_params(cfg), rng)),
         ProtocolKind::Holsr => Box::new(Binc::new(id, BincParams { variant: Variant::Holsr, ..binc_params(cfg) }, rng)),
+        ProtocolKind::Clsr => Box::new(Binc::new(id, BincParams { variant: Variant::Clsr, ..binc_params(cfg) }, rng)),
     }
 }
 

@@ -132,6 +132,30 @@ fn holsr_builds_the_same_hierarchy_from_its_own_messages() {
 }
 
 #[test]
+fn clsr_routes_between_clusters_over_heads_and_gateways_on_one_channel() {
+    let pts: Vec<(f64, f64)> = (0..16).map(|i| (150.0 * f64::from(i % 4), 150.0 * f64::from(i / 4))).collect();
+    let mut sim = hier_sim("grid-clsr", &still(&pts), Mobility::Static, ProtocolKind::Clsr);
+    run_until(&mut sim, 80.0);
+    assert_eq!(clusters(&sim).0, vec![3, 5, 12, 15], "same hierarchy");
+    assert_eq!(sim.net_stats().packets_sent[1], 0, "no long channel");
+    // Every node reaches every other by next hops over 150 m links.
+    let now = sim.now();
+    let pos = sim.positions().to_vec();
+    for (src, dst) in [(0u32, 15u32), (0, 14), (3, 12), (8, 7), (15, 0)] {
+        let (mut at, mut hops) = (src, 0);
+        while at != dst {
+            let h =
+                sim.protocol_mut(at).next_hop(now, dst).unwrap_or_else(|| panic!("{src}->{dst}: {at} has no route"));
+            assert_eq!(h.channel, binc_proto::Channel::Short);
+            assert!(pos[at as usize].distance(pos[h.node as usize]) <= 200.0, "a real link");
+            at = h.node;
+            hops += 1;
+            assert!(hops <= 12, "{src}->{dst}: loop");
+        }
+    }
+}
+
+#[test]
 fn merge_the_lower_degree_head_steps_down() {
     // Star A: head 0 with four leaves 100 m out. Star B: head 5 with two
     // leaves, 500 m to the right, drifting left at 5 m/s. From t = 40 s, 5

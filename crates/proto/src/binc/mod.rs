@@ -74,6 +74,10 @@ pub enum Variant {
     /// CMN, no group data between heads, and position and velocity in a
     /// BEACON of their own.
     Holsr,
+    /// CLSR-style baseline: the HOLSR-style message set on the short
+    /// channel only; heads and gateways form a backbone that floods the
+    /// HTCs and carries the traffic between clusters.
+    Clsr,
 }
 
 impl Default for BincParams {
@@ -239,6 +243,41 @@ impl Binc {
 
     fn my_head(&self) -> Option<NodeId> {
         self.role.head(self.id)
+    }
+
+    /// The channel of the inter-cluster layer: the long one, or for the
+    /// single-radio CLSR baseline the short one.
+    fn upper(&self) -> Channel {
+        if self.params.variant == Variant::Clsr { Channel::Short } else { Channel::Long }
+    }
+
+    /// Whether the node carries inter-cluster routing: heads, and in the
+    /// CLSR baseline also gateways (members with a symmetric neighbour in
+    /// another cluster).
+    fn on_backbone(&self, now: SimTime) -> bool {
+        match self.role {
+            Role::Head { .. } => true,
+            Role::Member { head, .. } if self.params.variant == Variant::Clsr => self
+                .short
+                .sym_neighbours(now)
+                .any(|(n, _)| self.info_of(n, now).and_then(|i| i.head).is_some_and(|h| h != head)),
+            _ => false,
+        }
+    }
+
+    /// Whether the node keeps the inter-cluster topology and member lists:
+    /// heads; in the CLSR baseline every node (link-state routing inside
+    /// and between clusters, on one consistent view), while only the
+    /// backbone relays.
+    fn knows_backbone(&self, now: SimTime) -> bool {
+        self.params.variant == Variant::Clsr || self.on_backbone(now)
+    }
+
+    fn upper_nb(&self) -> &Neighbourhood {
+        match self.upper() {
+            Channel::Short => &self.short,
+            Channel::Long => &self.long,
+        }
     }
 
     fn info_of(&self, n: NodeId, now: SimTime) -> Option<&NeighbourInfo> {
@@ -486,7 +525,12 @@ impl Binc {
     }
 
     fn htc(&mut self, now: SimTime) -> MessageRepr {
-        let selectors: BTreeSet<NodeId> = self.long.selectors(now).collect();
+        // Over the head graph: the long-channel MPR selectors (as a TC).
+        // Over the CLSR backbone: every symmetric link of the backbone node.
+        let selectors: BTreeSet<NodeId> = match self.params.variant {
+            Variant::Clsr => self.short.sym_neighbours(now).map(|(n, _)| n).collect(),
+            _ => self.long.selectors(now).collect(),
+        };
         let members: Vec<NodeId> = self.members(now).into_keys().collect();
         if selectors != self.htc_advertised || members != self.htc_members_sent {
             self.htc_ansn = self.htc_ansn.wrapping_add(1);
@@ -664,8 +708,14 @@ impl Binc {
         if m.msg_type == msg_type::TC && !self.same_cluster(rx.source, now) {
             return;
         }
-        let from_selector = nb.is_selector(rx.source, now);
-        if self.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, self.params.dup_hold) {
+        // The CLSR backbone floods HTCs: every backbone node relays the
+        // first copy; elsewhere the MPR rule applies.
+        let relay = if m.msg_type == msg_type::HTC && self.params.variant == Variant::Clsr {
+            self.on_backbone(now)
+        } else {
+            nb.is_selector(rx.source, now)
+        };
+        if self.duplicates.consider(now, origin, m.sequence, relay, m.ttl, self.params.dup_hold) {
             let mut copy = m.clone();
             copy.ttl -= 1;
             copy.hop_count = copy.hop_count.saturating_add(1);
@@ -738,9 +788,9 @@ impl Binc {
                                 self.routes_dirty |= self.intra.process_tc(now, origin, tc.ansn, adv, v);
                             }
                             MessageBody::Htc(h)
-                                if rx.channel == Channel::Long
-                                    && self.role.is_head()
-                                    && self.long.is_sym_neighbour(rx.source, now) =>
+                                if rx.channel == self.upper()
+                                    && self.knows_backbone(now)
+                                    && self.upper_nb().is_sym_neighbour(rx.source, now) =>
                             {
                                 let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
                                 let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
@@ -781,8 +831,8 @@ impl Binc {
             return;
         }
         let (intra, a) = routes_from(self.id, now, &self.short, self.intra.edges(now));
-        let (heads, b) = if self.role.is_head() {
-            routes_from(self.id, now, &self.long, self.head_graph.edges(now))
+        let (heads, b) = if self.knows_backbone(now) {
+            routes_from(self.id, now, self.upper_nb(), self.head_graph.edges(now))
         } else {
             (BTreeMap::new(), SimTime::NEVER)
         };
@@ -812,7 +862,7 @@ impl Protocol for Binc {
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>) {
         let mut short = Vec::new();
         let mut long = Vec::new();
-        let holsr = self.params.variant == Variant::Holsr;
+        let holsr = self.params.variant != Variant::Binc;
         if now >= self.next_hello {
             self.purge(now);
             self.maintain(now);
@@ -837,14 +887,15 @@ impl Protocol for Binc {
             self.next_tc = self.emitter.next_after(now, self.params.tc_interval);
         }
         if now >= self.next_chello {
-            if self.role.is_head() {
+            if self.role.is_head() && self.upper() == Channel::Long {
                 long.push(if holsr { self.plain_hello(Channel::Long, now) } else { self.c_hello(now, own) });
             }
             self.next_chello = self.emitter.next_after(now, self.params.c_hello_interval);
         }
         if now >= self.next_htc {
-            if self.role.is_head() {
-                long.push(self.htc(now));
+            if self.on_backbone(now) {
+                let m = self.htc(now);
+                if self.upper() == Channel::Short { short.push(m) } else { long.push(m) }
             }
             self.next_htc = self.emitter.next_after(now, self.params.htc_interval);
         }
@@ -854,7 +905,9 @@ impl Protocol for Binc {
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, out: &mut Vec<Outgoing>) {
         self.receive(now, rx);
         if let Some(bye) = self.farewell.take() {
-            self.emitter.flush(now, [Vec::new(), vec![bye]], out);
+            let mut msgs = [Vec::new(), Vec::new()];
+            msgs[self.upper().index()].push(bye);
+            self.emitter.flush(now, msgs, out);
         }
     }
 
@@ -872,7 +925,7 @@ impl Protocol for Binc {
     }
 
     fn long_channel_enabled(&self) -> bool {
-        self.role.is_head()
+        self.role.is_head() && self.upper() == Channel::Long
     }
 
     /// Hierarchical routing (IV-B-4): inside the cluster (and the 2-hop
@@ -883,6 +936,17 @@ impl Protocol for Binc {
         self.refresh_routes(now);
         if let Some(r) = self.intra_routes.get(&dest) {
             return Some(NextHop { node: r.next_hop, channel: Channel::Short });
+        }
+        if self.knows_backbone(now) {
+            let upper = self.upper();
+            let hop = self
+                .cluster_of
+                .get(&dest)
+                .and_then(|t| self.head_routes.get(t))
+                .map(|r| NextHop { node: r.next_hop, channel: upper });
+            if hop.is_some() || self.role.is_head() {
+                return hop;
+            }
         }
         match self.role {
             Role::Unclustered { .. } => None,
@@ -898,11 +962,7 @@ impl Protocol for Binc {
                 };
                 self.intra_routes.get(&via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
             }
-            Role::Head { .. } => {
-                let target = *self.cluster_of.get(&dest)?;
-                let r = self.head_routes.get(&target)?;
-                Some(NextHop { node: r.next_hop, channel: Channel::Long })
-            }
+            Role::Head { .. } => None,
         }
     }
 

@@ -227,6 +227,9 @@ pub enum ProtocolKind {
     /// HOLSR-style baseline: BINC's hierarchy with plain HELLOs, separate
     /// cluster messages and BEACONs for control data.
     Holsr,
+    /// CLSR-style baseline: one channel; heads and gateways form the
+    /// backbone between clusters.
+    Clsr,
 }
 
 /// `[network]`: protocol choice and the Table I message periods.
