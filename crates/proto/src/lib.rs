@@ -122,6 +122,10 @@ pub struct ClusterView {
     /// Unclustered: when its current clustering round began; member: when
     /// it last heard its head's CMN; head: when it was elected.
     pub since: SimTime,
+    /// The formation leader, as the head named it.
+    pub leader: Option<NodeId>,
+    /// Social level: hops from the leader (255 unassigned).
+    pub level: u8,
 }
 
 /// One routing table entry.

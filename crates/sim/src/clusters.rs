@@ -107,6 +107,8 @@ impl ClusterTracker {
                 head: None,
                 hops: u8::MAX,
                 since: binc_proto::SimTime::ZERO,
+                leader: None,
+                level: u8::MAX,
             });
             if old.role != v.role || old.head != v.head {
                 if old.role != v.role {

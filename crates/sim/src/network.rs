@@ -60,6 +60,7 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
         willingness: n.willingness,
         election_delay: s(3.0 * n.hello_interval_s),
+        destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
         ..BincParams::default()
     }
 }

@@ -63,6 +63,20 @@ fn line_heads_are_the_highest_degree_then_the_next_round() {
 }
 
 #[test]
+fn the_head_names_the_forefront_leader_and_levels_by_hops_from_it() {
+    // The line of the test above, flying (in intent) to the right: in
+    // cluster 1 = {0, 1, 2, 3} the leader is 3, the right-most; levels are
+    // hops from it: 2 at 1, the head at 2, 0 at 3. In cluster 5 = {4, 5, 6}
+    // the leader is 6.
+    let rows = still(&(0..7).map(|i| (150.0 * f64::from(i), 0.0)).collect::<Vec<_>>());
+    let mut sim = binc_sim("leader", &rows, Mobility::Static);
+    run_until(&mut sim, 60.0);
+    let got: Vec<(Option<u32>, u8)> = (0..7).map(|i| (view(&sim, i).leader, view(&sim, i).level)).collect();
+    let want = [(3, 3), (3, 2), (3, 1), (3, 0), (6, 2), (6, 1), (6, 0)];
+    assert_eq!(got, want.iter().map(|&(l, s)| (Some(l), s)).collect::<Vec<_>>());
+}
+
+#[test]
 fn two_dense_groups_joined_by_a_bridge() {
     // Group A: 0 at the origin and 1..=5 on a 40 m circle; group B the
     // same around (600, 0) with ids 6..=11; bridge 12, 13, 14 at x = 190,

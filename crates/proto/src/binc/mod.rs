@@ -61,6 +61,9 @@ pub struct BincParams {
     pub max_packet_bytes: usize,
     /// Which message set the hierarchy speaks. Default BINC's fused one.
     pub variant: Variant,
+    /// The mission's destination, m: the formation's forward direction
+    /// while it has no velocity yet (for naming the leader). Default none.
+    pub destination: Option<DVec2>,
 }
 
 /// The message sets that run on the same two-level hierarchy.
@@ -98,6 +101,7 @@ impl Default for BincParams {
             election_delay: s(6.0),
             max_packet_bytes: 1472,
             variant: Variant::Binc,
+            destination: None,
         }
     }
 }
@@ -151,6 +155,11 @@ pub struct Binc {
     cluster_of_dirty: bool,
     /// Own degree as sent in the last CMN (merging compares like with like).
     last_cmn_degree: u16,
+    /// The formation leader (named by the head, learnt from its CMN).
+    leader: Option<NodeId>,
+    /// Own social level: hops from the leader inside the cluster (255
+    /// unassigned).
+    level: u8,
     groups: BTreeMap<NodeId, GroupInfo>,
     duplicates: DuplicateSet,
     next_hello: SimTime,
@@ -209,6 +218,8 @@ impl Binc {
             cluster_of: BTreeMap::new(),
             cluster_of_dirty: false,
             last_cmn_degree: 0,
+            leader: None,
+            level: u8::MAX,
             groups: BTreeMap::new(),
             duplicates: DuplicateSet::default(),
             next_hello,
@@ -327,6 +338,8 @@ impl Binc {
             self.groups.clear();
         }
         self.role = Role::Member { head, hops, last_cmn: now };
+        self.level = u8::MAX;
+        self.leader = None;
         self.routes_dirty = true;
     }
 
@@ -410,9 +423,9 @@ impl Binc {
             round,
             willingness: self.params.willingness,
             hops_to_head: hops,
-            social_level: u8::MAX,
+            social_level: self.level,
             head: my_head.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
-            leader: std::net::Ipv4Addr::UNSPECIFIED,
+            leader: self.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
             follow: FollowTag::default(),
             position: f32x2(own.position),
             velocity: f32x2(own.velocity),
@@ -438,12 +451,85 @@ impl Binc {
         m
     }
 
-    fn cmn(&mut self, now: SimTime) -> MessageRepr {
+    /// Where a member is, from its own HELLO (1 hop) or as a 1-hop member
+    /// reported it (2 hops).
+    fn member_position(&self, n: NodeId, hops: u8, now: SimTime) -> Option<DVec2> {
+        if hops == 1 {
+            self.motion.get(n).map(|r| r.position_at(now))
+        } else {
+            self.info.values().flat_map(|i| i.entries.iter()).find(|e| e.0 == n).map(|e| dv(e.3))
+        }
+    }
+
+    /// Names the formation leader, the member furthest forward along the
+    /// formation velocity (the leader's, or toward the destination while it
+    /// is zero; ties to the lower id), and the social levels: hops from the
+    /// leader over the cluster links the head knows (at most 4). Returns
+    /// the members' levels.
+    fn name_leader(&mut self, now: SimTime, own: &Kinematics, members: &BTreeMap<NodeId, u8>) -> BTreeMap<NodeId, u8> {
+        let velocity_of =
+            |n: NodeId| if n == self.id { Some(own.velocity) } else { self.motion.get(n).map(|r| r.velocity) };
+        let forward = self
+            .leader
+            .and_then(velocity_of)
+            .and_then(|v| v.try_normalize())
+            .or_else(|| self.params.destination.and_then(|d| (d - own.position).try_normalize()));
+        let mut leader = self.id;
+        if let Some(dir) = forward {
+            let mut best = own.position.dot(dir);
+            for (&n, &hops) in members {
+                if let Some(p) = self.member_position(n, hops, now) {
+                    let x = p.dot(dir);
+                    if x > best || (x == best && n < leader) {
+                        best = x;
+                        leader = n;
+                    }
+                }
+            }
+        }
+        self.leader = Some(leader);
+        // The cluster graph as the head knows it: its links to 1-hop
+        // members, and theirs to members they report in the same cluster.
+        let mut adj: BTreeMap<NodeId, Vec<NodeId>> = BTreeMap::new();
+        for (&n, &hops) in members {
+            if hops != 1 {
+                continue;
+            }
+            adj.entry(self.id).or_default().push(n);
+            adj.entry(n).or_default().push(self.id);
+            for &(z, flags, _, _) in self.info_of(n, now).map(|i| i.entries.as_slice()).unwrap_or(&[]) {
+                if flags & state_bits::SAME_CLUSTER != 0 && members.contains_key(&z) {
+                    adj.entry(n).or_default().push(z);
+                    adj.entry(z).or_default().push(n);
+                }
+            }
+        }
+        let mut level: BTreeMap<NodeId, u8> = BTreeMap::from([(leader, 0)]);
+        let mut queue = std::collections::VecDeque::from([leader]);
+        while let Some(a) = queue.pop_front() {
+            let d = level[&a];
+            for &b in adj.get(&a).map(Vec::as_slice).unwrap_or(&[]) {
+                if let std::collections::btree_map::Entry::Vacant(e) = level.entry(b) {
+                    e.insert(d.saturating_add(1));
+                    queue.push_back(b);
+                }
+            }
+        }
+        self.level = level.get(&self.id).copied().unwrap_or(u8::MAX);
+        level
+    }
+
+    fn cmn(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
         let Role::Head { round, .. } = self.role else { unreachable!("only heads send CMN") };
-        let members = self
-            .members(now)
+        let members = self.members(now);
+        let levels = self.name_leader(now, own, &members);
+        let members = members
             .into_iter()
-            .map(|(n, hops)| MemberEntry { member: node_to_addr(n), hops, rank: u8::MAX })
+            .map(|(n, hops)| MemberEntry {
+                member: node_to_addr(n),
+                hops,
+                rank: levels.get(&n).copied().unwrap_or(u8::MAX),
+            })
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
         self.last_cmn_degree = degree;
@@ -489,8 +575,13 @@ impl Binc {
         let body = CHelloRepr {
             center: f32x2(center),
             radius: radius as f32,
-            velocity: f32x2(own.velocity),
-            leader: std::net::Ipv4Addr::UNSPECIFIED,
+            velocity: f32x2(
+                self.leader
+                    .filter(|l| *l != self.id)
+                    .and_then(|l| self.motion.get(l))
+                    .map_or(own.velocity, |r| r.velocity),
+            ),
+            leader: self.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
             follow: FollowTag::default(),
             degree: u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX),
             members,
@@ -630,8 +721,8 @@ impl Binc {
         self.header(msg_type::CLUSTER_STATE, 1, hold, MessageBody::ClusterState(body))
     }
 
-    fn cia(&mut self, now: SimTime) -> MessageRepr {
-        let MessageBody::Cmn(c) = self.cmn(now).body else { unreachable!() };
+    fn cia(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let MessageBody::Cmn(c) = self.cmn(now, own).body else { unreachable!() };
         let body = binc_wire::CiaRepr {
             degree: c.degree,
             round: c.round,
@@ -667,7 +758,7 @@ impl Binc {
         );
     }
 
-    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, head_degree: u16) {
+    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, head_degree: u16, ranks: &[MemberEntry]) {
         // A head that is a symmetric neighbour is 1 hop away even when a
         // relayed copy of its CMN arrived first.
         let hops = if self.short.is_sym_neighbour(head, now) { 1 } else { m.hop_count.saturating_add(1) };
@@ -687,6 +778,14 @@ impl Binc {
                     self.become_member(head, hops, now);
                 }
             }
+        }
+        // The levels and the leader come from the own head's CMN: the leader
+        // is the member at level 0, or the head itself.
+        if self.role.head(self.id) == Some(head) && !ranks.is_empty() {
+            let me = node_to_addr(self.id);
+            self.level = ranks.iter().find(|r| r.member == me).map_or(u8::MAX, |r| r.rank);
+            let leader = ranks.iter().find(|r| r.rank == 0).and_then(|r| addr_to_node(r.member));
+            self.leader = Some(leader.unwrap_or(head));
         }
     }
 
@@ -773,10 +872,10 @@ impl Binc {
                     } else {
                         match body {
                             MessageBody::Cmn(c) if rx.channel == Channel::Short => {
-                                self.on_cmn(now, origin, &m, c.degree)
+                                self.on_cmn(now, origin, &m, c.degree, &c.members)
                             }
                             MessageBody::Cia(c) if rx.channel == Channel::Short => {
-                                self.on_cmn(now, origin, &m, c.degree)
+                                self.on_cmn(now, origin, &m, c.degree, &[])
                             }
                             MessageBody::Tc(tc)
                                 if rx.channel == Channel::Short
@@ -878,7 +977,7 @@ impl Protocol for Binc {
         }
         if now >= self.next_cmn {
             if self.role.is_head() {
-                short.push(if holsr { self.cia(now) } else { self.cmn(now) });
+                short.push(if holsr { self.cia(now, own) } else { self.cmn(now, own) });
             }
             self.next_cmn = self.emitter.next_after(now, self.params.cmn_interval);
         }
@@ -986,13 +1085,30 @@ impl Protocol for Binc {
 
     fn cluster(&self) -> Option<ClusterView> {
         Some(match self.role {
-            Role::Unclustered { since, .. } => {
-                ClusterView { role: ClusterRole::Unclustered, head: None, hops: u8::MAX, since }
-            }
-            Role::Member { head, hops, last_cmn } => {
-                ClusterView { role: ClusterRole::Member, head: Some(head), hops, since: last_cmn }
-            }
-            Role::Head { since, .. } => ClusterView { role: ClusterRole::Head, head: Some(self.id), hops: 0, since },
+            Role::Unclustered { since, .. } => ClusterView {
+                role: ClusterRole::Unclustered,
+                head: None,
+                hops: u8::MAX,
+                since,
+                leader: None,
+                level: u8::MAX,
+            },
+            Role::Member { head, hops, last_cmn } => ClusterView {
+                role: ClusterRole::Member,
+                head: Some(head),
+                hops,
+                since: last_cmn,
+                leader: self.leader,
+                level: self.level,
+            },
+            Role::Head { since, .. } => ClusterView {
+                role: ClusterRole::Head,
+                head: Some(self.id),
+                hops: 0,
+                since,
+                leader: self.leader,
+                level: self.level,
+            },
         })
     }
 
