@@ -152,10 +152,24 @@ fn clsr_routes_between_clusters_over_heads_and_gateways_on_one_channel() {
     run_until(&mut sim, 80.0);
     assert_eq!(clusters(&sim).0, vec![3, 5, 12, 15], "same hierarchy");
     assert_eq!(sim.net_stats().packets_sent[1], 0, "no long channel");
-    // Every node reaches every other by next hops over 150 m links.
+    let pairs: Vec<(u32, u32)> = [(0u32, 15u32), (0, 14), (3, 12), (8, 7), (15, 0)].into();
+    walk_all(&mut sim, &pairs);
+    // On the line, gateway 3 is 2 hops from its head 1: the HTCs still
+    // cross, and every pair is routed.
+    let rows = still(&(0..7).map(|i| (150.0 * f64::from(i), 0.0)).collect::<Vec<_>>());
+    let mut sim = hier_sim("line-clsr", &rows, Mobility::Static, ProtocolKind::Clsr);
+    run_until(&mut sim, 80.0);
+    assert_eq!(clusters(&sim).0, vec![1, 5]);
+    let pairs: Vec<(u32, u32)> = (0..7).flat_map(|a| (0..7).filter(move |b| *b != a).map(move |b| (a, b))).collect();
+    walk_all(&mut sim, &pairs);
+}
+
+/// Follows next hops for every pair: each must arrive over real short
+/// links without a loop.
+fn walk_all(sim: &mut Simulation, pairs: &[(u32, u32)]) {
     let now = sim.now();
     let pos = sim.positions().to_vec();
-    for (src, dst) in [(0u32, 15u32), (0, 14), (3, 12), (8, 7), (15, 0)] {
+    for &(src, dst) in pairs {
         let (mut at, mut hops) = (src, 0);
         while at != dst {
             let h =

@@ -332,9 +332,13 @@ impl Binc {
             let hold = self.params.top_hold;
             self.farewell = Some(self.header(msg_type::HTC, 255, hold, MessageBody::Htc(body)));
             self.long = Neighbourhood::default();
-            self.head_graph = TopologySet::default();
-            self.htc_members.clear();
-            self.cluster_of.clear();
+            if self.params.variant != Variant::Clsr {
+                // Only heads keep the inter-cluster view, except in CLSR,
+                // where every node does.
+                self.head_graph = TopologySet::default();
+                self.htc_members.clear();
+                self.cluster_of.clear();
+            }
             self.groups.clear();
         }
         self.role = Role::Member { head, hops, last_cmn: now };
@@ -808,12 +812,10 @@ impl Binc {
             return;
         }
         // The CLSR backbone floods HTCs: every backbone node relays the
-        // first copy; elsewhere the MPR rule applies.
-        let relay = if m.msg_type == msg_type::HTC && self.params.variant == Variant::Clsr {
-            self.on_backbone(now)
-        } else {
-            nb.is_selector(rx.source, now)
-        };
+        // first copy, and so do the sender's MPRs, which join the backbone
+        // where a gateway is 2 hops from its head; elsewhere the MPR rule.
+        let relay = nb.is_selector(rx.source, now)
+            || (m.msg_type == msg_type::HTC && self.params.variant == Variant::Clsr && self.on_backbone(now));
         if self.duplicates.consider(now, origin, m.sequence, relay, m.ttl, self.params.dup_hold) {
             let mut copy = m.clone();
             copy.ttl -= 1;
@@ -931,7 +933,11 @@ impl Binc {
         }
         let (intra, a) = routes_from(self.id, now, &self.short, self.intra.edges(now));
         let (heads, b) = if self.knows_backbone(now) {
-            routes_from(self.id, now, self.upper_nb(), self.head_graph.edges(now))
+            // A CLSR HTC lists symmetric links: usable both ways.
+            let both = self.params.variant == Variant::Clsr;
+            let edges = self.head_graph.edges(now);
+            let reversed = self.head_graph.edges(now).filter(move |_| both).map(|((a, b), t)| ((b, a), t));
+            routes_from(self.id, now, self.upper_nb(), edges.chain(reversed))
         } else {
             (BTreeMap::new(), SimTime::NEVER)
         };
@@ -1068,7 +1074,7 @@ impl Protocol for Binc {
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
         self.refresh_routes(now);
         let mut routes: BTreeMap<NodeId, Route> = self.intra_routes.clone();
-        if let Role::Head { .. } = self.role {
+        if self.knows_backbone(now) {
             for (&dest, &head) in &self.cluster_of {
                 if routes.contains_key(&dest) || dest == self.id {
                     continue;
