@@ -402,6 +402,13 @@ impl Binc {
     }
 
     fn hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let body = self.hello_body(now, own);
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::BINC_HELLO, 1, hold, MessageBody::BincHello(body))
+    }
+
+    /// The body of the node's HELLO (its link sensing entries recomputed).
+    fn hello_body(&mut self, now: SimTime, own: &Kinematics) -> BincHelloRepr {
         let my_head = self.my_head();
         let links = self.short.hello_entries(self.id, now, true);
         let entries = links
@@ -421,7 +428,7 @@ impl Binc {
             Role::Member { hops, .. } => (0, hops),
             Role::Head { round, .. } => (round, 0),
         };
-        let body = BincHelloRepr {
+        BincHelloRepr {
             degree: self.advertised_degree(now),
             state: self.state_bits(),
             round,
@@ -434,9 +441,7 @@ impl Binc {
             position: f32x2(own.position),
             velocity: f32x2(own.velocity),
             entries,
-        };
-        let hold = self.params.neighb_hold;
-        self.header(msg_type::BINC_HELLO, 1, hold, MessageBody::BincHello(body))
+        }
     }
 
     /// The head's members and their hops: 1-hop symmetric neighbours that
@@ -524,6 +529,13 @@ impl Binc {
     }
 
     fn cmn(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let body = self.cmn_body(now, own);
+        let hold = self.params.neighb_hold;
+        self.header(msg_type::CMN, 2, hold, MessageBody::Cmn(body))
+    }
+
+    /// The body of a head's CMN (naming the leader and levels on the way).
+    fn cmn_body(&mut self, now: SimTime, own: &Kinematics) -> CmnRepr {
         let Role::Head { round, .. } = self.role else { unreachable!("only heads send CMN") };
         let members = self.members(now);
         let levels = self.name_leader(now, own, &members);
@@ -537,9 +549,7 @@ impl Binc {
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
         self.last_cmn_degree = degree;
-        let body = CmnRepr { force: [0.0; 2], degree, round, members };
-        let hold = self.params.neighb_hold;
-        self.header(msg_type::CMN, 2, hold, MessageBody::Cmn(body))
+        CmnRepr { force: [0.0; 2], degree, round, members }
     }
 
     /// The group's centre and radius (equations for P_m and R_m) from the
@@ -706,9 +716,18 @@ impl Binc {
         self.header(msg_type::HELLO, 1, hold, MessageBody::Hello(body))
     }
 
-    fn cluster_state(&mut self, now: SimTime) -> MessageRepr {
-        let MessageBody::BincHello(h) = self.hello(now, &Kinematics::default()).body else { unreachable!() };
-        let body = binc_wire::ClusterStateRepr {
+    /// The HOLSR-style pair for one HELLO interval: a plain HELLO and the
+    /// CLUSTER_STATE, from one computation of the link entries.
+    fn plain_hello_and_state(&mut self, now: SimTime, own: &Kinematics) -> [MessageRepr; 2] {
+        let h = self.hello_body(now, own);
+        let links: Vec<(NodeId, LinkCode)> =
+            h.entries.iter().filter_map(|e| addr_to_node(e.neighbour).map(|n| (n, e.code))).collect();
+        let hello = binc_wire::HelloRepr {
+            htime: encode_vtime(self.params.hello_interval.as_secs_f64()),
+            willingness: self.params.willingness,
+            blocks: crate::olsr::link_blocks(&links),
+        };
+        let state = binc_wire::ClusterStateRepr {
             degree: h.degree,
             state: h.state,
             round: h.round,
@@ -722,11 +741,14 @@ impl Binc {
                 .collect(),
         };
         let hold = self.params.neighb_hold;
-        self.header(msg_type::CLUSTER_STATE, 1, hold, MessageBody::ClusterState(body))
+        [
+            self.header(msg_type::HELLO, 1, hold, MessageBody::Hello(hello)),
+            self.header(msg_type::CLUSTER_STATE, 1, hold, MessageBody::ClusterState(state)),
+        ]
     }
 
     fn cia(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
-        let MessageBody::Cmn(c) = self.cmn(now, own).body else { unreachable!() };
+        let c = self.cmn_body(now, own);
         let body = binc_wire::CiaRepr {
             degree: c.degree,
             round: c.round,
@@ -972,8 +994,7 @@ impl Protocol for Binc {
             self.purge(now);
             self.maintain(now);
             if holsr {
-                short.push(self.plain_hello(Channel::Short, now));
-                short.push(self.cluster_state(now));
+                short.extend(self.plain_hello_and_state(now, own));
                 let seq = self.emitter.next_seq();
                 short.push(crate::motion::beacon_message(self.id, seq, self.params.neighb_hold, own));
             } else {
