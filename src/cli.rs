@@ -106,6 +106,9 @@ pub fn main() -> Result<()> {
 
 fn run(a: RunArgs) -> Result<()> {
     let cfg = Config::resolve(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
+    for w in cfg.warnings() {
+        eprintln!("warning: {w}");
+    }
     let init = InitialState::from_config(&cfg)?;
     let dir = a.out.unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))

@@ -68,6 +68,22 @@ impl Checker {
 }
 
 impl Config {
+    /// Settings that are allowed but break a constraint of the paper; each
+    /// a one-line message naming the keys.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        // Section IV-D: two groups must not close more than half the
+        // repulsion radius within one C-HELLO period.
+        let moved = self.network.c_hello_interval_s * self.swarm.v_max_mps;
+        let half = self.control.starling.r_rep_m / 2.0;
+        if moved >= half {
+            w.push(format!(
+                "network.c_hello_interval_s x swarm.v_max_mps = {moved} m is not below control.starling.r_rep_m / 2 = {half} m (the paper's T_C-HELLO * v_max < R_rep / 2)"
+            ));
+        }
+        w
+    }
+
     /// Checks every value; the first offending key is reported.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let mut c = Checker { first: None };
@@ -165,6 +181,18 @@ mod tests {
     fn defaults_are_valid() {
         Config::builtin(ScenarioKind::Straight).validate().unwrap();
         Config::builtin(ScenarioKind::Obstacle).validate().unwrap();
+        assert!(Config::builtin(ScenarioKind::Straight).warnings().is_empty(), "2 s x 20 m/s = 40 m < 100 m");
+    }
+
+    #[test]
+    fn the_c_hello_period_constraint_warns() {
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.network.c_hello_interval_s = 5.0;
+        let w = c.warnings();
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("network.c_hello_interval_s") && w[0].contains("100 m"), "{}", w[0]);
+        c.network.c_hello_interval_s = 4.99;
+        assert!(c.warnings().is_empty(), "99.8 m < 100 m");
     }
 
     #[test]
