@@ -59,12 +59,14 @@ pub fn sector(d: DVec2, heading: DVec2) -> Option<usize> {
 }
 
 /// The neighbouring set G_m^N: the nearest group (by edge-to-edge gap) in
-/// each observed sector, at most 5, ordered by sector.
-pub fn neighbour_groups(me: &Group, others: &[Group]) -> Vec<Group> {
+/// each observed sector around `heading` (the formation velocity, or the
+/// direction to the destination while it is zero), at most 5, ordered by
+/// sector.
+pub fn neighbour_groups(me: &Group, heading: DVec2, others: &[Group]) -> Vec<Group> {
     let mut best: BTreeMap<usize, (f64, Group)> = BTreeMap::new();
     for g in others.iter().filter(|g| g.id != me.id) {
         let d = g.center - me.center;
-        let Some(s) = sector(d, me.velocity) else { continue };
+        let Some(s) = sector(d, heading) else { continue };
         let gap = d.length() - me.radius - g.radius;
         if best.get(&s).is_none_or(|(b, bg)| gap < *b || (gap == *b && g.id < bg.id)) {
             best.insert(s, (gap, *g));
@@ -169,19 +171,22 @@ impl FollowMemory {
     }
 }
 
-/// The inter-formation force `F_m = F^N + F^P` and the pattern chosen.
-/// `previous` gives each neighbour's velocity at the previous report
-/// (A_mk); `seqs` its identification sequence number (loop suppression).
+/// The inter-formation force `F_m = F^N + F^P` and the pattern chosen, with
+/// sectors around `heading`. `previous` gives each neighbour's velocity at
+/// the previous report (A_mk); `seqs` its identification sequence number
+/// (loop suppression).
+#[allow(clippy::too_many_arguments)]
 pub fn starling_force(
     p: &StarlingParams,
     me: &Group,
+    heading: DVec2,
     others: &[Group],
     previous: &BTreeMap<u32, DVec2>,
     seqs: &BTreeMap<u32, u16>,
     hazards: &[Hazard],
     memory: &mut FollowMemory,
 ) -> (DVec2, Pattern) {
-    let ns = neighbour_groups(me, others);
+    let ns = neighbour_groups(me, heading, others);
     let f_n: DVec2 = ns.iter().map(|k| neighbour_force(p, me, k)).sum();
     if let Some(f) = hazards.iter().filter_map(|o| evasion_force(p, me, o)).reduce(|a, b| a + b) {
         return (f_n + f, Pattern::Evasion);
@@ -236,7 +241,7 @@ mod tests {
             g(6, 300.0, 300.0, 50.0, 10.0, 0.0),
             g(7, 300.0, -300.0, 50.0, 10.0, 0.0),
         ];
-        let ids: Vec<u32> = neighbour_groups(&me, &others).iter().map(|g| g.id).collect();
+        let ids: Vec<u32> = neighbour_groups(&me, me.velocity, &others).iter().map(|g| g.id).collect();
         assert_eq!(ids, vec![2, 6, 4, 5, 7], "sectors 0, 1, 2, 6, 7");
     }
 
@@ -288,26 +293,29 @@ mod tests {
         let seqs = BTreeMap::from([(1, 7u16)]);
         let mut mem = FollowMemory::default();
         // A = 1/400 = 0.0025; T = exp(-20/2 * |(1,0) + (0,1)|) = e^(-14.14).
-        let (f, pat) = starling_force(&p, &me, &others, &prev, &seqs, &[], &mut mem);
+        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem);
         assert_eq!(pat, Pattern::LocalFollowing(1));
         assert!(close(f, DVec2::new(-10.0, 10.0)), "F^Pf = V_k - V_m: {f}");
         // The same change (sequence 7) is not followed twice.
-        let (f, pat) = starling_force(&p, &me, &others, &prev, &seqs, &[], &mut mem);
+        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem);
         assert_eq!(pat, Pattern::Collective);
         assert!(close(f, DVec2::new(-1.0, 1.0) / 2f64.sqrt()), "normalised velocity difference: {f}");
         // A newer change is.
         let seqs = BTreeMap::from([(1, 8u16)]);
-        assert_eq!(starling_force(&p, &me, &others, &prev, &seqs, &[], &mut mem).1, Pattern::LocalFollowing(1));
+        assert_eq!(
+            starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem).1,
+            Pattern::LocalFollowing(1)
+        );
         // An obstacle within R_obs of the edge wins over everything:
         // edge distance 950 of 1900: |ln(0.5)| away.
         let o = [Hazard { center: DVec2::new(1000.0, 0.0), avoid_radius: 1900.0 }];
-        let (f, pat) = starling_force(&p, &me, &others, &prev, &seqs, &o, &mut mem);
+        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &o, &mut mem);
         assert_eq!(pat, Pattern::Evasion);
         assert!(close(f, DVec2::new(-(2f64).ln(), 0.0)), "{f}");
         // With the default alpha (1), T = e^(-0.707) = 0.49 > A: collective.
         let p = StarlingParams::default();
         let seqs = BTreeMap::from([(1, 9u16)]);
-        assert_eq!(starling_force(&p, &me, &others, &prev, &seqs, &[], &mut mem).1, Pattern::Collective);
+        assert_eq!(starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem).1, Pattern::Collective);
     }
 
     #[test]

@@ -111,7 +111,7 @@ pub enum ClusterRole {
 }
 
 /// What a clustered protocol reports about its node.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClusterView {
     /// The role.
     pub role: ClusterRole,
@@ -126,6 +126,9 @@ pub struct ClusterView {
     pub leader: Option<NodeId>,
     /// Social level: hops from the leader (255 unassigned).
     pub level: u8,
+    /// The group force F_m the node's head computed, m/s^2 (zero when
+    /// none is known).
+    pub group_force: glam::DVec2,
 }
 
 /// One routing table entry.

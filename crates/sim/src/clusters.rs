@@ -109,6 +109,7 @@ impl ClusterTracker {
                 since: binc_proto::SimTime::ZERO,
                 leader: None,
                 level: u8::MAX,
+                group_force: glam::DVec2::ZERO,
             });
             if old.role != v.role || old.head != v.head {
                 if old.role != v.role {

@@ -77,6 +77,33 @@ fn the_head_names_the_forefront_leader_and_levels_by_hops_from_it() {
 }
 
 #[test]
+fn heads_compute_the_group_force_from_c_hellos_and_members_receive_it() {
+    // Two groups flying right at 5 m/s, no short link between them. Group
+    // A: head 0 at the origin, members at (0, 100), (-100, 0), (0, -100):
+    // centre (-25, 0), radius sqrt(25^2 + 100^2). Group B: the mirror image
+    // around x = 350 (head 4 at (350, 0), a member at (450, 0)): centre
+    // (375, 0). The edge gap 400 - 2R = 193.8 m is inside R_rep (200 m):
+    // the group behind is repelled by |ln(gap / 200)| toward -x; the group
+    // ahead sees the other one in its blind rear sectors: no force.
+    // Velocities are equal, so the collective pattern adds nothing.
+    let a = [(0.0, 0.0), (0.0, 100.0), (-100.0, 0.0), (0.0, -100.0)];
+    let b = [(350.0, 0.0), (350.0, 100.0), (450.0, 0.0), (350.0, -100.0)];
+    let rows: Vec<[f64; 4]> = a.iter().chain(b.iter()).map(|&(x, y)| [x, y, 5.0, 0.0]).collect();
+    let mut sim = binc_sim("force", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 30.0);
+    assert_eq!(clusters(&sim).0, vec![0, 4]);
+    let r = (25f64 * 25.0 + 100.0 * 100.0).sqrt();
+    let want = -((400.0 - 2.0 * r) / 200.0).ln();
+    for i in 0..4 {
+        let f = view(&sim, i).group_force;
+        assert!((f.x + want).abs() < 1e-3 && f.y.abs() < 1e-3, "node {i}: {f}, want {}", -want);
+    }
+    for i in 4..8 {
+        assert!(view(&sim, i).group_force.length() < 1e-9, "node {i}: {}", view(&sim, i).group_force);
+    }
+}
+
+#[test]
 fn two_dense_groups_joined_by_a_bridge() {
     // Group A: 0 at the origin and 1..=5 on a 40 m circle; group B the
     // same around (600, 0) with ids 6..=11; bridge 12, 13, 14 at x = 190,

@@ -64,6 +64,9 @@ pub struct BincParams {
     /// The mission's destination, m: the formation's forward direction
     /// while it has no velocity yet (for naming the leader). Default none.
     pub destination: Option<DVec2>,
+    /// The starling-like law a head applies to compute its group force F_m
+    /// (Table I radii and alpha).
+    pub starling: binc_control::starling::StarlingParams,
 }
 
 /// The message sets that run on the same two-level hierarchy.
@@ -102,6 +105,7 @@ impl Default for BincParams {
             max_packet_bytes: 1472,
             variant: Variant::Binc,
             destination: None,
+            starling: binc_control::starling::StarlingParams::default(),
         }
     }
 }
@@ -128,6 +132,11 @@ pub struct GroupInfo {
     pub velocity: DVec2,
     /// UAVs in the group.
     pub members: u16,
+    /// The group velocity of the C-HELLO before (for the velocity-change
+    /// indicator A_mk).
+    pub previous_velocity: Option<DVec2>,
+    /// The group's velocity-identification sequence number.
+    pub velocity_seq: u16,
     /// When the C-HELLO was heard.
     pub heard_at: SimTime,
     /// When this report expires.
@@ -160,6 +169,11 @@ pub struct Binc {
     /// Own social level: hops from the leader inside the cluster (255
     /// unassigned).
     level: u8,
+    /// The group force F_m: computed by a head, learnt from its CMN by a
+    /// member.
+    group_force: DVec2,
+    /// Velocity changes of neighbouring groups already followed.
+    follow_memory: binc_control::starling::FollowMemory,
     groups: BTreeMap<NodeId, GroupInfo>,
     duplicates: DuplicateSet,
     next_hello: SimTime,
@@ -220,6 +234,8 @@ impl Binc {
             last_cmn_degree: 0,
             leader: None,
             level: u8::MAX,
+            group_force: DVec2::ZERO,
+            follow_memory: binc_control::starling::FollowMemory::default(),
             groups: BTreeMap::new(),
             duplicates: DuplicateSet::default(),
             next_hello,
@@ -344,6 +360,7 @@ impl Binc {
         self.role = Role::Member { head, hops, last_cmn: now };
         self.level = u8::MAX;
         self.leader = None;
+        self.group_force = DVec2::ZERO;
         self.routes_dirty = true;
     }
 
@@ -549,7 +566,38 @@ impl Binc {
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
         self.last_cmn_degree = degree;
-        CmnRepr { force: [0.0; 2], degree, round, members }
+        self.group_force = self.compute_group_force(now, own);
+        CmnRepr { force: f32x2(self.group_force), degree, round, members }
+    }
+
+    /// F_m = F^N + F^P of the starling-like law (IV-D) over the groups
+    /// heard in C-HELLOs, with this group's centre, radius and the leader's
+    /// velocity. Obstacle evasion needs the members' sensors and comes with
+    /// the BINC controller.
+    fn compute_group_force(&mut self, now: SimTime, own: &Kinematics) -> DVec2 {
+        use binc_control::starling::{Group, starling_force};
+        let (center, radius, _) = self.group_shape(now, own);
+        let velocity =
+            self.leader.filter(|l| *l != self.id).and_then(|l| self.motion.get(l)).map_or(own.velocity, |r| r.velocity);
+        let me = Group { id: self.id, center, radius, velocity };
+        let live = self.groups.iter().filter(|(_, g)| g.expires >= now);
+        // A group's centre is extrapolated from its C-HELLO: P + V * age.
+        let others: Vec<Group> = live
+            .clone()
+            .map(|(&id, g)| {
+                let center = g.center + g.velocity * now.saturating_since(g.heard_at).as_secs_f64();
+                Group { id, center, radius: g.radius, velocity: g.velocity }
+            })
+            .collect();
+        let previous: BTreeMap<u32, DVec2> =
+            live.clone().filter_map(|(&id, g)| g.previous_velocity.map(|v| (id, v))).collect();
+        let seqs: BTreeMap<u32, u16> = live.map(|(&id, g)| (id, g.velocity_seq)).collect();
+        let heading = velocity
+            .try_normalize()
+            .or_else(|| self.params.destination.and_then(|d| (d - center).try_normalize()))
+            .unwrap_or(DVec2::ZERO);
+        let p = self.params.starling;
+        starling_force(&p, &me, heading, &others, &previous, &seqs, &[], &mut self.follow_memory).0
     }
 
     /// The group's centre and radius (equations for P_m and R_m) from the
@@ -771,6 +819,7 @@ impl Binc {
             .collect();
         let hold = self.params.neighb_hold;
         self.routes_dirty |= self.long.process_hello(self.id, now, from, validity, hold, willingness::DEFAULT, &links);
+        let previous_velocity = self.groups.get(&from).filter(|g| g.expires >= now).map(|g| g.velocity);
         self.groups.insert(
             from,
             GroupInfo {
@@ -778,13 +827,23 @@ impl Binc {
                 radius: f64::from(c.radius),
                 velocity: dv(c.velocity),
                 members: c.members,
+                previous_velocity,
+                velocity_seq: c.follow.velocity_seq,
                 heard_at: now,
                 expires: now + validity,
             },
         );
     }
 
-    fn on_cmn(&mut self, now: SimTime, head: NodeId, m: &MessageRepr, head_degree: u16, ranks: &[MemberEntry]) {
+    fn on_cmn(
+        &mut self,
+        now: SimTime,
+        head: NodeId,
+        m: &MessageRepr,
+        head_degree: u16,
+        ranks: &[MemberEntry],
+        force: Option<[f32; 2]>,
+    ) {
         // A head that is a symmetric neighbour is 1 hop away even when a
         // relayed copy of its CMN arrived first.
         let hops = if self.short.is_sym_neighbour(head, now) { 1 } else { m.hop_count.saturating_add(1) };
@@ -807,6 +866,9 @@ impl Binc {
         }
         // The levels and the leader come from the own head's CMN: the leader
         // is the member at level 0, or the head itself.
+        if let Some(f) = force.filter(|_| self.role.head(self.id) == Some(head) && head != self.id) {
+            self.group_force = dv(f);
+        }
         if self.role.head(self.id) == Some(head) && !ranks.is_empty() {
             let me = node_to_addr(self.id);
             self.level = ranks.iter().find(|r| r.member == me).map_or(u8::MAX, |r| r.rank);
@@ -896,10 +958,10 @@ impl Binc {
                     } else {
                         match body {
                             MessageBody::Cmn(c) if rx.channel == Channel::Short => {
-                                self.on_cmn(now, origin, &m, c.degree, &c.members)
+                                self.on_cmn(now, origin, &m, c.degree, &c.members, Some(c.force))
                             }
                             MessageBody::Cia(c) if rx.channel == Channel::Short => {
-                                self.on_cmn(now, origin, &m, c.degree, &[])
+                                self.on_cmn(now, origin, &m, c.degree, &[], None)
                             }
                             MessageBody::Tc(tc)
                                 if rx.channel == Channel::Short
@@ -1119,6 +1181,7 @@ impl Protocol for Binc {
                 since,
                 leader: None,
                 level: u8::MAX,
+                group_force: DVec2::ZERO,
             },
             Role::Member { head, hops, last_cmn } => ClusterView {
                 role: ClusterRole::Member,
@@ -1127,6 +1190,7 @@ impl Protocol for Binc {
                 since: last_cmn,
                 leader: self.leader,
                 level: self.level,
+                group_force: self.group_force,
             },
             Role::Head { since, .. } => ClusterView {
                 role: ClusterRole::Head,
@@ -1135,6 +1199,7 @@ impl Protocol for Binc {
                 since,
                 leader: self.leader,
                 level: self.level,
+                group_force: self.group_force,
             },
         })
     }
