@@ -16,6 +16,7 @@ pub mod binc;
 mod motion;
 mod neighbours;
 pub mod olsr;
+mod received;
 mod seq;
 mod time;
 
@@ -24,6 +25,7 @@ pub use binc::{Binc, BincParams};
 pub use motion::{BeaconOutcome, beacon_message};
 pub use neighbours::{NeighbourReport, NeighbourTable};
 pub use olsr::{Olsr, OlsrParams};
+pub use received::{ReceivedMessages, received_messages};
 pub use seq::seq_newer;
 pub use time::{SimDuration, SimTime};
 

@@ -14,17 +14,7 @@ fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
 
 fn hier_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility, protocol: ProtocolKind) -> Simulation {
     let file = csv_file(name, rows);
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
-    cfg.swarm.n = rows.len() as u32;
-    cfg.swarm.positions_file = file.display().to_string();
-    cfg.swarm.mobility = mobility;
-    cfg.network.protocol = protocol;
-    cfg.radio.short.model = LinkModel::Disk;
-    cfg.radio.long.model = LinkModel::Disk;
-    cfg.radio.collisions = false;
-    cfg.radio.half_duplex = false;
-    cfg.sim.duration_s = 1000.0;
-    cfg.output.trajectory_interval_s = 0.0;
+    let cfg = common::ideal_config(&file, rows.len(), mobility, protocol);
     let init = InitialState::from_config(&cfg).unwrap();
     std::fs::remove_file(file).unwrap();
     Simulation::new(cfg, init)

@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::path::Path;
 
 use binc_proto::Route;
-use binc_sim::config::{LinkModel, Mobility, ProtocolKind, ScenarioKind};
+use binc_sim::config::{Mobility, ProtocolKind};
 mod common;
 
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
@@ -14,17 +14,7 @@ use glam::DVec2;
 use proptest::prelude::*;
 
 fn olsr_config(positions: &Path, n: usize, mobility: Mobility) -> Config {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
-    cfg.swarm.n = n as u32;
-    cfg.swarm.positions_file = positions.display().to_string();
-    cfg.swarm.mobility = mobility;
-    cfg.network.protocol = ProtocolKind::Olsr;
-    cfg.radio.short.model = LinkModel::Disk;
-    cfg.radio.collisions = false;
-    cfg.radio.half_duplex = false;
-    cfg.sim.duration_s = 1000.0;
-    cfg.output.trajectory_interval_s = 0.0;
-    cfg
+    common::ideal_config(positions, n, mobility, ProtocolKind::Olsr)
 }
 
 /// Hop distances from `src` in the disk graph of radius `r`.

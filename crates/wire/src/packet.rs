@@ -98,6 +98,14 @@ impl<T: AsRef<[u8]> + AsMut<[u8]>> Packet<T> {
     }
 }
 
+impl<'a> Packet<&'a [u8]> {
+    /// Iterates over the messages for as long as the underlying bytes live.
+    pub fn into_messages(self) -> MessageIter<'a> {
+        let len = usize::from(self.packet_length());
+        MessageIter { rest: &self.buffer[field::HEADER_LEN..len] }
+    }
+}
+
 /// Iterator over the messages of a packet. After the first malformed message
 /// it yields that error once and stops.
 #[derive(Debug, Clone)]

@@ -15,8 +15,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{
     BincHelloRepr, CHelloRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr, LinkCode, MemberEntry, MessageBody,
-    MessageRepr, Packet, TcRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, state_bits,
-    willingness,
+    MessageRepr, TcRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, state_bits, willingness,
 };
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
@@ -556,6 +555,7 @@ impl Binc {
         let Role::Head { round, .. } = self.role else { unreachable!("only heads send CMN") };
         let members = self.members(now);
         let levels = self.name_leader(now, own, &members);
+        self.group_force = self.compute_group_force(now, own, &members);
         let members = members
             .into_iter()
             .map(|(n, hops)| MemberEntry {
@@ -566,7 +566,6 @@ impl Binc {
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
         self.last_cmn_degree = degree;
-        self.group_force = self.compute_group_force(now, own);
         CmnRepr { force: f32x2(self.group_force), degree, round, members }
     }
 
@@ -574,9 +573,9 @@ impl Binc {
     /// heard in C-HELLOs, with this group's centre, radius and the leader's
     /// velocity. Obstacle evasion needs the members' sensors and comes with
     /// the BINC controller.
-    fn compute_group_force(&mut self, now: SimTime, own: &Kinematics) -> DVec2 {
+    fn compute_group_force(&mut self, now: SimTime, own: &Kinematics, members: &BTreeMap<NodeId, u8>) -> DVec2 {
         use binc_control::starling::{Group, starling_force};
-        let (center, radius, _) = self.group_shape(now, own);
+        let (center, radius, _) = self.group_shape(now, own, members);
         let velocity =
             self.leader.filter(|l| *l != self.id).and_then(|l| self.motion.get(l)).map_or(own.velocity, |r| r.velocity);
         let me = Group { id: self.id, center, radius, velocity };
@@ -602,23 +601,17 @@ impl Binc {
 
     /// The group's centre and radius (equations for P_m and R_m) from the
     /// positions members reported in their HELLOs.
-    fn group_shape(&self, now: SimTime, own: &Kinematics) -> (DVec2, f64, u16) {
+    fn group_shape(&self, now: SimTime, own: &Kinematics, members: &BTreeMap<NodeId, u8>) -> (DVec2, f64, u16) {
         let mut pts = vec![own.position];
-        for (n, hops) in self.members(now) {
-            let p = if hops == 1 {
-                self.motion.get(n).map(|r| r.position_at(now))
-            } else {
-                self.info.values().flat_map(|i| i.entries.iter()).find(|e| e.0 == n).map(|e| dv(e.3))
-            };
-            pts.extend(p);
-        }
+        pts.extend(members.iter().filter_map(|(&n, &hops)| self.member_position(n, hops, now)));
         let center = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
         let radius = pts.iter().map(|p| p.distance(center)).fold(0.0, f64::max);
         (center, radius, u16::try_from(pts.len()).unwrap_or(u16::MAX))
     }
 
     fn c_hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
-        let (center, radius, members) = self.group_shape(now, own);
+        let members = self.members(now);
+        let (center, radius, members) = self.group_shape(now, own, &members);
         let links = self.long.hello_entries(self.id, now, true);
         let groups = links
             .iter()
@@ -910,19 +903,11 @@ impl Binc {
 
     /// Processes every message of a received packet.
     fn receive(&mut self, now: SimTime, rx: Received<'_>) {
-        let Ok(packet) = Packet::new_checked(rx.bytes) else {
-            self.stats.rx_malformed += 1;
-            return;
-        };
-        for m in packet.messages() {
-            let Ok(m) = m.and_then(|m| MessageRepr::parse(&m)) else {
+        for m in crate::received_messages(self.id, rx.bytes) {
+            let Ok((origin, m)) = m else {
                 self.stats.rx_malformed += 1;
                 return;
             };
-            let Some(origin) = addr_to_node(m.originator) else { continue };
-            if m.ttl == 0 || origin == self.id {
-                continue;
-            }
             match (&m.body, rx.channel) {
                 // One-hop messages come from their originator, or not at all.
                 (MessageBody::BincHello(h), Channel::Short) if origin == rx.source => self.on_hello(now, origin, &m, h),

@@ -19,8 +19,8 @@ pub use routing::{compute_routes, routes_from};
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{
-    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, PACKET_HEADER_LEN, Packet, PacketRepr, TcRepr,
-    addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr, willingness,
+    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, PACKET_HEADER_LEN, PacketRepr, TcRepr, addr_to_node,
+    decode_vtime, encode_vtime, msg_type, node_to_addr, willingness,
 };
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
@@ -392,19 +392,11 @@ impl Protocol for Olsr {
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        let Ok(packet) = Packet::new_checked(rx.bytes) else {
-            self.stats.rx_malformed += 1;
-            return;
-        };
-        for m in packet.messages() {
-            let Ok(m) = m.and_then(|m| MessageRepr::parse(&m)) else {
+        for m in crate::received_messages(self.id, rx.bytes) {
+            let Ok((origin, m)) = m else {
                 self.stats.rx_malformed += 1;
                 return;
             };
-            let Some(origin) = addr_to_node(m.originator) else { continue };
-            if m.ttl == 0 || origin == self.id {
-                continue;
-            }
             match &m.body {
                 // One-hop messages: never forwarded, no duplicate record.
                 // A HELLO comes from its originator, or it is not one.

@@ -19,3 +19,27 @@ pub fn run_until(sim: &mut Simulation, t: f64) {
         sim.step_once(&mut NullObserver).unwrap();
     }
 }
+
+/// An ideal-radio configuration for scripted topologies: `disk` links on
+/// both channels, no collisions, no half duplex, no trajectories, nodes
+/// from `positions` (one per row) moving as `mobility`, running `protocol`.
+pub fn ideal_config(
+    positions: &std::path::Path,
+    n: usize,
+    mobility: binc_sim::config::Mobility,
+    protocol: binc_sim::config::ProtocolKind,
+) -> binc_sim::Config {
+    use binc_sim::config::{LinkModel, ScenarioKind};
+    let mut cfg = binc_sim::Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = n as u32;
+    cfg.swarm.positions_file = positions.display().to_string();
+    cfg.swarm.mobility = mobility;
+    cfg.network.protocol = protocol;
+    cfg.radio.short.model = LinkModel::Disk;
+    cfg.radio.long.model = LinkModel::Disk;
+    cfg.radio.collisions = false;
+    cfg.radio.half_duplex = false;
+    cfg.sim.duration_s = 1000.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    cfg
+}
