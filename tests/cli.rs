@@ -36,19 +36,22 @@ fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
 #[test]
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let d = scratch("det");
-    for protocol in ["beacon", "olsr", "binc", "holsr", "clsr"] {
+    let cases = [("beacon", "boids"), ("olsr", "boids"), ("binc", "boids"), ("holsr", "boids"), ("clsr", "boids")];
+    for (protocol, control) in cases.into_iter().chain([("binc", "binc")]) {
+        let name = format!("{protocol}-{control}");
         for (out, threads) in [("a", "1"), ("b", "2")] {
-            let out = format!("{protocol}-{out}");
+            let out = format!("{name}-{out}");
             let p = format!("network.protocol={protocol}");
+            let c = format!("control.algorithm={control}");
             let mut args = vec!["--threads", threads, "run", "--quiet", "--out", &out, "--pcap", "x.pcap"];
             args.extend_from_slice(SMALL);
-            args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p]);
+            args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p, "--set", &c]);
             args.extend_from_slice(&["--set", "traffic.flows=4", "--set", "traffic.start_s=5", "--dump-routing"]);
             let o = binc(&args, &d);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             fs::rename(d.join("x.pcap"), d.join(&out).join("capture.pcap")).unwrap();
         }
-        let (a, b) = (d.join(format!("{protocol}-a")), d.join(format!("{protocol}-b")));
+        let (a, b) = (d.join(format!("{name}-a")), d.join(format!("{name}-b")));
         for f in [
             "config.toml",
             "timeseries.csv",
@@ -60,11 +63,11 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
         ] {
             let x = fs::read(a.join(f)).unwrap();
             assert!(!x.is_empty());
-            assert!(x == fs::read(b.join(f)).unwrap(), "{protocol}: {f} differs between runs");
+            assert!(x == fs::read(b.join(f)).unwrap(), "{name}: {f} differs between runs");
         }
-        assert_eq!(summary_without_wall_time(&a), summary_without_wall_time(&b), "{protocol}");
+        assert_eq!(summary_without_wall_time(&a), summary_without_wall_time(&b), "{name}");
     }
-    fs::rename(d.join("beacon-a"), d.join("a")).unwrap();
+    fs::rename(d.join("beacon-boids-a"), d.join("a")).unwrap();
 
     // A different seed gives a different run.
     let o = run_small(&d, "c", &["--set", "seed=2", "--set", "swarm.initial_velocity=random"]);
@@ -195,6 +198,9 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
         (&["unknown.toml"], "swarm.nodes"),
         (&["--set", "swarm.positions_file=positions.csv", "--set", "swarm.n=2"], "positions.csv:2"),
         (&["--set", "swarm.positions_file=nowhere.csv"], "nowhere.csv"),
+        (&["--set", "control.algorithm=binc", "--set", "network.protocol=olsr"], "control.algorithm"),
+        (&["--set", "control.algorithm=flocking"], "control.algorithm"),
+        (&["--set", "control.pigeon.follow_levels=0"], "control.pigeon.follow_levels"),
     ];
     for (args, needle) in cases {
         let mut all = vec!["run", "--quiet", "--out", "never"];

@@ -6,9 +6,11 @@
 //! step. Nothing here sees the simulated world.
 
 mod boids;
+pub mod formation;
 pub mod pigeon;
 pub mod starling;
 mod types;
 
 pub use boids::{BoidsParams, boids_force};
+pub use formation::{FormationParams, Inputs, Place, binc_force};
 pub use types::{Mission, Neighbour, Obstacle, OwnState};

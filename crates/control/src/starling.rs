@@ -24,11 +24,27 @@ pub struct StarlingParams {
     /// Bound on the magnitude of each logarithmic force term (NOTES 2: the
     /// printed terms diverge at the zone edges). Default 3 (= ln 20).
     pub max_log_force: f64,
+    /// Gain on the evasion term, m/s^2 per unit of `|ln(edge / R_obs)|`.
+    /// Default 8: the printed law alone (gain 1) gives 0.17 m/s^2 at the
+    /// body of the scenario's obstacle, too weak to turn a 20 m/s formation.
+    pub evasion_gain: f64,
+    /// Evasion steers around the obstacle (the outward normal plus the
+    /// tangent toward the heading, as Boids does) instead of pushing
+    /// straight out, which stalls a formation head-on. Default true.
+    pub evasion_steer: bool,
 }
 
 impl Default for StarlingParams {
     fn default() -> Self {
-        StarlingParams { r_rep_m: 200.0, r_al_m: 400.0, r_att_m: 600.0, alpha: 1.0, max_log_force: 3.0 }
+        StarlingParams {
+            r_rep_m: 200.0,
+            r_al_m: 400.0,
+            r_att_m: 600.0,
+            alpha: 1.0,
+            max_log_force: 3.0,
+            evasion_gain: 8.0,
+            evasion_steer: true,
+        }
     }
 }
 
@@ -137,16 +153,49 @@ pub struct Hazard {
     pub avoid_radius: f64,
 }
 
-/// The evasion force: `|ln((|D_mo| - R_m) / R_obs)|` away from the obstacle
-/// when `|D_mo| - R_m <= R_obs` (NOTES 2 and 5), bounded; `None` outside.
-pub fn evasion_force(p: &StarlingParams, me: &Group, o: &Hazard) -> Option<DVec2> {
+/// The evasion force: `evasion_gain * |ln((|D_mo| - R_m) / R_obs)|` (NOTES 2
+/// and 5), bounded, when `|D_mo| - R_m <= R_obs`; `None` outside. It points
+/// away from the obstacle centre, or, with `evasion_steer`, along
+/// `unit(n + t)`: the outward normal plus the obstacle's tangent on the side
+/// of `heading`.
+pub fn evasion_force(p: &StarlingParams, me: &Group, o: &Hazard, heading: DVec2) -> Option<DVec2> {
     let d = o.center - me.center;
     let edge = d.length() - me.radius;
     if edge > o.avoid_radius {
         return None;
     }
     let away = -d.try_normalize().unwrap_or(DVec2::X);
-    Some(away * capped_ln(p, edge / o.avoid_radius))
+    let dir = if p.evasion_steer {
+        let t = away.perp();
+        let t = if t.dot(heading) < 0.0 { -t } else { t };
+        (away + t) / std::f64::consts::SQRT_2
+    } else {
+        away
+    };
+    Some(dir * p.evasion_gain * capped_ln(p, edge / o.avoid_radius))
+}
+
+/// Which velocity change a group's velocity shows: the group that first
+/// made it and that group's identification sequence number. A group that
+/// copies a neighbour's change passes the neighbour's id on unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ChangeId {
+    /// Head id of the group where the change began.
+    pub origin: u32,
+    /// That group's velocity-identification sequence number.
+    pub seq: u16,
+}
+
+/// What the starling-like law decided for one formation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StarlingOutcome {
+    /// F_m, m/s^2.
+    pub force: DVec2,
+    /// The pattern chosen.
+    pub pattern: Pattern,
+    /// In local following: the change being copied (to advertise in
+    /// C-HELLO and HELLO).
+    pub followed: Option<ChangeId>,
 }
 
 /// Remembers which velocity changes (group, identification sequence
@@ -173,8 +222,9 @@ impl FollowMemory {
 
 /// The inter-formation force `F_m = F^N + F^P` and the pattern chosen, with
 /// sectors around `heading`. `previous` gives each neighbour's velocity at
-/// the previous report (A_mk); `seqs` its identification sequence number
-/// (loop suppression).
+/// the previous report (A_mk); `changes` the velocity change each one shows
+/// (loop suppression: a change that began in this group, or one already
+/// followed, is never followed).
 #[allow(clippy::too_many_arguments)]
 pub fn starling_force(
     p: &StarlingParams,
@@ -182,26 +232,35 @@ pub fn starling_force(
     heading: DVec2,
     others: &[Group],
     previous: &BTreeMap<u32, DVec2>,
-    seqs: &BTreeMap<u32, u16>,
+    changes: &BTreeMap<u32, ChangeId>,
     hazards: &[Hazard],
     memory: &mut FollowMemory,
-) -> (DVec2, Pattern) {
+) -> StarlingOutcome {
     let ns = neighbour_groups(me, heading, others);
     let f_n: DVec2 = ns.iter().map(|k| neighbour_force(p, me, k)).sum();
-    if let Some(f) = hazards.iter().filter_map(|o| evasion_force(p, me, o)).reduce(|a, b| a + b) {
-        return (f_n + f, Pattern::Evasion);
+    if let Some(f) = hazards.iter().filter_map(|o| evasion_force(p, me, o, heading)).reduce(|a, b| a + b) {
+        return StarlingOutcome { force: f_n + f, pattern: Pattern::Evasion, followed: None };
     }
     let best = ns
         .iter()
         .filter_map(|k| previous.get(&k.id).map(|v| (change_indicator(me, k, *v), k)))
         .max_by(|(a, ka), (b, kb)| a.total_cmp(b).then(kb.id.cmp(&ka.id)));
     if let Some((a, k)) = best {
-        if a > threshold(p, me, &ns) && memory.allow(k.id, seqs.get(&k.id).copied().unwrap_or(0)) {
-            return (f_n + (k.velocity - me.velocity), Pattern::LocalFollowing(k.id));
+        let change = changes.get(&k.id).copied().unwrap_or(ChangeId { origin: k.id, seq: 0 });
+        if a > threshold(p, me, &ns) && change.origin != me.id && memory.allow(change.origin, change.seq) {
+            return StarlingOutcome {
+                force: f_n + (k.velocity - me.velocity),
+                pattern: Pattern::LocalFollowing(k.id),
+                followed: Some(change),
+            };
         }
     }
     let sum: DVec2 = ns.iter().map(|k| k.velocity - me.velocity).sum();
-    (f_n + sum.try_normalize().unwrap_or(DVec2::ZERO), Pattern::Collective)
+    StarlingOutcome {
+        force: f_n + sum.try_normalize().unwrap_or(DVec2::ZERO),
+        pattern: Pattern::Collective,
+        followed: None,
+    }
 }
 
 #[cfg(test)]
@@ -283,39 +342,81 @@ mod tests {
         assert_eq!(change_indicator(&me, &k, DVec2::new(0.0, 5.0)), 0.0);
     }
 
+    fn change(origin: u32, seq: u16) -> BTreeMap<u32, ChangeId> {
+        BTreeMap::from([(1, ChangeId { origin, seq })])
+    }
+
     #[test]
     fn pattern_choice_evasion_following_collective_and_loop_suppression() {
-        let p = StarlingParams { alpha: 20.0, ..StarlingParams::default() };
+        let p = StarlingParams { alpha: 20.0, evasion_gain: 1.0, evasion_steer: false, ..StarlingParams::default() };
         let me = g(0, 0.0, 0.0, 50.0, 10.0, 0.0);
         // Neighbour 1 ahead (gap 300: no neighbour force) turned 90 deg.
         let others = [g(1, 400.0, 0.0, 50.0, 0.0, 10.0)];
         let prev = BTreeMap::from([(1, DVec2::new(10.0, 0.0))]);
-        let seqs = BTreeMap::from([(1, 7u16)]);
         let mut mem = FollowMemory::default();
         // A = 1/400 = 0.0025; T = exp(-20/2 * |(1,0) + (0,1)|) = e^(-14.14).
-        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem);
-        assert_eq!(pat, Pattern::LocalFollowing(1));
-        assert!(close(f, DVec2::new(-10.0, 10.0)), "F^Pf = V_k - V_m: {f}");
+        let out = starling_force(&p, &me, me.velocity, &others, &prev, &change(1, 7), &[], &mut mem);
+        assert_eq!(out.pattern, Pattern::LocalFollowing(1));
+        assert_eq!(out.followed, Some(ChangeId { origin: 1, seq: 7 }));
+        assert!(close(out.force, DVec2::new(-10.0, 10.0)), "F^Pf = V_k - V_m: {}", out.force);
         // The same change (sequence 7) is not followed twice.
-        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem);
-        assert_eq!(pat, Pattern::Collective);
-        assert!(close(f, DVec2::new(-1.0, 1.0) / 2f64.sqrt()), "normalised velocity difference: {f}");
+        let out = starling_force(&p, &me, me.velocity, &others, &prev, &change(1, 7), &[], &mut mem);
+        assert_eq!(out.pattern, Pattern::Collective);
+        assert_eq!(out.followed, None);
+        assert!(close(out.force, DVec2::new(-1.0, 1.0) / 2f64.sqrt()), "normalised velocity difference");
         // A newer change is.
-        let seqs = BTreeMap::from([(1, 8u16)]);
-        assert_eq!(
-            starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem).1,
-            Pattern::LocalFollowing(1)
-        );
+        let out = starling_force(&p, &me, me.velocity, &others, &prev, &change(1, 8), &[], &mut mem);
+        assert_eq!(out.pattern, Pattern::LocalFollowing(1));
         // An obstacle within R_obs of the edge wins over everything:
         // edge distance 950 of 1900: |ln(0.5)| away.
         let o = [Hazard { center: DVec2::new(1000.0, 0.0), avoid_radius: 1900.0 }];
-        let (f, pat) = starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &o, &mut mem);
-        assert_eq!(pat, Pattern::Evasion);
-        assert!(close(f, DVec2::new(-(2f64).ln(), 0.0)), "{f}");
+        let out = starling_force(&p, &me, me.velocity, &others, &prev, &change(1, 9), &o, &mut mem);
+        assert_eq!(out.pattern, Pattern::Evasion);
+        assert!(close(out.force, DVec2::new(-(2f64).ln(), 0.0)), "{}", out.force);
         // With the default alpha (1), T = e^(-0.707) = 0.49 > A: collective.
+        let d = StarlingParams::default();
+        let out = starling_force(&d, &me, me.velocity, &others, &prev, &change(1, 10), &[], &mut mem);
+        assert_eq!(out.pattern, Pattern::Collective);
+    }
+
+    #[test]
+    fn a_change_travels_once_around_a_loop() {
+        // Group 1 copied group 0's change (0, 3) and advertises it. Group 0,
+        // where the change began, does not follow its own change back.
+        let p = StarlingParams { alpha: 20.0, ..StarlingParams::default() };
+        let me = g(0, 0.0, 0.0, 50.0, 10.0, 0.0);
+        let others = [g(1, 400.0, 0.0, 50.0, 0.0, 10.0)];
+        let prev = BTreeMap::from([(1, DVec2::new(10.0, 0.0))]);
+        let mut mem = FollowMemory::default();
+        let out = starling_force(&p, &me, me.velocity, &others, &prev, &change(0, 3), &[], &mut mem);
+        assert_eq!(out.pattern, Pattern::Collective, "its own change came back");
+        // Group 2 followed (0, 3) from group 0 directly; the same change
+        // arriving again through group 1 is not followed a second time.
+        let me2 = g(2, 0.0, 0.0, 50.0, 10.0, 0.0);
+        let mut mem2 = FollowMemory::default();
+        assert!(mem2.allow(0, 3));
+        let out = starling_force(&p, &me2, me2.velocity, &others, &prev, &change(0, 3), &[], &mut mem2);
+        assert_eq!(out.pattern, Pattern::Collective, "already followed through another group");
+        // A group that has not seen it follows it, and passes the origin on.
+        let mut mem3 = FollowMemory::default();
+        let out = starling_force(&p, &me2, me2.velocity, &others, &prev, &change(0, 3), &[], &mut mem3);
+        assert_eq!(out.followed, Some(ChangeId { origin: 0, seq: 3 }));
+    }
+
+    #[test]
+    fn evasion_steers_around_toward_the_heading() {
         let p = StarlingParams::default();
-        let seqs = BTreeMap::from([(1, 9u16)]);
-        assert_eq!(starling_force(&p, &me, me.velocity, &others, &prev, &seqs, &[], &mut mem).1, Pattern::Collective);
+        let me = g(0, 0.0, 0.0, 50.0, 10.0, 0.0);
+        // Obstacle centre 1000 m ahead, R_obs 1900: edge 950, ln 2 * gain 8.
+        let o = Hazard { center: DVec2::new(1000.0, 0.0), avoid_radius: 1900.0 };
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        let f = evasion_force(&p, &me, &o, DVec2::new(1.0, 0.1)).unwrap();
+        assert!(close(f, 8.0 * (2f64).ln() * DVec2::new(-r, r)), "{f}");
+        let f = evasion_force(&p, &me, &o, DVec2::new(1.0, -0.1)).unwrap();
+        assert!(close(f, 8.0 * (2f64).ln() * DVec2::new(-r, -r)), "{f}");
+        // Beyond R_obs from the edge: no evasion.
+        let far = Hazard { center: DVec2::new(3000.0, 0.0), avoid_radius: 1900.0 };
+        assert_eq!(evasion_force(&p, &me, &far, DVec2::X), None);
     }
 
     #[test]

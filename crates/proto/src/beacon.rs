@@ -138,7 +138,7 @@ mod tests {
     }
 
     fn kin(x: f64, vx: f64) -> Kinematics {
-        Kinematics { position: DVec2::new(x, 0.0), velocity: DVec2::new(vx, 0.0) }
+        Kinematics { position: DVec2::new(x, 0.0), velocity: DVec2::new(vx, 0.0), hazard: None }
     }
 
     #[test]

@@ -69,6 +69,9 @@ pub struct Kinematics {
     pub position: DVec2,
     /// Velocity, m/s.
     pub velocity: DVec2,
+    /// The obstacle the node's own sensor sees, if any, with the avoidance
+    /// radius R_obs around its centre.
+    pub hazard: Option<binc_control::starling::Hazard>,
 }
 
 /// A packet as the receiving node's stack hands it to the protocol.
@@ -131,6 +134,9 @@ pub struct ClusterView {
     /// The group force F_m the node's head computed, m/s^2 (zero when
     /// none is known).
     pub group_force: glam::DVec2,
+    /// A head's starling-like pattern at its last CMN (`None` for members,
+    /// and for heads that have not decided yet).
+    pub pattern: Option<binc_control::starling::Pattern>,
 }
 
 /// One routing table entry.
@@ -196,6 +202,13 @@ pub trait Protocol: Send + Sync {
 
     /// The node's place in a cluster hierarchy, for protocols that have one.
     fn cluster(&self) -> Option<ClusterView> {
+        None
+    }
+
+    /// The social level (255: unassigned) of neighbour `n` when its last
+    /// HELLO put it in the node's own formation; `None` for a neighbour of
+    /// another formation or of none, and for protocols without formations.
+    fn formation_level(&self, _n: NodeId, _now: SimTime) -> Option<u8> {
         None
     }
 

@@ -9,6 +9,48 @@ use glam::DVec2;
 use serde::Serialize;
 
 use crate::grid::Grid;
+use binc_control::starling::{Group, Pattern, neighbour_groups};
+
+/// The average radial difference (NOTES: the edge-to-edge gap
+/// `|D_mk| - R_m - R_k` between neighbouring formations) from true
+/// positions: each formation's centre is its UAVs' mean position, its
+/// radius the largest distance of one of them from it, its heading their
+/// mean velocity (toward `destination` at rest); its neighbours are the
+/// nearest formation in each of its 5 observed sectors among those whose
+/// centres are within `range`. Returns the mean over (formation,
+/// neighbour) pairs and their number.
+pub fn radial_difference(
+    formations: &BTreeMap<u32, Vec<u32>>,
+    pos: &[DVec2],
+    vel: &[DVec2],
+    range: f64,
+    destination: DVec2,
+) -> (Option<f64>, usize) {
+    let groups: Vec<(Group, DVec2)> = formations
+        .iter()
+        .map(|(&h, ms)| {
+            let k = ms.len() as f64;
+            let center = ms.iter().map(|&m| pos[m as usize]).sum::<DVec2>() / k;
+            let radius = ms.iter().map(|&m| pos[m as usize].distance(center)).fold(0.0, f64::max);
+            let velocity = ms.iter().map(|&m| vel[m as usize]).sum::<DVec2>() / k;
+            let heading = velocity.try_normalize().unwrap_or_else(|| (destination - center).normalize_or_zero());
+            (Group { id: h, center, radius, velocity }, heading)
+        })
+        .collect();
+    let mut grid = Grid::new(range);
+    grid.rebuild(groups.iter().enumerate().map(|(i, (g, _))| (i as u32, g.center)));
+    let mut near = Vec::new();
+    let (mut sum, mut pairs) = (0.0, 0usize);
+    for (me, heading) in &groups {
+        near.clear();
+        grid.for_each_within(me.center, range, |j, _, _| near.push(groups[j as usize].0));
+        for k in neighbour_groups(me, *heading, &near) {
+            sum += k.center.distance(me.center) - me.radius - k.radius;
+            pairs += 1;
+        }
+    }
+    ((pairs > 0).then(|| sum / pairs as f64), pairs)
+}
 
 /// One change in a node's place in the hierarchy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,6 +80,7 @@ pub struct ClusterTracker {
     sum_clusters: f64,
     max_hops_seen: u8,
     peak_clusters: usize,
+    leader_changes: u64,
 }
 
 /// Cluster state at one sample.
@@ -59,6 +102,20 @@ pub struct ClusterSample {
     pub max_head_hops: u8,
     /// Cluster switches so far (all nodes).
     pub cumulative_switches: u64,
+    /// Times a head named a different leader, so far.
+    pub cumulative_leader_changes: u64,
+    /// Heads in the collective pattern.
+    pub collective: usize,
+    /// Heads in the evasion pattern.
+    pub evasion: usize,
+    /// Heads in the local-following pattern.
+    pub following: usize,
+    /// Mean edge-to-edge gap `|D_mk| - R_m - R_k` between neighbouring
+    /// formations, m (true positions; see [`radial_difference`]); `None`
+    /// when no formation has a neighbour.
+    pub mean_radial_difference_m: Option<f64>,
+    /// Neighbouring formation pairs the mean is over.
+    pub radial_pairs: usize,
 }
 
 /// The clustering section of summary.json.
@@ -86,6 +143,8 @@ pub struct ClusterSummary {
     pub head_changes: u64,
     /// All role changes.
     pub role_changes: u64,
+    /// Times a head named a different formation leader.
+    pub leader_changes: u64,
     /// Largest true head-to-member hop distance seen at any sample (5 =
     /// more than 4).
     pub max_head_hops_seen: u8,
@@ -110,7 +169,13 @@ impl ClusterTracker {
                 leader: None,
                 level: u8::MAX,
                 group_force: glam::DVec2::ZERO,
+                pattern: None,
             });
+            if old.role == ClusterRole::Head && v.role == ClusterRole::Head && old.leader.is_some() {
+                if v.leader != old.leader {
+                    self.leader_changes += 1;
+                }
+            }
             if old.role != v.role || old.head != v.head {
                 if old.role != v.role {
                     self.role_changes += 1;
@@ -140,8 +205,16 @@ impl ClusterTracker {
     }
 
     /// The cluster state now; `grid` indexes the positions with cells of at
-    /// least `range`.
-    pub fn sample(&mut self, pos: &[DVec2], grid: &Grid, range: f64) -> Option<ClusterSample> {
+    /// least `range`. Formations whose centres are within `neighbour_range`
+    /// may be neighbours; a formation at rest looks toward `destination`.
+    pub fn sample(
+        &mut self,
+        (pos, vel): (&[DVec2], &[DVec2]),
+        grid: &Grid,
+        range: f64,
+        neighbour_range: f64,
+        destination: DVec2,
+    ) -> Option<ClusterSample> {
         if self.prev.iter().all(Option::is_none) {
             return None;
         }
@@ -169,6 +242,17 @@ impl ClusterTracker {
         self.sum_clusters += clusters as f64;
         self.peak_clusters = self.peak_clusters.max(clusters);
         let members: usize = sizes.values().sum();
+        let mut formations: BTreeMap<u32, Vec<u32>> = heads.iter().map(|h| (*h, vec![*h])).collect();
+        for (i, v) in self.prev.iter().enumerate() {
+            if let Some(ClusterView { role: ClusterRole::Member, head: Some(h), .. }) = v {
+                if let Some(f) = formations.get_mut(h) {
+                    f.push(i as u32);
+                }
+            }
+        }
+        let (radial, radial_pairs) = radial_difference(&formations, pos, vel, neighbour_range, destination);
+        let pattern =
+            |f: fn(&Pattern) -> bool| self.prev.iter().flatten().filter(|v| v.pattern.as_ref().is_some_and(f)).count();
         Some(ClusterSample {
             clusters,
             unclustered,
@@ -177,6 +261,12 @@ impl ClusterTracker {
             detached,
             max_head_hops,
             cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
+            cumulative_leader_changes: self.leader_changes,
+            collective: pattern(|p| *p == Pattern::Collective),
+            evasion: pattern(|p| *p == Pattern::Evasion),
+            following: pattern(|p| matches!(p, Pattern::LocalFollowing(_))),
+            mean_radial_difference_m: radial,
+            radial_pairs,
         })
     }
 
@@ -233,6 +323,7 @@ impl ClusterTracker {
             cluster_switches_per_cluster: if mean_clusters > 0.0 { total as f64 / mean_clusters } else { 0.0 },
             head_changes: self.head_changes,
             role_changes: self.role_changes,
+            leader_changes: self.leader_changes,
             max_head_hops_seen: self.max_hops_seen,
         })
     }

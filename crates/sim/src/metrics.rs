@@ -278,6 +278,23 @@ pub struct Sample {
     pub max_head_hops: Option<u8>,
     /// Cluster switches so far.
     pub cumulative_cluster_switches: Option<u64>,
+    /// Times a head named a different formation leader, so far.
+    pub cumulative_leader_changes: Option<u64>,
+    /// Formations (heads) in the collective pattern (BINC).
+    pub pattern_collective: Option<usize>,
+    /// Formations in the evasion pattern.
+    pub pattern_evasion: Option<usize>,
+    /// Formations in the local-following pattern.
+    pub pattern_following: Option<usize>,
+    /// Mean edge-to-edge gap between neighbouring formations, m (true
+    /// positions).
+    pub mean_radial_difference_m: Option<f64>,
+    /// UAV-seconds spent inside the obstacle body so far (empty without
+    /// obstacle).
+    pub cumulative_intrusion_uav_s: Option<f64>,
+    /// Distinct UAV pairs that have come closer than the safety distance so
+    /// far.
+    pub cumulative_close_pairs: usize,
 }
 
 #[cfg(test)]

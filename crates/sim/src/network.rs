@@ -61,13 +61,8 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         willingness: n.willingness,
         election_delay: s(3.0 * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
-        starling: binc_control::starling::StarlingParams {
-            r_rep_m: cfg.control.starling.r_rep_m,
-            r_al_m: cfg.control.starling.r_al_m,
-            r_att_m: cfg.control.starling.r_att_m,
-            alpha: cfg.control.starling.alpha,
-            ..Default::default()
-        },
+        starling: cfg.control.starling,
+        leader_margin_m: cfg.control.binc.leader_margin_m,
         ..BincParams::default()
     }
 }

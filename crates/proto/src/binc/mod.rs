@@ -20,6 +20,8 @@ use binc_wire::{
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 
+use binc_control::starling::{ChangeId, Pattern};
+
 use self::cluster::{Role, steps_down, switches_to, wins_election};
 use crate::olsr::state::{DuplicateSet, Neighbourhood, TopologySet};
 use crate::olsr::{Emitter, routes_from};
@@ -66,6 +68,10 @@ pub struct BincParams {
     /// The starling-like law a head applies to compute its group force F_m
     /// (Table I radii and alpha).
     pub starling: binc_control::starling::StarlingParams,
+    /// A head keeps its current leader until another member is this much
+    /// further forward, m (hysteresis: position reports are up to a HELLO
+    /// period old). Default 20.
+    pub leader_margin_m: f64,
 }
 
 /// The message sets that run on the same two-level hierarchy.
@@ -105,6 +111,7 @@ impl Default for BincParams {
             variant: Variant::Binc,
             destination: None,
             starling: binc_control::starling::StarlingParams::default(),
+            leader_margin_m: 20.0,
         }
     }
 }
@@ -115,6 +122,8 @@ struct NeighbourInfo {
     degree: u16,
     state: u8,
     head: Option<NodeId>,
+    /// Its social level (255: unassigned or not reported).
+    level: u8,
     expires: SimTime,
     /// The neighbour's own neighbours: (id, flags, degree, position).
     entries: Vec<(NodeId, u8, u16, [f32; 2])>,
@@ -134,8 +143,9 @@ pub struct GroupInfo {
     /// The group velocity of the C-HELLO before (for the velocity-change
     /// indicator A_mk).
     pub previous_velocity: Option<DVec2>,
-    /// The group's velocity-identification sequence number.
-    pub velocity_seq: u16,
+    /// The velocity change the group's velocity shows (its own
+    /// identification sequence number, or the change it copies).
+    pub change: ChangeId,
     /// When the C-HELLO was heard.
     pub heard_at: SimTime,
     /// When this report expires.
@@ -173,6 +183,15 @@ pub struct Binc {
     group_force: DVec2,
     /// Velocity changes of neighbouring groups already followed.
     follow_memory: binc_control::starling::FollowMemory,
+    /// A head's velocity-identification sequence number: counts the
+    /// changes of its formation velocity that began in its own group.
+    velocity_seq: u16,
+    /// The formation velocity at the last C-HELLO (to spot a change).
+    tagged_velocity: Option<DVec2>,
+    /// The neighbour's change being copied (local following), if any.
+    followed: Option<ChangeId>,
+    /// The pattern of the last F_m.
+    pattern: Option<Pattern>,
     groups: BTreeMap<NodeId, GroupInfo>,
     duplicates: DuplicateSet,
     next_hello: SimTime,
@@ -193,6 +212,16 @@ pub struct Binc {
     routes_dirty: bool,
     routes_valid_until: SimTime,
     stats: ProtocolStats,
+}
+
+/// Whether the direction of a velocity changed from `a` to `b` by more
+/// than about 2.6 degrees (1 - cos > 1e-3), or it started or stopped.
+fn turned(a: DVec2, b: DVec2) -> bool {
+    match (a.try_normalize(), b.try_normalize()) {
+        (Some(a), Some(b)) => 1.0 - a.dot(b) > 1e-3,
+        (None, None) => false,
+        _ => true,
+    }
 }
 
 fn f32x2(v: DVec2) -> [f32; 2] {
@@ -235,6 +264,10 @@ impl Binc {
             level: u8::MAX,
             group_force: DVec2::ZERO,
             follow_memory: binc_control::starling::FollowMemory::default(),
+            velocity_seq: 0,
+            tagged_velocity: None,
+            followed: None,
+            pattern: None,
             groups: BTreeMap::new(),
             duplicates: DuplicateSet::default(),
             next_hello,
@@ -360,7 +393,25 @@ impl Binc {
         self.level = u8::MAX;
         self.leader = None;
         self.group_force = DVec2::ZERO;
+        self.pattern = None;
+        self.followed = None;
         self.routes_dirty = true;
+    }
+
+    /// The follow tag a head advertises: its own sequence number and the
+    /// change it copies. Other nodes send an empty tag.
+    fn follow_tag(&self) -> FollowTag {
+        if !self.role.is_head() {
+            return FollowTag::default();
+        }
+        let (group, seq) =
+            self.followed.map_or((std::net::Ipv4Addr::UNSPECIFIED, 0), |c| (node_to_addr(c.origin), c.seq));
+        FollowTag { velocity_seq: self.velocity_seq, followed_group: group, followed_seq: seq }
+    }
+
+    /// The formation velocity V_m: the leader's, as its HELLO reported it.
+    fn formation_velocity(&self, own: &Kinematics) -> DVec2 {
+        self.leader.filter(|l| *l != self.id).and_then(|l| self.motion.get(l)).map_or(own.velocity, |r| r.velocity)
     }
 
     // ---- IV-B-2/3: rounds, election and splitting -------------------------
@@ -453,7 +504,7 @@ impl Binc {
             social_level: self.level,
             head: my_head.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
             leader: self.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
-            follow: FollowTag::default(),
+            follow: self.follow_tag(),
             position: f32x2(own.position),
             velocity: f32x2(own.velocity),
             entries,
@@ -501,14 +552,27 @@ impl Binc {
             .or_else(|| self.params.destination.and_then(|d| (d - own.position).try_normalize()));
         let mut leader = self.id;
         if let Some(dir) = forward {
+            let ahead = |n: NodeId| {
+                if n == self.id {
+                    Some(own.position.dot(dir))
+                } else {
+                    members.get(&n).and_then(|&h| self.member_position(n, h, now)).map(|p| p.dot(dir))
+                }
+            };
             let mut best = own.position.dot(dir);
-            for (&n, &hops) in members {
-                if let Some(p) = self.member_position(n, hops, now) {
-                    let x = p.dot(dir);
+            for &n in members.keys() {
+                if let Some(x) = ahead(n) {
                     if x > best || (x == best && n < leader) {
                         best = x;
                         leader = n;
                     }
+                }
+            }
+            // The current leader stays while it is still in the cluster and
+            // not clearly behind the best candidate.
+            if let Some(current) = self.leader.filter(|l| *l != leader) {
+                if ahead(current).is_some_and(|x| x >= best - self.params.leader_margin_m) {
+                    leader = current;
                 }
             }
         }
@@ -571,13 +635,11 @@ impl Binc {
 
     /// F_m = F^N + F^P of the starling-like law (IV-D) over the groups
     /// heard in C-HELLOs, with this group's centre, radius and the leader's
-    /// velocity. Obstacle evasion needs the members' sensors and comes with
-    /// the BINC controller.
+    /// velocity. Evasion uses the obstacle the head's own sensor sees.
     fn compute_group_force(&mut self, now: SimTime, own: &Kinematics, members: &BTreeMap<NodeId, u8>) -> DVec2 {
         use binc_control::starling::{Group, starling_force};
         let (center, radius, _) = self.group_shape(now, own, members);
-        let velocity =
-            self.leader.filter(|l| *l != self.id).and_then(|l| self.motion.get(l)).map_or(own.velocity, |r| r.velocity);
+        let velocity = self.formation_velocity(own);
         let me = Group { id: self.id, center, radius, velocity };
         let live = self.groups.iter().filter(|(_, g)| g.expires >= now);
         // A group's centre is extrapolated from its C-HELLO: P + V * age.
@@ -590,13 +652,21 @@ impl Binc {
             .collect();
         let previous: BTreeMap<u32, DVec2> =
             live.clone().filter_map(|(&id, g)| g.previous_velocity.map(|v| (id, v))).collect();
-        let seqs: BTreeMap<u32, u16> = live.map(|(&id, g)| (id, g.velocity_seq)).collect();
+        let changes: BTreeMap<u32, ChangeId> = live.map(|(&id, g)| (id, g.change)).collect();
         let heading = velocity
             .try_normalize()
             .or_else(|| self.params.destination.and_then(|d| (d - center).try_normalize()))
             .unwrap_or(DVec2::ZERO);
         let p = self.params.starling;
-        starling_force(&p, &me, heading, &others, &previous, &seqs, &[], &mut self.follow_memory).0
+        let hazards: Vec<_> = own.hazard.into_iter().collect();
+        let out = starling_force(&p, &me, heading, &others, &previous, &changes, &hazards, &mut self.follow_memory);
+        self.pattern = Some(out.pattern);
+        // A copied change stays advertised until the head decides otherwise.
+        self.followed = match out.pattern {
+            Pattern::LocalFollowing(_) => out.followed,
+            _ => None,
+        };
+        out.force
     }
 
     /// The group's centre and radius (equations for P_m and R_m) from the
@@ -627,17 +697,19 @@ impl Binc {
                 }
             })
             .collect();
+        // A change of the formation velocity that began here (not copied
+        // from a neighbour) gets a new identification sequence number.
+        let velocity = self.formation_velocity(own);
+        if self.followed.is_none() && self.tagged_velocity.is_some_and(|v| turned(v, velocity)) {
+            self.velocity_seq = self.velocity_seq.wrapping_add(1);
+        }
+        self.tagged_velocity = Some(velocity);
         let body = CHelloRepr {
             center: f32x2(center),
             radius: radius as f32,
-            velocity: f32x2(
-                self.leader
-                    .filter(|l| *l != self.id)
-                    .and_then(|l| self.motion.get(l))
-                    .map_or(own.velocity, |r| r.velocity),
-            ),
+            velocity: f32x2(velocity),
             leader: self.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, node_to_addr),
-            follow: FollowTag::default(),
+            follow: self.follow_tag(),
             degree: u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX),
             members,
             groups,
@@ -707,7 +779,7 @@ impl Binc {
             }
         }
         self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
-        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head), entries);
+        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head, h.social_level), entries);
         self.motion.accept_report(now, self.id, m, h.position, h.velocity);
     }
 
@@ -728,12 +800,12 @@ impl Binc {
         now: SimTime,
         from: NodeId,
         vtime: u8,
-        (degree, state, head): (u16, u8, std::net::Ipv4Addr),
+        (degree, state, head, level): (u16, u8, std::net::Ipv4Addr, u8),
         entries: Vec<(NodeId, u8, u16, [f32; 2])>,
     ) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let head = if state & state_bits::CLUSTERED != 0 { addr_to_node(head) } else { None };
-        let info = NeighbourInfo { degree, state, head, expires: now + validity, entries };
+        let info = NeighbourInfo { degree, state, head, level, expires: now + validity, entries };
         if self.info.insert(from, info).is_none_or(|old| old.head != head) {
             self.routes_dirty = true;
         }
@@ -821,7 +893,10 @@ impl Binc {
                 velocity: dv(c.velocity),
                 members: c.members,
                 previous_velocity,
-                velocity_seq: c.follow.velocity_seq,
+                change: match addr_to_node(c.follow.followed_group) {
+                    Some(origin) => ChangeId { origin, seq: c.follow.followed_seq },
+                    None => ChangeId { origin: from, seq: c.follow.velocity_seq },
+                },
                 heard_at: now,
                 expires: now + validity,
             },
@@ -924,7 +999,7 @@ impl Binc {
                             addr_to_node(*a).filter(|n| *n != self.id).map(|n| (n, *f, *d, [0.0; 2]))
                         })
                         .collect();
-                    self.record_info(now, origin, m.vtime, (c.degree, c.state, c.head), entries);
+                    self.record_info(now, origin, m.vtime, (c.degree, c.state, c.head, u8::MAX), entries);
                 }
                 (MessageBody::Beacon(b), Channel::Short) => {
                     self.motion.accept_beacon(now, self.id, &m, b);
@@ -1167,6 +1242,7 @@ impl Protocol for Binc {
                 leader: None,
                 level: u8::MAX,
                 group_force: DVec2::ZERO,
+                pattern: None,
             },
             Role::Member { head, hops, last_cmn } => ClusterView {
                 role: ClusterRole::Member,
@@ -1176,6 +1252,7 @@ impl Protocol for Binc {
                 leader: self.leader,
                 level: self.level,
                 group_force: self.group_force,
+                pattern: None,
             },
             Role::Head { since, .. } => ClusterView {
                 role: ClusterRole::Head,
@@ -1185,8 +1262,14 @@ impl Protocol for Binc {
                 leader: self.leader,
                 level: self.level,
                 group_force: self.group_force,
+                pattern: self.pattern,
             },
         })
+    }
+
+    fn formation_level(&self, n: NodeId, now: SimTime) -> Option<u8> {
+        let head = self.my_head()?;
+        self.info_of(n, now).filter(|i| i.head == Some(head)).map(|i| i.level)
     }
 
     fn stats(&self) -> ProtocolStats {

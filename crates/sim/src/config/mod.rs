@@ -11,7 +11,9 @@ mod validate;
 
 pub use load::{ConfigError, Overrides};
 
-use binc_control::BoidsParams;
+use binc_control::pigeon::PigeonParams;
+use binc_control::starling::StarlingParams;
+use binc_control::{BoidsParams, FormationParams};
 use serde::{Deserialize, Serialize};
 
 /// A complete, resolved configuration.
@@ -153,7 +155,9 @@ pub struct ObstacleConfig {
     /// Default 5400.
     pub radius_m: f64,
     /// Avoidance radius R_obs around the centre used by BINC's evasion
-    /// pattern, m. Default 5400 (NOTES.md 5).
+    /// pattern and its leaders' route around the obstacle, m. Default 6400:
+    /// the body plus the sensing range (NOTES.md 5; with R_obs equal to the
+    /// body, evasion begins only once a formation touches it).
     pub avoid_radius_m: f64,
 }
 
@@ -292,34 +296,9 @@ pub struct TrafficConfig {
 pub enum ControlAlgorithm {
     /// Reynolds' Boids with migration and obstacle avoidance.
     Boids,
-}
-
-/// `[control.pigeon]`: pigeon-like intra-formation parameters (Table I).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PigeonConfig {
-    /// r_rep, m. Default 100.
-    pub r_rep_m: f64,
-    /// r_al, m. Default 150.
-    pub r_al_m: f64,
-    /// r_att, m. Default 200.
-    pub r_att_m: f64,
-    /// Coefficient A of equation (pneighbor). Default 0.5.
-    pub a: f64,
-}
-
-/// `[control.starling]`: starling-like inter-formation parameters (Table I).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StarlingConfig {
-    /// R_rep, m. Default 200.
-    pub r_rep_m: f64,
-    /// R_al, m. Default 400.
-    pub r_al_m: f64,
-    /// R_att, m. Default 600.
-    pub r_att_m: f64,
-    /// Coefficient alpha of the adaptive threshold (equation alpha). Default 1.
-    pub alpha: f64,
+    /// BINC: pigeon-like formations, starling-like between them (needs
+    /// `network.protocol = "binc"`).
+    Binc,
 }
 
 /// `[control]`.
@@ -330,10 +309,12 @@ pub struct ControlConfig {
     pub algorithm: ControlAlgorithm,
     /// Boids weights and radii.
     pub boids: BoidsParams,
-    /// Pigeon-like parameters.
-    pub pigeon: PigeonConfig,
-    /// Starling-like parameters.
-    pub starling: StarlingConfig,
+    /// Gains of the BINC controller (leader migration, F_m).
+    pub binc: FormationParams,
+    /// Pigeon-like intra-formation parameters (Table I).
+    pub pigeon: PigeonParams,
+    /// Starling-like inter-formation parameters (Table I).
+    pub starling: StarlingParams,
 }
 
 /// `[output]`.
@@ -382,7 +363,7 @@ impl Config {
                 enabled: obstacle,
                 center_m: [14_000.0, 0.0],
                 radius_m: 5400.0,
-                avoid_radius_m: 5400.0,
+                avoid_radius_m: 6400.0,
             },
             sensing: SensingConfig { obstacle_range_m: 1000.0 },
             radio: RadioConfig { collisions: true, half_duplex: true, short: channel(200.0), long: channel(1000.0) },
@@ -411,8 +392,9 @@ impl Config {
             control: ControlConfig {
                 algorithm: ControlAlgorithm::Boids,
                 boids: BoidsParams::default(),
-                pigeon: PigeonConfig { r_rep_m: 100.0, r_al_m: 150.0, r_att_m: 200.0, a: 0.5 },
-                starling: StarlingConfig { r_rep_m: 200.0, r_al_m: 400.0, r_att_m: 600.0, alpha: 1.0 },
+                binc: FormationParams::default(),
+                pigeon: PigeonParams::default(),
+                starling: StarlingParams::default(),
             },
             output: OutputConfig { sample_interval_s: 1.0, trajectory_interval_s: 5.0, reachability_pairs: 256 },
         }

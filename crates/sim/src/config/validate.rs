@@ -1,7 +1,7 @@
 //! Range checks: every value a run cannot use is refused before anything is
 //! written.
 
-use super::{ChannelConfig, Config, ConfigError};
+use super::{ChannelConfig, Config, ConfigError, ControlAlgorithm, ProtocolKind};
 
 struct Checker {
     first: Option<ConfigError>,
@@ -158,9 +158,25 @@ impl Config {
         let p = &self.control.pigeon;
         c.ordered_radii("control.pigeon", p.r_rep_m, p.r_al_m, p.r_att_m);
         c.non_negative("control.pigeon.a", p.a);
+        c.within("control.pigeon.blind_angle_deg", p.blind_angle_deg, 0.0, 359.0);
+        if p.follow_levels == 0 {
+            c.fail("control.pigeon.follow_levels", p.follow_levels, "must be at least 1");
+        }
         let s = &self.control.starling;
         c.ordered_radii("control.starling", s.r_rep_m, s.r_al_m, s.r_att_m);
         c.positive("control.starling.alpha", s.alpha);
+        c.positive("control.starling.max_log_force", s.max_log_force);
+        c.within("control.starling.evasion_gain", s.evasion_gain, 0.0, 1000.0);
+        c.within("control.binc.migration_gain", self.control.binc.migration_gain, 0.0, 1000.0);
+        c.within("control.binc.leader_margin_m", self.control.binc.leader_margin_m, 0.0, 10_000.0);
+        c.within("control.binc.group_force_gain", self.control.binc.group_force_gain, 0.0, 1000.0);
+        if self.control.algorithm == ControlAlgorithm::Binc && self.network.protocol != ProtocolKind::Binc {
+            c.fail(
+                "control.algorithm",
+                "\"binc\"",
+                "\"binc\" needs network.protocol = \"binc\" (its inputs ride in BINC messages); use \"boids\" with other protocols",
+            );
+        }
         c.within("output.sample_interval_s", self.output.sample_interval_s, self.sim.dt_s, 1e7);
         c.non_negative("output.trajectory_interval_s", self.output.trajectory_interval_s);
         if self.output.reachability_pairs > 1_000_000 {

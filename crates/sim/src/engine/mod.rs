@@ -15,8 +15,10 @@
 use std::collections::HashSet;
 use std::io;
 
-use binc_control::{Mission, Neighbour, Obstacle, OwnState, boids_force};
-use binc_proto::{Kinematics, Outgoing, Protocol, SimDuration, SimTime};
+use binc_control::pigeon::Flockmate;
+use binc_control::starling::Hazard;
+use binc_control::{Inputs, Mission, Neighbour, Obstacle, OwnState, Place, binc_force, boids_force};
+use binc_proto::{ClusterRole, Kinematics, Outgoing, Protocol, SimDuration, SimTime};
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
@@ -60,6 +62,14 @@ impl Observer for NullObserver {
     fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2]) -> io::Result<()> {
         Ok(())
     }
+}
+
+/// Per-thread scratch space of the control phase.
+#[derive(Default)]
+struct ControlBufs {
+    neighbours: Vec<Neighbour>,
+    mates: Vec<Flockmate>,
+    strangers: Vec<DVec2>,
 }
 
 /// A running simulation.
@@ -331,7 +341,17 @@ impl Simulation {
     fn kinematics(&self, i: u32, t: SimTime) -> Kinematics {
         let i = i as usize;
         let age = t.saturating_since(self.now).as_secs_f64();
-        Kinematics { position: self.pos[i] + self.vel[i] * age, velocity: self.vel[i] }
+        let position = self.pos[i] + self.vel[i] * age;
+        Kinematics { position, velocity: self.vel[i], hazard: self.sensed(position) }
+    }
+
+    /// The obstacle a UAV at `position` senses: its edge within the
+    /// sensing range.
+    fn sensed(&self, position: DVec2) -> Option<Hazard> {
+        let o = &self.cfg.obstacle;
+        let center = DVec2::from(o.center_m);
+        (o.enabled && position.distance(center) - o.radius_m <= self.cfg.sensing.obstacle_range_m)
+            .then_some(Hazard { center, avoid_radius: o.avoid_radius_m })
     }
 
     // ---- phase 2: control ------------------------------------------------
@@ -353,26 +373,64 @@ impl Simulation {
             .enabled
             .then(|| Obstacle { center: DVec2::from(self.cfg.obstacle.center_m), radius: self.cfg.obstacle.radius_m });
         let sensing = self.cfg.sensing.obstacle_range_m;
-        let ControlAlgorithm::Boids = self.cfg.control.algorithm;
         let boids = self.cfg.control.boids;
+        let algorithm = self.cfg.control.algorithm;
         (0..self.pos.len())
             .into_par_iter()
-            .map_init(Vec::new, |buf: &mut Vec<Neighbour>, i| {
+            .map_init(ControlBufs::default, |bufs: &mut ControlBufs, i| {
                 let own = OwnState { position: self.pos[i] + self.vel[i] * dt, velocity: self.vel[i] };
-                buf.clear();
-                buf.extend(
-                    self.protocols[i]
-                        .neighbours()
-                        .valid_at(at)
-                        .map(|(_, r)| Neighbour { position: r.position_at(at), velocity: r.velocity }),
-                );
-                let seen: &[Obstacle] = match &obstacle {
-                    Some(o) if own.position.distance(o.center) - o.radius <= sensing => std::slice::from_ref(o),
-                    _ => &[],
-                };
-                boids_force(&boids, &own, buf, seen, &mission)
+                match algorithm {
+                    ControlAlgorithm::Boids => {
+                        let buf = &mut bufs.neighbours;
+                        buf.clear();
+                        buf.extend(
+                            self.protocols[i]
+                                .neighbours()
+                                .valid_at(at)
+                                .map(|(_, r)| Neighbour { position: r.position_at(at), velocity: r.velocity }),
+                        );
+                        let seen: &[Obstacle] = match &obstacle {
+                            Some(o) if own.position.distance(o.center) - o.radius <= sensing => std::slice::from_ref(o),
+                            _ => &[],
+                        };
+                        boids_force(&boids, &own, buf, seen, &mission)
+                    }
+                    ControlAlgorithm::Binc => self.binc_control(i as u32, at, &own, bufs, &mission),
+                }
             })
             .collect()
+    }
+
+    /// One UAV's BINC control input, from what its protocol received: its
+    /// place in the formation (CMN), F_m (CMN) and its neighbours with
+    /// their formations and levels (HELLO).
+    fn binc_control(&self, i: u32, at: SimTime, own: &OwnState, bufs: &mut ControlBufs, m: &Mission) -> DVec2 {
+        let p = self.protocols[i as usize].as_ref();
+        let view = p.cluster().filter(|v| v.role != ClusterRole::Unclustered);
+        let ControlBufs { mates, strangers, .. } = bufs;
+        mates.clear();
+        strangers.clear();
+        for (n, r) in p.neighbours().valid_at(at) {
+            let (position, velocity) = (r.position_at(at), r.velocity);
+            match view.map(|_| p.formation_level(n, at)) {
+                Some(Some(level)) => mates.push(Flockmate { position, velocity, level }),
+                Some(None) => strangers.push(position),
+                None => mates.push(Flockmate { position, velocity, level: u8::MAX }),
+            }
+        }
+        let place = match view {
+            Some(v) if v.leader == Some(i) => Place::Leader { group_force: v.group_force },
+            Some(v) if v.level != u8::MAX && v.level > 0 => Place::Follower { level: v.level },
+            // A member without a level yet: one below the best it hears.
+            Some(_) => match mates.iter().map(|f| f.level).filter(|l| *l != u8::MAX).min() {
+                Some(l) => Place::Follower { level: l.saturating_add(1) },
+                None => Place::Alone,
+            },
+            None => Place::Alone,
+        };
+        let hazards: Vec<Hazard> = self.sensed(own.position).into_iter().collect();
+        let input = Inputs { own, mates, strangers, hazards: &hazards, mission: m };
+        binc_force(&self.cfg.control.binc, &self.cfg.control.pigeon, place, &input)
     }
 
     // ---- phase 3: integrate ----------------------------------------------
@@ -452,7 +510,13 @@ impl Simulation {
     fn sample(&mut self) -> Sample {
         let n = self.pos.len();
         let reachability = self.reachability();
-        let cl = self.clusters.sample(&self.pos, &self.grids[0], self.channels[0].range());
+        let cl = self.clusters.sample(
+            (&self.pos, &self.vel),
+            &self.grids[0],
+            self.channels[0].range(),
+            self.channels[1].range(),
+            DVec2::from(self.cfg.mission.destination_m),
+        );
         self.last_clusters = cl;
         let range = self.channels[0].range();
         let mut uf = UnionFind::new(n);
@@ -490,6 +554,13 @@ impl Simulation {
             detached_members: cl.map(|c| c.detached),
             max_head_hops: cl.map(|c| c.max_head_hops),
             cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
+            cumulative_leader_changes: cl.map(|c| c.cumulative_leader_changes),
+            pattern_collective: cl.map(|c| c.collective),
+            pattern_evasion: cl.map(|c| c.evasion),
+            pattern_following: cl.map(|c| c.following),
+            mean_radial_difference_m: cl.and_then(|c| c.mean_radial_difference_m),
+            cumulative_intrusion_uav_s: self.cfg.obstacle.enabled.then_some(self.totals.intrusion_uav_s),
+            cumulative_close_pairs: self.close_pairs.len(),
         }
     }
 
