@@ -33,6 +33,31 @@ enum Command {
     },
     /// Time straight sailing (beacons + Boids) at several swarm sizes.
     Bench(BenchArgs),
+    /// Regenerate the paper's evaluation figures (Section V).
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(Args)]
+struct ReproduceArgs {
+    /// Experiments to run: overhead, layers, switches, clusters, radial,
+    /// variance, obstacle, or all (default), or your own from --experiments.
+    names: Vec<String>,
+    /// Small swarms, few seeds, short runs: a smoke test of the pipeline.
+    #[arg(long)]
+    quick: bool,
+    /// Runs at a time (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Where runs, tables, figures and the report go.
+    #[arg(long, default_value = "reproduction")]
+    out: PathBuf,
+    /// A directory of experiment files that replace or join the built-in
+    /// ones (same name: replaces).
+    #[arg(long, default_value = "experiments")]
+    experiments: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -101,7 +126,48 @@ pub fn main() -> Result<()> {
             Ok(())
         }
         Command::Bench(b) => bench(b),
+        Command::Reproduce(r) => reproduce(r),
     }
+}
+
+fn reproduce(a: ReproduceArgs) -> Result<()> {
+    let all = binc_repro::load_experiments(Some(&a.experiments))?;
+    let chosen = binc_repro::select(all, &a.names)?;
+    let plan = binc_repro::Plan::new(chosen, a.quick)?;
+    let out = if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out };
+    let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+    let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
+    if !a.quiet {
+        eprintln!(
+            "{} distinct runs, {} already finished, {todo} to run on {jobs} threads",
+            plan.runs.len(),
+            plan.runs.len() - todo
+        );
+    }
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(todo as u64), ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} runs, eta {eta}")
+            .expect("valid template"),
+    );
+    let start = Instant::now();
+    binc_repro::execute(&plan, &out, jobs, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let mut results = Vec::new();
+    for (e, refs) in &plan.experiments {
+        results.push(binc_repro::analyse(e, refs, &out, &out.join(&e.name))?);
+    }
+    binc_repro::report::write(&out, &results, a.quick)?;
+    println!(
+        "{} experiments in {:.0} s: {}",
+        results.len(),
+        start.elapsed().as_secs_f64(),
+        out.join("report.html").display()
+    );
+    Ok(())
 }
 
 fn run(a: RunArgs) -> Result<()> {

@@ -9,7 +9,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // Bad input (configuration, scenario or positions file) exits 2.
-            let bad_input = e.chain().any(|c| c.downcast_ref::<binc_sim::ConfigError>().is_some());
+            let bad_input = e.chain().any(|c| {
+                c.downcast_ref::<binc_sim::ConfigError>().is_some()
+                    || c.downcast_ref::<binc_repro::ReproError>().is_some_and(|r| r.is_bad_input())
+            });
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(if bad_input { 2 } else { 1 })
         }

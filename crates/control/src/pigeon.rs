@@ -23,11 +23,24 @@ pub struct PigeonParams {
     /// Largest social-level gap to a superior that is followed (NOTES 4:
     /// 0 < S_i - S_j <= this). Default 2.
     pub follow_levels: u8,
+    /// Position following is the mean of the unit vectors toward the
+    /// superiors instead of their sum. Default true: the sum grows with the
+    /// number of superiors and overpowers the bounded repulsion (at most
+    /// 1 + A), so formations collapse onto their leaders.
+    pub follow_mean: bool,
 }
 
 impl Default for PigeonParams {
     fn default() -> Self {
-        PigeonParams { r_rep_m: 100.0, r_al_m: 150.0, r_att_m: 200.0, a: 0.5, blind_angle_deg: 60.0, follow_levels: 2 }
+        PigeonParams {
+            r_rep_m: 100.0,
+            r_al_m: 150.0,
+            r_att_m: 200.0,
+            a: 0.5,
+            blind_angle_deg: 60.0,
+            follow_levels: 2,
+            follow_mean: true,
+        }
     }
 }
 
@@ -73,7 +86,9 @@ pub fn in_blind_area(p: &PigeonParams, d: DVec2, v: DVec2) -> bool {
 
 /// The force on a follower at `position` with velocity `velocity` and
 /// social level `level`: f^N over visible flockmates within r_att, plus
-/// f^F = f^p + f^v over its superiors (0 < level - S_j <= follow_levels).
+/// f^F = f^p + f^v over its superiors (0 < level - S_j <= follow_levels):
+/// f^p the sum (or, with `follow_mean`, the mean) of the unit vectors
+/// toward them, f^v the mean velocity difference.
 pub fn pigeon_force(p: &PigeonParams, position: DVec2, velocity: DVec2, level: u8, mates: &[Flockmate]) -> DVec2 {
     let mut f_n = DVec2::ZERO;
     let mut f_p = DVec2::ZERO;
@@ -91,8 +106,9 @@ pub fn pigeon_force(p: &PigeonParams, position: DVec2, velocity: DVec2, level: u
             superiors += 1;
         }
     }
-    let f_v = if superiors > 0 { dv / f64::from(superiors) } else { DVec2::ZERO };
-    f_n + f_p + f_v
+    let k = f64::from(superiors.max(1));
+    let f_p = if p.follow_mean { f_p / k } else { f_p };
+    f_n + f_p + dv / k
 }
 
 #[cfg(test)]
@@ -136,7 +152,7 @@ mod tests {
 
     #[test]
     fn followers_follow_superiors_within_two_levels() {
-        let p = PigeonParams { a: 0.0, ..PigeonParams::default() };
+        let p = PigeonParams { a: 0.0, follow_mean: false, ..PigeonParams::default() };
         let me = (DVec2::ZERO, DVec2::new(10.0, 0.0), 3u8);
         // Level 1 (2 above: followed), level 2 (1 above: followed), level 0
         // (3 above: not followed), level 4 (below: not followed). All in the
@@ -153,5 +169,9 @@ mod tests {
         // The leader (level 0) follows nobody.
         let f = pigeon_force(&p, me.0, me.1, 0, &mates);
         assert_eq!(f, DVec2::ZERO);
+        // With follow_mean, f^p is the mean of the unit vectors: (0.5, 0.5).
+        let p = PigeonParams { follow_mean: true, ..p };
+        let f = pigeon_force(&p, me.0, me.1, me.2, &mates);
+        assert!(close(f, DVec2::new(2.5, 1.5)), "{f}");
     }
 }

@@ -171,10 +171,9 @@ impl ClusterTracker {
                 group_force: glam::DVec2::ZERO,
                 pattern: None,
             });
-            if old.role == ClusterRole::Head && v.role == ClusterRole::Head && old.leader.is_some() {
-                if v.leader != old.leader {
-                    self.leader_changes += 1;
-                }
+            let both_head = old.role == ClusterRole::Head && v.role == ClusterRole::Head;
+            if both_head && old.leader.is_some() && v.leader != old.leader {
+                self.leader_changes += 1;
             }
             if old.role != v.role || old.head != v.head {
                 if old.role != v.role {

@@ -69,7 +69,7 @@ impl RunOutput {
         writeln!(out.cluster_events, "time_s,node,old_role,new_role,old_head,new_head")?;
         if cfg.output.trajectory_interval_s > 0.0 {
             let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::TRAJECTORIES))?);
-            writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps")?;
+            writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps,head")?;
             out.trajectories = Some(w);
         }
         Ok(out)
@@ -138,11 +138,12 @@ impl Observer for RunOutput {
         Ok(())
     }
 
-    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()> {
+    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> io::Result<()> {
         let Some(w) = self.trajectories.as_mut() else { return Ok(()) };
         let ts = t.as_secs_f64();
-        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
-            writeln!(w, "{ts},{i},{:.3},{:.3},{:.4},{:.4}", p.x, p.y, v.x, v.y)?;
+        for (i, ((p, v), h)) in pos.iter().zip(vel).zip(heads).enumerate() {
+            let h = h.map_or(String::new(), |h| h.to_string());
+            writeln!(w, "{ts},{i},{:.3},{:.3},{:.4},{:.4},{h}", p.x, p.y, v.x, v.y)?;
         }
         Ok(())
     }

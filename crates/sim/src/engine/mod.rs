@@ -44,8 +44,9 @@ pub use mac::{FrameKind, PacketTap, TxRecord};
 pub trait Observer {
     /// A timeseries row.
     fn sample(&mut self, s: &Sample) -> io::Result<()>;
-    /// Positions and velocities of every node at `t`.
-    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2]) -> io::Result<()>;
+    /// Positions, velocities and cluster heads (`None`: in no cluster, or
+    /// a protocol without clusters) of every node at `t`.
+    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> io::Result<()>;
     /// Role and head changes seen at the end of the step ending at `t`.
     fn cluster_events(&mut self, _t: SimTime, _events: &[ClusterEvent]) -> io::Result<()> {
         Ok(())
@@ -59,7 +60,7 @@ impl Observer for NullObserver {
     fn sample(&mut self, _: &Sample) -> io::Result<()> {
         Ok(())
     }
-    fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2]) -> io::Result<()> {
+    fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2], _: &[Option<u32>]) -> io::Result<()> {
         Ok(())
     }
 }
@@ -492,7 +493,12 @@ impl Simulation {
             });
         }
         if self.now >= self.next_snapshot && self.cfg.output.trajectory_interval_s > 0.0 {
-            obs.snapshot(self.now, &self.pos, &self.vel)?;
+            let heads: Vec<Option<u32>> = self
+                .protocols
+                .iter()
+                .map(|p| p.cluster().filter(|v| v.role != binc_proto::ClusterRole::Unclustered).and_then(|v| v.head))
+                .collect();
+            obs.snapshot(self.now, &self.pos, &self.vel, &heads)?;
             self.next_snapshot += SimDuration::from_secs_f64(self.cfg.output.trajectory_interval_s);
         }
         if self.now >= self.next_sample || self.finished() {

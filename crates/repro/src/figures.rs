@@ -1,0 +1,305 @@
+//! From finished runs to tables and figures: per experiment a tidy CSV of
+//! every run's figures, and per plot an aggregate CSV (mean and 95 % CI
+//! over seeds) with its SVG and PNG.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use crate::plot::{self, Line, Panel};
+use crate::runs::{RunRef, run_dir};
+use crate::spec::{Experiment, Plot, PlotKind};
+use crate::stats::mean_ci;
+use crate::{ReproError, io_err};
+
+/// Summary values every experiment's tidy CSV lists, beside those its
+/// plots draw.
+const STANDARD: [&str; 10] = [
+    "overhead_kbps_per_node.total",
+    "final_route_reachability",
+    "data.delivery_ratio",
+    "clustering.cluster_switches",
+    "clustering.final_clusters",
+    "min_obstacle_distance_m",
+    "obstacle_intrusions",
+    "collisions",
+    "final_velocity_variance",
+    "wall_time_s",
+];
+
+/// What a figure became.
+#[derive(Debug, Clone)]
+pub struct FigureResult {
+    /// The plot.
+    pub plot: Plot,
+    /// The SVG and PNG written.
+    pub files: [PathBuf; 2],
+    /// The aggregate CSV written.
+    pub csv: PathBuf,
+    /// Lines drawn: label and (x, mean, ci) points.
+    pub lines: Vec<Line>,
+}
+
+/// What an experiment became.
+#[derive(Debug, Clone)]
+pub struct ExperimentResult {
+    /// The experiment.
+    pub experiment: Experiment,
+    /// Its tidy CSV.
+    pub tidy: PathBuf,
+    /// Its figures.
+    pub figures: Vec<FigureResult>,
+    /// Runs and their summed wall time, s.
+    pub runs: usize,
+    /// Summed wall time of the runs, s.
+    pub wall_time_s: f64,
+}
+
+/// A value at a dotted path of summary.json; `None` for null or absent.
+pub fn lookup(v: &serde_json::Value, path: &str) -> Option<f64> {
+    path.split('.').try_fold(v, |v, k| v.get(k))?.as_f64()
+}
+
+fn summary(out: &Path, id: &str) -> Result<serde_json::Value, ReproError> {
+    let p = run_dir(out, id).join("summary.json");
+    let text = fs::read_to_string(&p).map_err(io_err(&p))?;
+    serde_json::from_str(&text).map_err(|e| io_err(&p)(std::io::Error::other(e)))
+}
+
+/// timeseries.csv as (header, rows); empty cells are NaN.
+fn timeseries(out: &Path, id: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), ReproError> {
+    let p = run_dir(out, id).join("timeseries.csv");
+    let mut r = csv::Reader::from_path(&p).map_err(|e| io_err(&p)(std::io::Error::other(e)))?;
+    let header: Vec<String> =
+        r.headers().map_err(|e| io_err(&p)(std::io::Error::other(e)))?.iter().map(String::from).collect();
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| io_err(&p)(std::io::Error::other(e)))?;
+        rows.push(rec.iter().map(|c| c.parse().unwrap_or(f64::NAN)).collect());
+    }
+    Ok((header, rows))
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), ReproError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path)(std::io::Error::other(e)))?;
+    let err = |e: csv::Error| io_err(path)(std::io::Error::other(e));
+    w.write_record(header).map_err(err)?;
+    for r in rows {
+        w.write_record(r).map_err(err)?;
+    }
+    w.flush().map_err(io_err(path))
+}
+
+/// Tables and figures of one experiment, into `dir`.
+pub fn analyse(e: &Experiment, refs: &[RunRef], out: &Path, dir: &Path) -> Result<ExperimentResult, ReproError> {
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let mut values: Vec<String> = STANDARD.iter().map(|s| s.to_string()).collect();
+    for p in e.plot.iter().filter(|p| p.kind == PlotKind::Sweep) {
+        for y in &p.y {
+            if !values.contains(y) {
+                values.push(y.clone());
+            }
+        }
+    }
+    let mut header: Vec<String> = ["series", "scenario", "n", "seed", "run"].map(String::from).to_vec();
+    header.extend(values.iter().cloned());
+    let mut rows = Vec::new();
+    let mut summaries = BTreeMap::new();
+    let mut wall = 0.0;
+    for r in refs {
+        let s = summary(out, &r.id)?;
+        wall += lookup(&s, "wall_time_s").unwrap_or(0.0);
+        let mut row = vec![r.series.clone(), r.scenario.clone(), r.n.to_string(), r.seed.to_string(), r.id.clone()];
+        row.extend(values.iter().map(|v| fmt(lookup(&s, v))));
+        rows.push(row);
+        summaries.insert(r.id.clone(), s);
+    }
+    let tidy = dir.join("runs.csv");
+    write_csv(&tidy, &header, &rows)?;
+    let mut figures = Vec::new();
+    for p in &e.plot {
+        let lines = match p.kind {
+            PlotKind::Sweep => sweep_lines(e, p, refs, &summaries),
+            PlotKind::Time => time_lines(e, p, refs, out)?,
+            PlotKind::Trajectories => Vec::new(),
+        };
+        let files = [dir.join(format!("{}.svg", p.file)), dir.join(format!("{}.png", p.file))];
+        let csv = dir.join(format!("{}.csv", p.file));
+        match p.kind {
+            PlotKind::Trajectories => {
+                let panels = trajectory_panels(e, p, refs, out)?;
+                write_trajectory_csv(&csv, &panels)?;
+                plot::trajectories(&files, &e.title, &panels)
+                    .map_err(|m| io_err(&files[0])(std::io::Error::other(m)))?;
+            }
+            kind => {
+                write_aggregate(&csv, kind, &lines)?;
+                let x_label = match (&p.x_label, kind) {
+                    (l, _) if !l.is_empty() => l.clone(),
+                    (_, PlotKind::Sweep) => "Number of UAVs".into(),
+                    _ => "Time (s)".into(),
+                };
+                let title = if e.plot.len() > 1 { format!("{} ({})", e.title, p.file) } else { e.title.clone() };
+                plot::lines(&files, &title, &x_label, &p.y_label, &lines, kind == PlotKind::Sweep)
+                    .map_err(|m| io_err(&files[0])(std::io::Error::other(m)))?;
+            }
+        }
+        figures.push(FigureResult { plot: p.clone(), files, csv, lines });
+    }
+    Ok(ExperimentResult { experiment: e.clone(), tidy, figures, runs: refs.len(), wall_time_s: wall })
+}
+
+fn series_of<'a>(e: &'a Experiment, p: &Plot) -> Vec<&'a str> {
+    e.series.iter().map(|s| s.label.as_str()).filter(|l| p.only.is_empty() || p.only.iter().any(|o| o == l)).collect()
+}
+
+fn label(series: &str, many_series: bool, y_name: Option<&str>, n: Option<u32>) -> String {
+    let mut parts = Vec::new();
+    if many_series || y_name.is_none() {
+        parts.push(series.to_string());
+    }
+    if let Some(y) = y_name {
+        parts.push(y.to_string());
+    }
+    if let Some(n) = n {
+        parts.push(format!("N={n}"));
+    }
+    parts.join(" ")
+}
+
+fn y_name(p: &Plot, k: usize) -> Option<&str> {
+    (p.y.len() > 1).then(|| p.y_names.get(k).unwrap_or(&p.y[k]).as_str())
+}
+
+fn sweep_lines(
+    e: &Experiment,
+    p: &Plot,
+    refs: &[RunRef],
+    summaries: &BTreeMap<String, serde_json::Value>,
+) -> Vec<Line> {
+    let series = series_of(e, p);
+    let mut lines = Vec::new();
+    for s in &series {
+        for (k, y) in p.y.iter().enumerate() {
+            let mut by_n: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+            for r in refs.iter().filter(|r| r.series == *s) {
+                by_n.entry(r.n).or_default().push(lookup(&summaries[&r.id], y).unwrap_or(f64::NAN));
+            }
+            let points =
+                by_n.into_iter().filter_map(|(n, v)| mean_ci(&v).map(|(m, ci, c)| (f64::from(n), m, ci, c))).collect();
+            let label = label(s, series.len() > 1, y_name(p, k), None);
+            lines.push(Line { label, series: s.to_string(), y: k, n: None, points });
+        }
+    }
+    lines
+}
+
+fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<Vec<Line>, ReproError> {
+    let series = series_of(e, p);
+    let sizes: Vec<u32> = {
+        let mut v: Vec<u32> = refs.iter().map(|r| r.n).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let mut lines = Vec::new();
+    for s in &series {
+        for &n in &sizes {
+            // time -> per value, the seeds' samples
+            let mut acc: Vec<BTreeMap<u64, Vec<f64>>> = vec![BTreeMap::new(); p.y.len()];
+            for r in refs.iter().filter(|r| r.series == *s && r.n == n) {
+                let (header, rows) = timeseries(out, &r.id)?;
+                let col = |name: &str| header.iter().position(|h| h == name);
+                let t = col("time_s").expect("timeseries.csv has time_s");
+                for (k, y) in p.y.iter().enumerate() {
+                    let Some(c) = col(y) else { continue };
+                    for row in &rows {
+                        // Times keyed in ms so that seeds line up.
+                        acc[k].entry((row[t] * 1000.0).round() as u64).or_default().push(row[c]);
+                    }
+                }
+            }
+            for (k, by_t) in acc.into_iter().enumerate() {
+                let points = by_t
+                    .into_iter()
+                    .filter_map(|(t, v)| mean_ci(&v).map(|(m, ci, c)| (t as f64 / 1000.0, m, ci, c)))
+                    .collect();
+                let n_tag = (sizes.len() > 1).then_some(n);
+                let label = label(s, series.len() > 1, y_name(p, k), n_tag);
+                lines.push(Line { label, series: s.to_string(), y: k, n: Some(n), points });
+            }
+        }
+    }
+    Ok(lines)
+}
+
+fn write_aggregate(path: &Path, kind: PlotKind, lines: &[Line]) -> Result<(), ReproError> {
+    let x = if kind == PlotKind::Sweep { "n" } else { "time_s" };
+    let header: Vec<String> = ["line", "n", x, "mean", "ci95", "count"].map(String::from).to_vec();
+    let header = if kind == PlotKind::Sweep {
+        ["line", "n", "mean", "ci95", "count"].map(String::from).to_vec()
+    } else {
+        header
+    };
+    let mut rows = Vec::new();
+    for l in lines {
+        for &(xv, m, ci, c) in &l.points {
+            let mut row = vec![l.label.clone()];
+            if kind == PlotKind::Sweep {
+                row.push(format!("{xv}"));
+            } else {
+                row.push(l.n.map_or(String::new(), |n| n.to_string()));
+                row.push(format!("{xv}"));
+            }
+            row.extend([format!("{m}"), format!("{ci}"), c.to_string()]);
+            rows.push(row);
+        }
+    }
+    write_csv(path, &header, &rows)
+}
+
+/// At most this many snapshots are drawn per panel.
+const MAX_SNAPSHOTS: usize = 24;
+
+fn trajectory_panels(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<Vec<Panel>, ReproError> {
+    let mut panels = Vec::new();
+    for s in series_of(e, p) {
+        let Some(r) = refs.iter().find(|r| r.series == s) else { continue };
+        let path = run_dir(out, &r.id).join("trajectories.csv");
+        let mut rd = csv::Reader::from_path(&path).map_err(|e| io_err(&path)(std::io::Error::other(e)))?;
+        let mut by_t: BTreeMap<u64, Vec<crate::plot::Dot>> = BTreeMap::new();
+        for rec in rd.records() {
+            let rec = rec.map_err(|e| io_err(&path)(std::io::Error::other(e)))?;
+            let f = |i: usize| rec.get(i).and_then(|c| c.parse::<f64>().ok()).unwrap_or(f64::NAN);
+            let head = rec.get(6).and_then(|c| c.parse::<u32>().ok());
+            by_t.entry((f(0) * 1000.0).round() as u64).or_default().push((f(2), f(3), head));
+        }
+        let step = by_t.len().div_ceil(MAX_SNAPSHOTS).max(1);
+        let snapshots = by_t.into_iter().step_by(step).map(|(t, pts)| (t as f64 / 1000.0, pts)).collect();
+        let cfg = binc_sim::Config::resolve(&binc_sim::config::Overrides {
+            file: Some(run_dir(out, &r.id).join("config.toml")),
+            ..Default::default()
+        })
+        .map_err(|e| io_err(&path)(std::io::Error::other(e.to_string())))?;
+        let obstacle = cfg.obstacle.enabled.then_some((cfg.obstacle.center_m, cfg.obstacle.radius_m));
+        panels.push(Panel { label: format!("{s} (N={}, seed {})", r.n, r.seed), snapshots, obstacle });
+    }
+    Ok(panels)
+}
+
+fn write_trajectory_csv(path: &Path, panels: &[Panel]) -> Result<(), ReproError> {
+    let header: Vec<String> = ["panel", "time_s", "x_m", "y_m", "head"].map(String::from).to_vec();
+    let mut rows = Vec::new();
+    for p in panels {
+        for (t, pts) in &p.snapshots {
+            for (x, y, h) in pts {
+                rows.push(vec![p.label.clone(), format!("{t}"), format!("{x}"), format!("{y}"), fmt(h.map(f64::from))]);
+            }
+        }
+    }
+    write_csv(path, &header, &rows)
+}

@@ -1,0 +1,114 @@
+//! `binc reproduce`: the paper's Section V as declared experiments
+//! (`experiments/*.toml`), expanded into runs named by a hash of their
+//! resolved configuration, run in parallel and resumably, then turned into
+//! tidy and aggregate CSVs, SVG and PNG figures and a report.
+
+pub mod figures;
+pub mod plot;
+pub mod report;
+pub mod runs;
+pub mod spec;
+pub mod stats;
+
+use std::path::{Path, PathBuf};
+
+pub use figures::{ExperimentResult, analyse};
+pub use runs::{Plan, execute};
+pub use spec::Experiment;
+
+/// Errors of a reproduction.
+#[derive(Debug, thiserror::Error)]
+pub enum ReproError {
+    /// An experiment file is malformed.
+    #[error(transparent)]
+    Spec(binc_sim::ConfigError),
+    /// A run's configuration is refused.
+    #[error("experiment `{experiment}`, series `{series}`: {source}")]
+    Config {
+        /// Experiment name.
+        experiment: String,
+        /// Series label.
+        series: String,
+        /// Why.
+        #[source]
+        source: binc_sim::ConfigError,
+    },
+    /// An experiment asked for does not exist.
+    #[error("no experiment `{0}`; known: {1}")]
+    Unknown(String, String),
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+impl ReproError {
+    /// A malformed experiment file.
+    pub fn spec(file: &str, message: String) -> ReproError {
+        ReproError::Spec(binc_sim::ConfigError::File { file: file.to_string(), message })
+    }
+
+    /// Whether the error is bad input (exit status 2).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, ReproError::Spec(_) | ReproError::Config { .. } | ReproError::Unknown(..))
+    }
+}
+
+pub(crate) fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ReproError + '_ {
+    move |source| ReproError::Io { path: path.display().to_string(), source }
+}
+
+/// The experiments shipped with binc (the files of `experiments/`).
+pub const BUILTIN: [(&str, &str); 7] = [
+    ("overhead", include_str!("../../../experiments/overhead.toml")),
+    ("layers", include_str!("../../../experiments/layers.toml")),
+    ("switches", include_str!("../../../experiments/switches.toml")),
+    ("clusters", include_str!("../../../experiments/clusters.toml")),
+    ("radial", include_str!("../../../experiments/radial.toml")),
+    ("variance", include_str!("../../../experiments/variance.toml")),
+    ("obstacle", include_str!("../../../experiments/obstacle.toml")),
+];
+
+/// The experiments: the built-in ones, replaced or joined by the `*.toml`
+/// files of `dir` when it exists; in built-in order, then by name.
+pub fn load_experiments(dir: Option<&Path>) -> Result<Vec<Experiment>, ReproError> {
+    let mut all: Vec<Experiment> = BUILTIN
+        .iter()
+        .map(|(n, t)| Experiment::parse(&format!("experiments/{n}.toml"), t))
+        .collect::<Result<_, _>>()?;
+    if let Some(dir) = dir.filter(|d| d.is_dir()) {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(io_err(dir))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        for f in files {
+            let text = std::fs::read_to_string(&f).map_err(io_err(&f))?;
+            let e = Experiment::parse(&f.display().to_string(), &text)?;
+            match all.iter_mut().find(|x| x.name == e.name) {
+                Some(slot) => *slot = e,
+                None => all.push(e),
+            }
+        }
+    }
+    Ok(all)
+}
+
+/// Picks the experiments named (`all` or none: every one).
+pub fn select(all: Vec<Experiment>, names: &[String]) -> Result<Vec<Experiment>, ReproError> {
+    if names.is_empty() || names.iter().any(|n| n == "all") {
+        return Ok(all);
+    }
+    let known = all.iter().map(|e| e.name.clone()).collect::<Vec<_>>().join(", ");
+    names
+        .iter()
+        .map(|n| {
+            all.iter().find(|e| &e.name == n).cloned().ok_or_else(|| ReproError::Unknown(n.clone(), known.clone()))
+        })
+        .collect()
+}

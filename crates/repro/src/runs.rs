@@ -1,0 +1,168 @@
+//! From experiments to runs: every (series, N, seed) becomes a resolved
+//! configuration, named by a hash of its TOML, so that runs shared by
+//! experiments are made once and finished runs are never made again.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use binc_sim::config::Overrides;
+use binc_sim::output::RunOutput;
+use binc_sim::{Config, InitialState, Simulation};
+
+use crate::ReproError;
+use crate::spec::Experiment;
+
+/// One run of one experiment.
+#[derive(Debug, Clone)]
+pub struct RunRef {
+    /// Series label.
+    pub series: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Swarm size.
+    pub n: u32,
+    /// Seed.
+    pub seed: u64,
+    /// The run's id: the hash of its resolved configuration.
+    pub id: String,
+}
+
+/// What to run.
+#[derive(Debug, Clone, Default)]
+pub struct Plan {
+    /// Distinct runs by id.
+    pub runs: BTreeMap<String, Config>,
+    /// Each experiment's runs, in declaration order.
+    pub experiments: Vec<(Experiment, Vec<RunRef>)>,
+}
+
+/// FNV-1a, 64 bits, of the binc version and the resolved configuration:
+/// a stable name for a run.
+pub fn config_id(cfg: &Config) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let text = format!("binc {}\n{}", env!("CARGO_PKG_VERSION"), cfg.to_toml());
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl Plan {
+    /// Expands the experiments (with `--quick` reductions) into runs.
+    pub fn new(experiments: Vec<Experiment>, quick: bool) -> Result<Plan, ReproError> {
+        let mut plan = Plan::default();
+        for e in experiments {
+            let (sizes, seeds) = e.sizes(quick);
+            let mut refs = Vec::new();
+            for s in &e.series {
+                let scenario = s.scenario.clone().unwrap_or_else(|| e.scenario.clone());
+                for &n in &sizes {
+                    for seed in 1..=seeds {
+                        let mut set = vec![format!("swarm.n={n}"), format!("seed={seed}")];
+                        set.extend(e.set.iter().cloned());
+                        set.extend(s.set.iter().cloned());
+                        if quick {
+                            set.extend(e.quick.iter().flat_map(|q| q.set.iter().cloned()));
+                        }
+                        let o = Overrides { file: None, scenario: Some(scenario.clone()), set };
+                        let cfg = Config::resolve(&o).map_err(|err| ReproError::Config {
+                            experiment: e.name.clone(),
+                            series: s.label.clone(),
+                            source: err,
+                        })?;
+                        let id = config_id(&cfg);
+                        plan.runs.entry(id.clone()).or_insert(cfg);
+                        refs.push(RunRef { series: s.label.clone(), scenario: scenario.clone(), n, seed, id });
+                    }
+                }
+            }
+            plan.experiments.push((e, refs));
+        }
+        Ok(plan)
+    }
+}
+
+/// Where run `id` lives under `out`.
+pub fn run_dir(out: &Path, id: &str) -> PathBuf {
+    out.join("runs").join(id)
+}
+
+/// Whether run `id` has finished (its directory is renamed into place
+/// only when complete).
+pub fn finished(out: &Path, id: &str) -> bool {
+    run_dir(out, id).join("summary.json").is_file()
+}
+
+/// A rough cost of a run, to start the longest first.
+fn cost(cfg: &Config) -> f64 {
+    let n = f64::from(cfg.swarm.n);
+    n * n * cfg.sim.duration_s
+}
+
+/// Runs every unfinished run of `plan` on `jobs` worker threads, longest
+/// first, each run alone on its thread. `progress(done, total)` is called
+/// after each run. Returns (runs made, runs found finished).
+pub fn execute(
+    plan: &Plan,
+    out: &Path,
+    jobs: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(usize, usize), ReproError> {
+    let mut todo: Vec<(&String, &Config)> = plan.runs.iter().filter(|(id, _)| !finished(out, id)).collect();
+    let skipped = plan.runs.len() - todo.len();
+    todo.sort_by(|a, b| cost(b.1).total_cmp(&cost(a.1)).then(a.0.cmp(b.0)));
+    let total = todo.len();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let error: Mutex<Option<ReproError>> = Mutex::new(None);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| ReproError::Io { path: "thread pool".into(), source: std::io::Error::other(e) })?;
+    pool.scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|_| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= total || error.lock().unwrap().is_some() {
+                        break;
+                    }
+                    let (id, cfg) = todo[k];
+                    if let Err(e) = run_one(out, id, cfg) {
+                        *error.lock().unwrap() = Some(e);
+                        break;
+                    }
+                    progress(done.fetch_add(1, Ordering::SeqCst) + 1, total);
+                }
+            });
+        }
+    });
+    match error.into_inner().unwrap() {
+        Some(e) => Err(e),
+        None => Ok((total, skipped)),
+    }
+}
+
+fn run_one(out: &Path, id: &str, cfg: &Config) -> Result<(), ReproError> {
+    let dir = run_dir(out, id);
+    let io = |source| ReproError::Io { path: dir.display().to_string(), source };
+    let init = InitialState::from_config(cfg).map_err(|e| ReproError::Io {
+        path: dir.display().to_string(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    let mut output = RunOutput::create(&dir, cfg).map_err(io)?;
+    // Each run steps on the worker thread alone: the control phase's
+    // parallel loop would otherwise compete with the other runs.
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| io(std::io::Error::other(e)))?;
+    let start = std::time::Instant::now();
+    let summary = single.install(|| -> std::io::Result<_> {
+        let mut sim = Simulation::new(cfg.clone(), init);
+        sim.run(&mut output, |_| {})?;
+        Ok(sim.summary(start.elapsed().as_secs_f64()))
+    });
+    output.finish(&summary.map_err(io)?).map_err(io)?;
+    Ok(())
+}
