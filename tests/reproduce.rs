@@ -1,0 +1,149 @@
+//! `binc reproduce all --quick`: every experiment's figures, tables and the
+//! report exist and have the structure they promise (not tuned numbers);
+//! a second invocation finds every run finished and makes none; bad
+//! experiment input exits 2.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use binc_repro::spec::PlotKind;
+
+fn binc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_binc")).args(args).current_dir(cwd).output().expect("binc runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("binc-repro-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// (header, rows) of a CSV file, checking every row has the header's width.
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<Vec<String>> = r
+        .records()
+        .map(|rec| rec.unwrap_or_else(|e| panic!("{}: {e}", p.display())).iter().map(String::from).collect())
+        .collect();
+    assert!(rows.iter().all(|row| row.len() == header.len()), "{}", p.display());
+    (header, rows)
+}
+
+#[test]
+fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
+    let d = scratch("quick");
+    let o = binc(&["reproduce", "all", "--quick", "--out", "q", "--quiet"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = d.join("q");
+    let experiments = binc_repro::load_experiments(None).unwrap();
+    assert_eq!(experiments.len(), 7);
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    let md = fs::read_to_string(out.join("report.md")).unwrap();
+    for e in &experiments {
+        let dir = out.join(&e.name);
+        assert!(html.contains(&e.title) && md.contains(&e.title), "{} in the report", e.name);
+        // Every run of every series is in the tidy table.
+        let (header, rows) = read_csv(&dir.join("runs.csv"));
+        assert_eq!(&header[..5], ["series", "scenario", "n", "seed", "run"]);
+        let (sizes, seeds) = e.sizes(true);
+        assert_eq!(rows.len(), e.series.len() * sizes.len() * seeds as usize, "{}", e.name);
+        for s in &e.series {
+            assert!(rows.iter().any(|r| r[0] == s.label), "{}: series {} in runs.csv", e.name, s.label);
+        }
+        for p in &e.plot {
+            for ext in ["svg", "png"] {
+                let f = dir.join(format!("{}.{ext}", p.file));
+                assert!(
+                    fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false),
+                    "{} is missing or empty",
+                    f.display()
+                );
+            }
+            let svg = fs::read_to_string(dir.join(format!("{}.svg", p.file))).unwrap();
+            assert!(svg.contains("<svg"), "{}", p.file);
+            let (header, rows) = read_csv(&dir.join(format!("{}.csv", p.file)));
+            let series: Vec<&str> = e
+                .series
+                .iter()
+                .map(|s| s.label.as_str())
+                .filter(|l| p.only.is_empty() || p.only.iter().any(|o| o == l))
+                .collect();
+            match p.kind {
+                PlotKind::Trajectories => {
+                    assert_eq!(header, ["panel", "time_s", "x_m", "y_m", "head"]);
+                    for s in &series {
+                        assert!(rows.iter().any(|r| r[0].starts_with(s)), "{}: panel {s}", p.file);
+                    }
+                    assert!(html.contains("data:image/png;base64,"), "trajectories embedded");
+                }
+                kind => {
+                    let lines: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+                    let per_size = if kind == PlotKind::Time && sizes.len() > 1 { sizes.len() } else { 1 };
+                    assert_eq!(lines.len(), series.len() * p.y.len() * per_size, "{}: lines {lines:?}", p.file);
+                    for s in &series {
+                        if series.len() > 1 || p.y.len() == 1 {
+                            assert!(lines.iter().any(|l| l.starts_with(s)), "{}: series {s} in {lines:?}", p.file);
+                        }
+                    }
+                    let mean = header.iter().position(|h| h == "mean").unwrap();
+                    assert!(rows.iter().all(|r| r[mean].parse::<f64>().is_ok()), "{}: means parse", p.file);
+                    for l in &lines {
+                        let xml = l.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+                        assert!(svg.contains(&xml), "{}: legend {l}", p.file);
+                    }
+                }
+            }
+        }
+    }
+    // Resumable: everything is found finished, nothing runs again, and
+    // the run directories are untouched.
+    let stamp = |dir: &Path| {
+        let mut v: Vec<_> = fs::read_dir(dir.join("runs"))
+            .unwrap()
+            .map(|e| {
+                let p = e.unwrap().path().join("summary.json");
+                (p.clone(), fs::metadata(&p).unwrap().modified().unwrap())
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let before = stamp(&out);
+    let o = binc(&["reproduce", "all", "--quick", "--out", "q"], &d);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("0 to run"), "{err}");
+    assert_eq!(before, stamp(&out));
+}
+
+#[test]
+fn bad_experiments_exit_2_with_one_line() {
+    let d = scratch("bad");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(d.join("mine/x.toml"), "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"x\"\nkind = \"pie\"\n").unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["reproduce", "nonesuch", "--quick", "--out", "never"], "nonesuch"),
+        (&["reproduce", "x", "--experiments", "mine", "--out", "never"], "x.toml"),
+    ];
+    for (args, needle) in cases {
+        let o = binc(args, &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{err}");
+        assert!(!d.join("never").exists());
+    }
+    // A series whose settings are refused names the experiment and key.
+    fs::write(
+        d.join("mine/x.toml"),
+        "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\n[[series]]\nlabel = \"A\"\nset = [\"swarm.colour=red\"]\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n",
+    )
+    .unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "never"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("experiment `x`") && err.contains("swarm.colour"), "{err}");
+}
