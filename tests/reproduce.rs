@@ -146,4 +146,14 @@ fn bad_experiments_exit_2_with_one_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("experiment `x`") && err.contains("swarm.colour"), "{err}");
+    // A value no run has is refused by name once the runs are made.
+    fs::write(
+        d.join("mine/x.toml"),
+        "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\nset = [\"sim.duration_s=2\"]\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"colisions\"]\n",
+    )
+    .unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "typo", "--quiet"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("x.toml") && err.contains("colisions"), "{err}");
 }

@@ -59,7 +59,8 @@ pub enum Place {
 /// The direction toward `dest` from `at`, routed around the avoidance
 /// circles of the obstacles the UAV senses: when the straight line enters
 /// a circle, the tangent to it on the destination's side; inside a circle,
-/// the circle's tangent on that side.
+/// the circle's tangent on that side while the destination lies beyond the
+/// centre (the straight line once it leads away from it).
 pub fn route_around(at: DVec2, dest: DVec2, hazards: &[Hazard]) -> DVec2 {
     let Some(mut dir) = (dest - at).try_normalize() else { return DVec2::ZERO };
     for h in hazards {
@@ -69,7 +70,11 @@ pub fn route_around(at: DVec2, dest: DVec2, hazards: &[Hazard]) -> DVec2 {
         // The side of the obstacle the destination lies on (left: +1).
         let side = if c_dir.perp_dot(dir) >= 0.0 { 1.0 } else { -1.0 };
         if d <= h.avoid_radius {
-            dir = c_dir.perp() * side;
+            // Inside: follow the circle only while the destination lies
+            // beyond it; once past, fly straight out.
+            if dir.dot(c_dir) > 0.0 {
+                dir = c_dir.perp() * side;
+            }
             continue;
         }
         let half = (h.avoid_radius / d).asin();
@@ -217,6 +222,10 @@ mod tests {
         assert!(close(d, DVec2::new(1.0, 2.0).normalize()), "{d}");
         // Inside the circle: along the tangent toward the destination side.
         let d = route_around(DVec2::new(1000.0, 400.0), DVec2::new(5000.0, 400.0), &h);
+        assert!(close(d, DVec2::new(1.0, 0.0)), "{d}");
+        // Inside, past the centre: straight to the destination, not back
+        // along the circle (which traps a UAV on the far side).
+        let d = route_around(DVec2::new(1300.0, 150.0), DVec2::new(5000.0, 150.0), &h);
         assert!(close(d, DVec2::new(1.0, 0.0)), "{d}");
         assert_eq!(route_around(DVec2::ZERO, DVec2::ZERO, &h), DVec2::ZERO);
     }

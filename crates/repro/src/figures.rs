@@ -120,6 +120,15 @@ pub fn analyse(e: &Experiment, refs: &[RunRef], out: &Path, dir: &Path) -> Resul
     }
     let tidy = dir.join("runs.csv");
     write_csv(&tidy, &header, &rows)?;
+    let file = format!("experiments/{}.toml", e.name);
+    for p in e.plot.iter().filter(|p| p.kind == PlotKind::Sweep) {
+        for y in &p.y {
+            if !summaries.values().any(|s| has_path(s, y)) {
+                let m = format!("plot `{}`: `{y}` is not a summary.json value (docs/outputs.md)", p.file);
+                return Err(ReproError::spec(&file, m));
+            }
+        }
+    }
     let mut figures = Vec::new();
     for p in &e.plot {
         let lines = match p.kind {
@@ -157,6 +166,15 @@ fn series_of<'a>(e: &'a Experiment, p: &Plot) -> Vec<&'a str> {
     e.series.iter().map(|s| s.label.as_str()).filter(|l| p.only.is_empty() || p.only.iter().any(|o| o == l)).collect()
 }
 
+fn scenario_of(e: &Experiment, series: &str) -> String {
+    e.series.iter().find(|s| s.label == series).and_then(|s| s.scenario.clone()).unwrap_or_else(|| e.scenario.clone())
+}
+
+/// Whether a dotted path exists in summary.json (its value may be null).
+fn has_path(v: &serde_json::Value, path: &str) -> bool {
+    path.split('.').try_fold(v, |v, k| v.get(k)).is_some()
+}
+
 fn label(series: &str, many_series: bool, y_name: Option<&str>, n: Option<u32>) -> String {
     let mut parts = Vec::new();
     if many_series || y_name.is_none() {
@@ -192,7 +210,7 @@ fn sweep_lines(
             let points =
                 by_n.into_iter().filter_map(|(n, v)| mean_ci(&v).map(|(m, ci, c)| (f64::from(n), m, ci, c))).collect();
             let label = label(s, series.len() > 1, y_name(p, k), None);
-            lines.push(Line { label, series: s.to_string(), y: k, n: None, points });
+            lines.push(Line { label, series: s.to_string(), scenario: scenario_of(e, s), y: k, n: None, points });
         }
     }
     lines
@@ -216,7 +234,10 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
                 let col = |name: &str| header.iter().position(|h| h == name);
                 let t = col("time_s").expect("timeseries.csv has time_s");
                 for (k, y) in p.y.iter().enumerate() {
-                    let Some(c) = col(y) else { continue };
+                    let Some(c) = col(y) else {
+                        let m = format!("plot `{}`: `{y}` is not a timeseries.csv column (docs/outputs.md)", p.file);
+                        return Err(ReproError::spec(&format!("experiments/{}.toml", e.name), m));
+                    };
                     for row in &rows {
                         // Times keyed in ms so that seeds line up.
                         acc[k].entry((row[t] * 1000.0).round() as u64).or_default().push(row[c]);
@@ -230,7 +251,8 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
                     .collect();
                 let n_tag = (sizes.len() > 1).then_some(n);
                 let label = label(s, series.len() > 1, y_name(p, k), n_tag);
-                lines.push(Line { label, series: s.to_string(), y: k, n: Some(n), points });
+                let scenario = scenario_of(e, s);
+                lines.push(Line { label, series: s.to_string(), scenario, y: k, n: Some(n), points });
             }
         }
     }

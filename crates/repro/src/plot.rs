@@ -15,6 +15,8 @@ pub struct Line {
     pub label: String,
     /// Its series.
     pub series: String,
+    /// Its series' scenario.
+    pub scenario: String,
     /// Which of the plot's values it draws.
     pub y: usize,
     /// The swarm size of a time line.

@@ -26,7 +26,8 @@ fn relative_to(f: &FigureResult, reference: &str) -> Vec<(String, String, f64)> 
         .iter()
         .filter(|l| !f.plot.relative_to.contains(&l.series))
         .filter_map(|l| {
-            let base = f.lines.iter().find(|b| b.series == reference && b.y == l.y)?;
+            // Like with like: the same value, the same scenario.
+            let base = f.lines.iter().find(|b| b.series == reference && b.y == l.y && b.scenario == l.scenario)?;
             let d: Vec<f64> = l
                 .points
                 .iter()
@@ -66,8 +67,9 @@ pub fn table(f: &FigureResult) -> String {
     for xv in xs {
         let _ = write!(s, "| {xv} |");
         for l in &f.lines {
-            // The point at or just before x.
-            match l.points.iter().rev().find(|p| p.0 <= xv + 1e-9) {
+            // The point at or just before x (none past the line's end).
+            let past_end = l.points.last().is_none_or(|p| xv > p.0 + 1e-9);
+            match l.points.iter().rev().find(|p| p.0 <= xv + 1e-9).filter(|_| !past_end) {
                 Some(p) if p.3 > 1 => {
                     let _ = write!(s, " {} ± {} |", sig(p.1), sig(p.2));
                 }

@@ -123,6 +123,16 @@ impl Experiment {
         if e.n.is_empty() || e.seeds == 0 || e.series.is_empty() || e.plot.is_empty() {
             return fail("`n`, `seeds`, `series` and `plot` must not be empty".into());
         }
+        let mut labels: Vec<&str> = e.series.iter().map(|s| s.label.as_str()).collect();
+        labels.sort_unstable();
+        if let Some(w) = labels.windows(2).find(|w| w[0] == w[1]) {
+            return fail(format!("two series are labelled `{}`", w[0]));
+        }
+        let mut files: Vec<&str> = e.plot.iter().map(|p| p.file.as_str()).collect();
+        files.sort_unstable();
+        if let Some(w) = files.windows(2).find(|w| w[0] == w[1]) {
+            return fail(format!("two plots write `{}`", w[0]));
+        }
         for p in &e.plot {
             if p.kind != PlotKind::Trajectories && p.y.is_empty() {
                 return fail(format!("plot `{}`: `y` must name at least one value", p.file));
@@ -175,5 +185,9 @@ y = ["collisions"]
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("`y`"));
         let bad = format!("{MIN}only = [\"B\"]\n");
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("no series `B`"));
+        let bad = MIN.replace("[[plot]]", "[[series]]\nlabel = \"A\"\n[[plot]]");
+        assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("two series"));
+        let bad = format!("{MIN}[[plot]]\nfile = \"x\"\nkind = \"time\"\ny = [\"clusters\"]\n");
+        assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("two plots"));
     }
 }

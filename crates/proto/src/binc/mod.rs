@@ -10,6 +10,8 @@
 //! ride in the same messages; the formation controller reads them.
 
 pub mod cluster;
+#[cfg(test)]
+mod follow_tests;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -190,6 +192,11 @@ pub struct Binc {
     tagged_velocity: Option<DVec2>,
     /// The neighbour's change being copied (local following), if any.
     followed: Option<ChangeId>,
+    /// Until when the copied change stays advertised: the turn it causes
+    /// reaches the C-HELLO only after F_m went out in a CMN and the leader's
+    /// next HELLO reported its new velocity (2 T_CMN + T_HELLO); without
+    /// the hold the turn would be tagged as a change of this group's own.
+    followed_until: SimTime,
     /// The pattern of the last F_m.
     pattern: Option<Pattern>,
     groups: BTreeMap<NodeId, GroupInfo>,
@@ -267,6 +274,7 @@ impl Binc {
             velocity_seq: 0,
             tagged_velocity: None,
             followed: None,
+            followed_until: SimTime::ZERO,
             pattern: None,
             groups: BTreeMap::new(),
             duplicates: DuplicateSet::default(),
@@ -618,8 +626,15 @@ impl Binc {
     fn cmn_body(&mut self, now: SimTime, own: &Kinematics) -> CmnRepr {
         let Role::Head { round, .. } = self.role else { unreachable!("only heads send CMN") };
         let members = self.members(now);
-        let levels = self.name_leader(now, own, &members);
-        self.group_force = self.compute_group_force(now, own, &members);
+        // Leaders, levels and F_m are BINC's; the baselines' CIA carries
+        // none of them.
+        let levels = if self.params.variant == Variant::Binc {
+            let levels = self.name_leader(now, own, &members);
+            self.group_force = self.compute_group_force(now, own, &members);
+            levels
+        } else {
+            BTreeMap::new()
+        };
         let members = members
             .into_iter()
             .map(|(n, hops)| MemberEntry {
@@ -661,9 +676,15 @@ impl Binc {
         let hazards: Vec<_> = own.hazard.into_iter().collect();
         let out = starling_force(&p, &me, heading, &others, &previous, &changes, &hazards, &mut self.follow_memory);
         self.pattern = Some(out.pattern);
-        // A copied change stays advertised until the head decides otherwise.
+        // A copied change stays advertised while the turn it causes plays
+        // out (see `followed_until`).
         self.followed = match out.pattern {
-            Pattern::LocalFollowing(_) => out.followed,
+            Pattern::LocalFollowing(_) => {
+                let hold = 2 * self.params.cmn_interval.0 + self.params.hello_interval.0;
+                self.followed_until = now + SimDuration(hold);
+                out.followed
+            }
+            _ if now < self.followed_until => self.followed,
             _ => None,
         };
         out.force
