@@ -158,7 +158,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     bar.finish_and_clear();
     let mut results = Vec::new();
     for (e, refs) in &plan.experiments {
-        results.push(binc_repro::analyse(e, refs, &out, &out.join(&e.name))?);
+        results.push(binc_repro::analyse(e, refs, &plan.runs, &out, &out.join(&e.name))?);
     }
     binc_repro::report::write(&out, &results, a.quick)?;
     println!(

@@ -92,11 +92,17 @@ fn migration(p: &FormationParams, own: &OwnState, mission: &Mission, hazards: &[
     p.migration_gain * (mission.cruise_speed * dir - own.velocity)
 }
 
-fn visible_neighbour_force(pg: &PigeonParams, own: &OwnState, mates: &[Flockmate]) -> DVec2 {
-    mates
-        .iter()
-        .map(|m| m.position - own.position)
-        .filter(|d| !crate::pigeon::in_blind_area(pg, *d, own.velocity))
+/// f^N over the neighbours at `positions` outside the blind area and no
+/// further than `reach`.
+fn visible_neighbour_force(
+    pg: &PigeonParams,
+    own: &OwnState,
+    positions: impl Iterator<Item = DVec2>,
+    reach: f64,
+) -> DVec2 {
+    positions
+        .map(|q| q - own.position)
+        .filter(|d| d.length() <= reach && !crate::pigeon::in_blind_area(pg, *d, own.velocity))
         .map(|d| neighbour_force(pg, d))
         .sum()
 }
@@ -117,16 +123,6 @@ pub struct Inputs<'a> {
     pub mission: &'a Mission,
 }
 
-/// The repulsion zone of f^N alone, over neighbours of other formations.
-fn repulsion_only(pg: &PigeonParams, own: &OwnState, others: &[DVec2]) -> DVec2 {
-    others
-        .iter()
-        .map(|q| *q - own.position)
-        .filter(|d| d.length() <= pg.r_rep_m && !crate::pigeon::in_blind_area(pg, *d, own.velocity))
-        .map(|d| neighbour_force(pg, d))
-        .sum()
-}
-
 /// The force (m/s^2) on one UAV under BINC control.
 ///
 /// - Leader: `f^N + gain * F_m + migration`, where migration is
@@ -142,13 +138,14 @@ fn repulsion_only(pg: &PigeonParams, own: &OwnState, others: &[DVec2]) -> DVec2 
 /// the sensed obstacles ([`route_around`]).
 pub fn binc_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &Inputs<'_>) -> DVec2 {
     let Inputs { own, mates, strangers, hazards, mission } = *input;
-    let safety = if p.repel_all { repulsion_only(pg, own, strangers) } else { DVec2::ZERO };
+    // The repulsion zone of f^N alone, over neighbours of other formations.
+    let safety =
+        if p.repel_all { visible_neighbour_force(pg, own, strangers.iter().copied(), pg.r_rep_m) } else { DVec2::ZERO };
+    let mates_force = || visible_neighbour_force(pg, own, mates.iter().map(|m| m.position), f64::INFINITY);
     safety
         + match place {
             Place::Leader { group_force } => {
-                visible_neighbour_force(pg, own, mates)
-                    + p.group_force_gain * group_force
-                    + migration(p, own, mission, hazards)
+                mates_force() + p.group_force_gain * group_force + migration(p, own, mission, hazards)
             }
             Place::Follower { level } => {
                 let f = pigeon_force(pg, own.position, own.velocity, level, mates);
@@ -158,7 +155,7 @@ pub fn binc_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &
                 });
                 if hears_superior { f } else { f + migration(p, own, mission, hazards) }
             }
-            Place::Alone => visible_neighbour_force(pg, own, mates) + migration(p, own, mission, hazards),
+            Place::Alone => mates_force() + migration(p, own, mission, hazards),
         }
 }
 

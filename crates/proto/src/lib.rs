@@ -139,6 +139,22 @@ pub struct ClusterView {
     pub pattern: Option<binc_control::starling::Pattern>,
 }
 
+impl ClusterView {
+    /// The view of a node in no cluster, in a round that began at `since`.
+    pub fn unclustered(since: SimTime) -> ClusterView {
+        ClusterView {
+            role: ClusterRole::Unclustered,
+            head: None,
+            hops: u8::MAX,
+            since,
+            leader: None,
+            level: u8::MAX,
+            group_force: glam::DVec2::ZERO,
+            pattern: None,
+        }
+    }
+}
+
 /// One routing table entry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Route {

@@ -6,11 +6,13 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use binc_sim::Config;
+
 use crate::plot::{self, Line, Panel};
 use crate::runs::{RunRef, run_dir};
 use crate::spec::{Experiment, Plot, PlotKind};
 use crate::stats::mean_ci;
-use crate::{ReproError, io_err};
+use crate::{ReproError, file_err, io_err};
 
 /// Summary values every experiment's tidy CSV lists, beside those its
 /// plots draw.
@@ -63,18 +65,17 @@ pub fn lookup(v: &serde_json::Value, path: &str) -> Option<f64> {
 fn summary(out: &Path, id: &str) -> Result<serde_json::Value, ReproError> {
     let p = run_dir(out, id).join("summary.json");
     let text = fs::read_to_string(&p).map_err(io_err(&p))?;
-    serde_json::from_str(&text).map_err(|e| io_err(&p)(std::io::Error::other(e)))
+    serde_json::from_str(&text).map_err(|e| file_err(&p, e))
 }
 
 /// timeseries.csv as (header, rows); empty cells are NaN.
 fn timeseries(out: &Path, id: &str) -> Result<(Vec<String>, Vec<Vec<f64>>), ReproError> {
     let p = run_dir(out, id).join("timeseries.csv");
-    let mut r = csv::Reader::from_path(&p).map_err(|e| io_err(&p)(std::io::Error::other(e)))?;
-    let header: Vec<String> =
-        r.headers().map_err(|e| io_err(&p)(std::io::Error::other(e)))?.iter().map(String::from).collect();
+    let mut r = csv::Reader::from_path(&p).map_err(|e| file_err(&p, e))?;
+    let header: Vec<String> = r.headers().map_err(|e| file_err(&p, e))?.iter().map(String::from).collect();
     let mut rows = Vec::new();
     for rec in r.records() {
-        let rec = rec.map_err(|e| io_err(&p)(std::io::Error::other(e)))?;
+        let rec = rec.map_err(|e| file_err(&p, e))?;
         rows.push(rec.iter().map(|c| c.parse().unwrap_or(f64::NAN)).collect());
     }
     Ok((header, rows))
@@ -85,8 +86,8 @@ fn fmt(v: Option<f64>) -> String {
 }
 
 fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), ReproError> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path)(std::io::Error::other(e)))?;
-    let err = |e: csv::Error| io_err(path)(std::io::Error::other(e));
+    let mut w = csv::Writer::from_path(path).map_err(|e| file_err(path, e))?;
+    let err = |e: csv::Error| file_err(path, e);
     w.write_record(header).map_err(err)?;
     for r in rows {
         w.write_record(r).map_err(err)?;
@@ -95,7 +96,13 @@ fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(),
 }
 
 /// Tables and figures of one experiment, into `dir`.
-pub fn analyse(e: &Experiment, refs: &[RunRef], out: &Path, dir: &Path) -> Result<ExperimentResult, ReproError> {
+pub fn analyse(
+    e: &Experiment,
+    refs: &[RunRef],
+    configs: &BTreeMap<String, Config>,
+    out: &Path,
+    dir: &Path,
+) -> Result<ExperimentResult, ReproError> {
     fs::create_dir_all(dir).map_err(io_err(dir))?;
     let mut values: Vec<String> = STANDARD.iter().map(|s| s.to_string()).collect();
     for p in e.plot.iter().filter(|p| p.kind == PlotKind::Sweep) {
@@ -140,10 +147,9 @@ pub fn analyse(e: &Experiment, refs: &[RunRef], out: &Path, dir: &Path) -> Resul
         let csv = dir.join(format!("{}.csv", p.file));
         match p.kind {
             PlotKind::Trajectories => {
-                let panels = trajectory_panels(e, p, refs, out)?;
+                let panels = trajectory_panels(e, p, refs, configs, out)?;
                 write_trajectory_csv(&csv, &panels)?;
-                plot::trajectories(&files, &e.title, &panels)
-                    .map_err(|m| io_err(&files[0])(std::io::Error::other(m)))?;
+                plot::trajectories(&files, &e.title, &panels).map_err(|m| file_err(&files[0], m))?;
             }
             kind => {
                 write_aggregate(&csv, kind, &lines)?;
@@ -154,7 +160,7 @@ pub fn analyse(e: &Experiment, refs: &[RunRef], out: &Path, dir: &Path) -> Resul
                 };
                 let title = if e.plot.len() > 1 { format!("{} ({})", e.title, p.file) } else { e.title.clone() };
                 plot::lines(&files, &title, &x_label, &p.y_label, &lines, kind == PlotKind::Sweep)
-                    .map_err(|m| io_err(&files[0])(std::io::Error::other(m)))?;
+                    .map_err(|m| file_err(&files[0], m))?;
             }
         }
         figures.push(FigureResult { plot: p.clone(), files, csv, lines });
@@ -260,24 +266,19 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
 }
 
 fn write_aggregate(path: &Path, kind: PlotKind, lines: &[Line]) -> Result<(), ReproError> {
-    let x = if kind == PlotKind::Sweep { "n" } else { "time_s" };
-    let header: Vec<String> = ["line", "n", x, "mean", "ci95", "count"].map(String::from).to_vec();
-    let header = if kind == PlotKind::Sweep {
-        ["line", "n", "mean", "ci95", "count"].map(String::from).to_vec()
-    } else {
-        header
-    };
+    // A sweep's x is N; a time line has its N and the time.
+    let sweep = kind == PlotKind::Sweep;
+    let x: &[&str] = if sweep { &["n"] } else { &["n", "time_s"] };
+    let header: Vec<String> =
+        std::iter::once("line").chain(x.iter().copied()).chain(["mean", "ci95", "count"]).map(String::from).collect();
     let mut rows = Vec::new();
     for l in lines {
         for &(xv, m, ci, c) in &l.points {
             let mut row = vec![l.label.clone()];
-            if kind == PlotKind::Sweep {
-                row.push(format!("{xv}"));
-            } else {
+            if !sweep {
                 row.push(l.n.map_or(String::new(), |n| n.to_string()));
-                row.push(format!("{xv}"));
             }
-            row.extend([format!("{m}"), format!("{ci}"), c.to_string()]);
+            row.extend([format!("{xv}"), format!("{m}"), format!("{ci}"), c.to_string()]);
             rows.push(row);
         }
     }
@@ -287,26 +288,28 @@ fn write_aggregate(path: &Path, kind: PlotKind, lines: &[Line]) -> Result<(), Re
 /// At most this many snapshots are drawn per panel.
 const MAX_SNAPSHOTS: usize = 24;
 
-fn trajectory_panels(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<Vec<Panel>, ReproError> {
+fn trajectory_panels(
+    e: &Experiment,
+    p: &Plot,
+    refs: &[RunRef],
+    configs: &BTreeMap<String, Config>,
+    out: &Path,
+) -> Result<Vec<Panel>, ReproError> {
     let mut panels = Vec::new();
     for s in series_of(e, p) {
         let Some(r) = refs.iter().find(|r| r.series == s) else { continue };
         let path = run_dir(out, &r.id).join("trajectories.csv");
-        let mut rd = csv::Reader::from_path(&path).map_err(|e| io_err(&path)(std::io::Error::other(e)))?;
+        let mut rd = csv::Reader::from_path(&path).map_err(|e| file_err(&path, e))?;
         let mut by_t: BTreeMap<u64, Vec<crate::plot::Dot>> = BTreeMap::new();
         for rec in rd.records() {
-            let rec = rec.map_err(|e| io_err(&path)(std::io::Error::other(e)))?;
+            let rec = rec.map_err(|e| file_err(&path, e))?;
             let f = |i: usize| rec.get(i).and_then(|c| c.parse::<f64>().ok()).unwrap_or(f64::NAN);
             let head = rec.get(6).and_then(|c| c.parse::<u32>().ok());
             by_t.entry((f(0) * 1000.0).round() as u64).or_default().push((f(2), f(3), head));
         }
         let step = by_t.len().div_ceil(MAX_SNAPSHOTS).max(1);
         let snapshots = by_t.into_iter().step_by(step).map(|(t, pts)| (t as f64 / 1000.0, pts)).collect();
-        let cfg = binc_sim::Config::resolve(&binc_sim::config::Overrides {
-            file: Some(run_dir(out, &r.id).join("config.toml")),
-            ..Default::default()
-        })
-        .map_err(|e| io_err(&path)(std::io::Error::other(e.to_string())))?;
+        let cfg = &configs[&r.id];
         let obstacle = cfg.obstacle.enabled.then_some((cfg.obstacle.center_m, cfg.obstacle.radius_m));
         panels.push(Panel { label: format!("{s} (N={}, seed {})", r.n, r.seed), snapshots, obstacle });
     }

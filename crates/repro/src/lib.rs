@@ -62,6 +62,11 @@ pub(crate) fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ReproError + '_ 
     move |source| ReproError::Io { path: path.display().to_string(), source }
 }
 
+/// A file that could not be read or written as a table or JSON.
+pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> ReproError {
+    io_err(path)(std::io::Error::other(e.to_string()))
+}
+
 /// The experiments shipped with binc (the files of `experiments/`).
 pub const BUILTIN: [(&str, &str); 7] = [
     ("overhead", include_str!("../../../experiments/overhead.toml")),

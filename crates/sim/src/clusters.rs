@@ -161,16 +161,7 @@ impl ClusterTracker {
         let mut events = Vec::new();
         for (i, p) in protocols.iter().enumerate() {
             let Some(v) = p.cluster() else { continue };
-            let old = self.prev[i].unwrap_or(ClusterView {
-                role: ClusterRole::Unclustered,
-                head: None,
-                hops: u8::MAX,
-                since: binc_proto::SimTime::ZERO,
-                leader: None,
-                level: u8::MAX,
-                group_force: glam::DVec2::ZERO,
-                pattern: None,
-            });
+            let old = self.prev[i].unwrap_or(ClusterView::unclustered(binc_proto::SimTime::ZERO));
             let both_head = old.role == ClusterRole::Head && v.role == ClusterRole::Head;
             if both_head && old.leader.is_some() && v.leader != old.leader {
                 self.leader_changes += 1;
@@ -224,31 +215,27 @@ impl ClusterTracker {
             .filter(|(_, v)| v.is_some_and(|v| v.role == ClusterRole::Head))
             .map(|(i, _)| i as u32)
             .collect();
-        let mut sizes: BTreeMap<u32, usize> = heads.iter().map(|h| (*h, 0)).collect();
+        // Each formation: its head first, then its members by id.
+        let mut formations: BTreeMap<u32, Vec<u32>> = heads.iter().map(|h| (*h, vec![*h])).collect();
         let mut unclustered = 0;
         let mut detached = 0;
-        for v in self.prev.iter().flatten() {
-            match (v.role, v.head.and_then(|h| sizes.get_mut(&h))) {
-                (ClusterRole::Unclustered, _) => unclustered += 1,
-                (_, Some(size)) => *size += 1,
-                (_, None) => detached += 1,
+        for (i, v) in self.prev.iter().enumerate() {
+            match v {
+                Some(ClusterView { role: ClusterRole::Unclustered, .. }) => unclustered += 1,
+                Some(ClusterView { role: ClusterRole::Member, head: Some(h), .. }) => match formations.get_mut(h) {
+                    Some(f) => f.push(i as u32),
+                    None => detached += 1,
+                },
+                _ => {}
             }
         }
-        let max_head_hops = self.max_member_hops(&heads, pos, grid, range);
+        let max_head_hops = max_member_hops(&formations, pos, grid, range);
         self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
         let clusters = heads.len();
         self.samples += 1;
         self.sum_clusters += clusters as f64;
         self.peak_clusters = self.peak_clusters.max(clusters);
-        let members: usize = sizes.values().sum();
-        let mut formations: BTreeMap<u32, Vec<u32>> = heads.iter().map(|h| (*h, vec![*h])).collect();
-        for (i, v) in self.prev.iter().enumerate() {
-            if let Some(ClusterView { role: ClusterRole::Member, head: Some(h), .. }) = v {
-                if let Some(f) = formations.get_mut(h) {
-                    f.push(i as u32);
-                }
-            }
-        }
+        let members: usize = formations.values().map(Vec::len).sum();
         let (radial, radial_pairs) = radial_difference(&formations, pos, vel, neighbour_range, destination);
         let pattern =
             |f: fn(&Pattern) -> bool| self.prev.iter().flatten().filter(|v| v.pattern.as_ref().is_some_and(f)).count();
@@ -256,7 +243,7 @@ impl ClusterTracker {
             clusters,
             unclustered,
             mean_cluster_size: if clusters > 0 { members as f64 / clusters as f64 } else { 0.0 },
-            max_cluster_size: sizes.values().copied().max().unwrap_or(0),
+            max_cluster_size: formations.values().map(Vec::len).max().unwrap_or(0),
             detached,
             max_head_hops,
             cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
@@ -267,42 +254,6 @@ impl ClusterTracker {
             mean_radial_difference_m: radial,
             radial_pairs,
         })
-    }
-
-    /// Breadth-first search from each head, at most 4 hops deep, over the
-    /// true short-channel graph; members not reached count as 5.
-    fn max_member_hops(&self, heads: &[u32], pos: &[DVec2], grid: &Grid, range: f64) -> u8 {
-        let mut members: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
-        for (i, v) in self.prev.iter().enumerate() {
-            if let Some(ClusterView { role: ClusterRole::Member, head: Some(h), .. }) = v {
-                members.entry(*h).or_default().push(i as u32);
-            }
-        }
-        let mut worst = 0u8;
-        let mut dist: BTreeMap<u32, u8> = BTreeMap::new();
-        let mut queue = VecDeque::new();
-        for &h in heads {
-            let Some(ms) = members.get(&h) else { continue };
-            dist.clear();
-            dist.insert(h, 0);
-            queue.push_back(h);
-            while let Some(a) = queue.pop_front() {
-                let d = dist[&a];
-                if d == 4 {
-                    continue;
-                }
-                grid.for_each_within(pos[a as usize], range, |b, _, _| {
-                    if let std::collections::btree_map::Entry::Vacant(e) = dist.entry(b) {
-                        e.insert(d + 1);
-                        queue.push_back(b);
-                    }
-                });
-            }
-            for m in ms {
-                worst = worst.max(dist.get(m).copied().unwrap_or(5));
-            }
-        }
-        worst
     }
 
     /// The summary, if any node reported a cluster view.
@@ -326,4 +277,34 @@ impl ClusterTracker {
             max_head_hops_seen: self.max_hops_seen,
         })
     }
+}
+
+/// Breadth-first search from each head of `formations` (head first, then
+/// members), at most 4 hops deep, over the true short-channel graph;
+/// members not reached count as 5.
+fn max_member_hops(formations: &BTreeMap<u32, Vec<u32>>, pos: &[DVec2], grid: &Grid, range: f64) -> u8 {
+    let mut worst = 0u8;
+    let mut dist: BTreeMap<u32, u8> = BTreeMap::new();
+    let mut queue = VecDeque::new();
+    for (&h, f) in formations.iter().filter(|(_, f)| f.len() > 1) {
+        dist.clear();
+        dist.insert(h, 0);
+        queue.push_back(h);
+        while let Some(a) = queue.pop_front() {
+            let d = dist[&a];
+            if d == 4 {
+                continue;
+            }
+            grid.for_each_within(pos[a as usize], range, |b, _, _| {
+                if let std::collections::btree_map::Entry::Vacant(e) = dist.entry(b) {
+                    e.insert(d + 1);
+                    queue.push_back(b);
+                }
+            });
+        }
+        for m in &f[1..] {
+            worst = worst.max(dist.get(m).copied().unwrap_or(5));
+        }
+    }
+    worst
 }

@@ -673,8 +673,8 @@ impl Binc {
             .or_else(|| self.params.destination.and_then(|d| (d - center).try_normalize()))
             .unwrap_or(DVec2::ZERO);
         let p = self.params.starling;
-        let hazards: Vec<_> = own.hazard.into_iter().collect();
-        let out = starling_force(&p, &me, heading, &others, &previous, &changes, &hazards, &mut self.follow_memory);
+        let hazards = own.hazard.as_slice();
+        let out = starling_force(&p, &me, heading, &others, &previous, &changes, hazards, &mut self.follow_memory);
         self.pattern = Some(out.pattern);
         // A copied change stays advertised while the turn it causes plays
         // out (see `followed_until`).
@@ -1255,16 +1255,7 @@ impl Protocol for Binc {
 
     fn cluster(&self) -> Option<ClusterView> {
         Some(match self.role {
-            Role::Unclustered { since, .. } => ClusterView {
-                role: ClusterRole::Unclustered,
-                head: None,
-                hops: u8::MAX,
-                since,
-                leader: None,
-                level: u8::MAX,
-                group_force: DVec2::ZERO,
-                pattern: None,
-            },
+            Role::Unclustered { since, .. } => ClusterView::unclustered(since),
             Role::Member { head, hops, last_cmn } => ClusterView {
                 role: ClusterRole::Member,
                 head: Some(head),

@@ -368,38 +368,31 @@ impl Simulation {
             destination: Some(DVec2::from(self.cfg.mission.destination_m)),
             cruise_speed: self.cfg.swarm.v_max_mps,
         };
-        let obstacle = self
-            .cfg
-            .obstacle
-            .enabled
-            .then(|| Obstacle { center: DVec2::from(self.cfg.obstacle.center_m), radius: self.cfg.obstacle.radius_m });
-        let sensing = self.cfg.sensing.obstacle_range_m;
-        let boids = self.cfg.control.boids;
         let algorithm = self.cfg.control.algorithm;
         (0..self.pos.len())
             .into_par_iter()
             .map_init(ControlBufs::default, |bufs: &mut ControlBufs, i| {
                 let own = OwnState { position: self.pos[i] + self.vel[i] * dt, velocity: self.vel[i] };
                 match algorithm {
-                    ControlAlgorithm::Boids => {
-                        let buf = &mut bufs.neighbours;
-                        buf.clear();
-                        buf.extend(
-                            self.protocols[i]
-                                .neighbours()
-                                .valid_at(at)
-                                .map(|(_, r)| Neighbour { position: r.position_at(at), velocity: r.velocity }),
-                        );
-                        let seen: &[Obstacle] = match &obstacle {
-                            Some(o) if own.position.distance(o.center) - o.radius <= sensing => std::slice::from_ref(o),
-                            _ => &[],
-                        };
-                        boids_force(&boids, &own, buf, seen, &mission)
-                    }
+                    ControlAlgorithm::Boids => self.boids_control(i, at, &own, &mut bufs.neighbours, &mission),
                     ControlAlgorithm::Binc => self.binc_control(i as u32, at, &own, bufs, &mission),
                 }
             })
             .collect()
+    }
+
+    /// One UAV's Boids input, from its protocol's neighbour table and the
+    /// obstacle its own sensor sees.
+    fn boids_control(&self, i: usize, at: SimTime, own: &OwnState, buf: &mut Vec<Neighbour>, m: &Mission) -> DVec2 {
+        buf.clear();
+        buf.extend(
+            self.protocols[i]
+                .neighbours()
+                .valid_at(at)
+                .map(|(_, r)| Neighbour { position: r.position_at(at), velocity: r.velocity }),
+        );
+        let seen = self.sensed(own.position).map(|h| Obstacle { center: h.center, radius: self.cfg.obstacle.radius_m });
+        boids_force(&self.cfg.control.boids, own, buf, seen.as_slice(), m)
     }
 
     /// One UAV's BINC control input, from what its protocol received: its
@@ -429,8 +422,8 @@ impl Simulation {
             },
             None => Place::Alone,
         };
-        let hazards: Vec<Hazard> = self.sensed(own.position).into_iter().collect();
-        let input = Inputs { own, mates, strangers, hazards: &hazards, mission: m };
+        let hazard = self.sensed(own.position);
+        let input = Inputs { own, mates, strangers, hazards: hazard.as_slice(), mission: m };
         binc_force(&self.cfg.control.binc, &self.cfg.control.pigeon, place, &input)
     }
 
