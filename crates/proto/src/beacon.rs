@@ -2,48 +2,21 @@
 //! node broadcasts its id, position, velocity and a sequence number on the
 //! short channel, in one RFC 3626 packet holding one BEACON message.
 
-use binc_wire::{MessageBody, MessageRepr, Packet, PacketRepr};
-use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
-use crate::motion::{BeaconOutcome, beacon_message};
-use crate::{
-    Channel, Kinematics, NeighbourTable, NodeId, Outgoing, Protocol, ProtocolStats, Received, SimDuration, SimTime,
-};
+use crate::motion::{BeaconOutcome, beacon_body};
+use crate::olsr::{Emitter, OlsrTiming, ttl};
+use crate::{Kinematics, NeighbourTable, NodeId, Outgoing, Protocol, ProtocolStats, Received, SimTime};
+use binc_wire::MessageBody;
 
-/// Timing of the state beacon.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BeaconParams {
-    /// Emission interval (T_HELLO of Table I). Default 2 s.
-    pub interval: SimDuration,
-    /// Largest jitter subtracted from each interval (RFC 3626 section 3.5
-    /// MAXJITTER). Default interval / 4 = 0.5 s.
-    pub max_jitter: SimDuration,
-    /// Validity time written into each message's Vtime; receivers drop a
-    /// report this long after hearing it. Default 3 x interval = 6 s
-    /// (NEIGHB_HOLD_TIME of RFC 3626 section 18.3).
-    pub hold: SimDuration,
-}
-
-impl Default for BeaconParams {
-    fn default() -> Self {
-        BeaconParams {
-            interval: SimDuration::from_secs_f64(2.0),
-            max_jitter: SimDuration::from_secs_f64(0.5),
-            hold: SimDuration::from_secs_f64(6.0),
-        }
-    }
-}
-
-/// State beacon protocol instance of one node.
+/// State beacon protocol instance of one node. It uses three values of
+/// [`OlsrTiming`]: HELLO_INTERVAL as its period (T_HELLO of Table I),
+/// MAXJITTER, and NEIGHB_HOLD_TIME as the Vtime of its messages.
 #[derive(Debug, Clone)]
 pub struct BeaconProtocol {
-    id: NodeId,
-    params: BeaconParams,
-    rng: Pcg64Mcg,
+    timing: OlsrTiming,
+    emitter: Emitter,
     next_emit: SimTime,
-    message_seq: u16,
-    packet_seq: u16,
     table: NeighbourTable,
     stats: ProtocolStats,
 }
@@ -52,33 +25,10 @@ impl BeaconProtocol {
     /// A new instance. `rng` is this node's own stream; the first beacon goes
     /// out at a uniformly random time in `[0, interval)` so that nodes do not
     /// start in lockstep.
-    pub fn new(id: NodeId, params: BeaconParams, mut rng: Pcg64Mcg) -> Self {
-        let first = rng.random_range(0..params.interval.0.max(1));
-        BeaconProtocol {
-            id,
-            params,
-            rng,
-            next_emit: SimTime(first),
-            message_seq: 0,
-            packet_seq: 0,
-            table: NeighbourTable::new(),
-            stats: ProtocolStats::default(),
-        }
-    }
-
-    fn beacon_packet(&mut self, own: &Kinematics) -> Vec<u8> {
-        self.message_seq = self.message_seq.wrapping_add(1);
-        self.packet_seq = self.packet_seq.wrapping_add(1);
-        let repr = PacketRepr {
-            sequence: self.packet_seq,
-            messages: vec![beacon_message(self.id, self.message_seq, self.params.hold, own)],
-        };
-        repr.to_bytes().expect("a beacon packet always fits")
-    }
-
-    fn jittered_interval(&mut self) -> SimDuration {
-        let j = self.rng.random_range(0..=self.params.max_jitter.0);
-        self.params.interval - SimDuration(j)
+    pub fn new(id: NodeId, timing: OlsrTiming, rng: Pcg64Mcg) -> Self {
+        let mut emitter = Emitter::new(id, rng, timing.max_jitter, timing.max_packet_bytes);
+        let next_emit = emitter.first(timing.hello_interval);
+        BeaconProtocol { timing, emitter, next_emit, table: NeighbourTable::new(), stats: ProtocolStats::default() }
     }
 }
 
@@ -88,28 +38,21 @@ impl Protocol for BeaconProtocol {
             return;
         }
         self.table.expire(now);
-        out.push(Outgoing { channel: Channel::Short, bytes: self.beacon_packet(own) });
-        self.next_emit = now + self.jittered_interval();
+        let beacon = self.emitter.message(ttl::ONE_HOP, self.timing.neighb_hold, beacon_body(own));
+        self.emitter.flush(now, [vec![beacon], Vec::new()], out);
+        self.next_emit = self.emitter.next_after(now, self.timing.hello_interval);
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        let Ok(packet) = Packet::new_checked(rx.bytes) else {
-            self.stats.rx_malformed += 1;
-            return;
-        };
-        for m in packet.messages() {
-            match m.and_then(|m| MessageRepr::parse(&m)) {
-                Ok(m) => {
-                    if let MessageBody::Beacon(b) = &m.body
-                        && self.table.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale
-                    {
-                        self.stats.rx_stale += 1;
-                    }
-                }
-                Err(_) => {
-                    self.stats.rx_malformed += 1;
-                    return;
-                }
+        for m in crate::received_messages(self.emitter.id(), rx.bytes) {
+            let Ok((_, m)) = m else {
+                self.stats.rx_malformed += 1;
+                return;
+            };
+            if let MessageBody::Beacon(b) = &m.body
+                && self.table.accept_beacon(now, self.emitter.id(), &m, b) == BeaconOutcome::Stale
+            {
+                self.stats.rx_stale += 1;
             }
         }
     }
@@ -130,11 +73,12 @@ impl Protocol for BeaconProtocol {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Channel, SimDuration};
     use glam::DVec2;
     use rand::SeedableRng;
 
     fn node(id: NodeId) -> BeaconProtocol {
-        BeaconProtocol::new(id, BeaconParams::default(), Pcg64Mcg::seed_from_u64(u64::from(id)))
+        BeaconProtocol::new(id, OlsrTiming::default(), Pcg64Mcg::seed_from_u64(u64::from(id)))
     }
 
     fn kin(x: f64, vx: f64) -> Kinematics {

@@ -20,11 +20,11 @@ mod received;
 mod seq;
 mod time;
 
-pub use beacon::{BeaconParams, BeaconProtocol};
+pub use beacon::BeaconProtocol;
 pub use binc::{Binc, BincParams};
-pub use motion::{BeaconOutcome, beacon_message};
+pub use motion::{BeaconOutcome, beacon_body};
 pub use neighbours::{NeighbourReport, NeighbourTable};
-pub use olsr::{Olsr, OlsrParams};
+pub use olsr::{Olsr, OlsrParams, OlsrTiming};
 pub use received::{ReceivedMessages, received_messages};
 pub use seq::seq_newer;
 pub use time::{SimDuration, SimTime};

@@ -2,27 +2,18 @@
 //! state, and folding a received one into the neighbour table. Shared by
 //! every protocol that carries control data in its own message.
 
-use binc_wire::{
-    BeaconRepr, MessageBody, MessageRepr, addr_to_node, decode_vtime, encode_vtime, msg_type, node_to_addr,
-};
+use binc_wire::{BeaconRepr, MessageBody, MessageRepr, addr_to_node, decode_vtime};
 use glam::DVec2;
 
 use crate::{Kinematics, NeighbourReport, NeighbourTable, NodeId, SimDuration, SimTime, seq_newer};
 
-/// A one-hop BEACON message from `id` reporting `own`, valid for `hold`.
-pub fn beacon_message(id: NodeId, sequence: u16, hold: SimDuration, own: &Kinematics) -> MessageRepr {
-    MessageRepr {
-        msg_type: msg_type::BEACON,
-        vtime: encode_vtime(hold.as_secs_f64()),
-        originator: node_to_addr(id),
-        ttl: 1,
-        hop_count: 0,
-        sequence,
-        body: MessageBody::Beacon(BeaconRepr {
-            position: [own.position.x as f32, own.position.y as f32],
-            velocity: [own.velocity.x as f32, own.velocity.y as f32],
-        }),
-    }
+/// The body of a BEACON reporting `own` (control data: position and
+/// velocity, as f32).
+pub fn beacon_body(own: &Kinematics) -> MessageBody {
+    MessageBody::Beacon(BeaconRepr {
+        position: [own.position.x as f32, own.position.y as f32],
+        velocity: [own.velocity.x as f32, own.velocity.y as f32],
+    })
 }
 
 /// What became of a received BEACON.

@@ -306,7 +306,6 @@ mod tests {
     #[test]
     fn counts_bytes_by_type() {
         let beacon = MessageRepr {
-            msg_type: msg_type::BEACON,
             vtime: 0,
             originator: Ipv4Addr::new(10, 0, 0, 1),
             ttl: 1,
@@ -315,8 +314,7 @@ mod tests {
             body: MessageBody::Beacon(BeaconRepr { position: [0.0; 2], velocity: [0.0; 2] }),
         };
         let mut other = beacon.clone();
-        other.msg_type = 200;
-        other.body = MessageBody::Unknown(vec![1, 2, 3, 4]);
+        other.body = MessageBody::Unknown { msg_type: 200, bytes: vec![1, 2, 3, 4] };
         let bytes = PacketRepr { sequence: 1, messages: vec![beacon, other] }.to_bytes().unwrap();
         let mut s = NetStats::default();
         s.count_tx(Channel::Short, &bytes);

@@ -1,7 +1,7 @@
 //! Building each node's protocol instance from the configuration.
 
 use binc_proto::binc::Variant;
-use binc_proto::{BeaconParams, BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, Protocol, SimDuration};
+use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
 use crate::rng::{Stream, node_stream};
@@ -9,29 +9,21 @@ use crate::rng::{Stream, node_stream};
 /// The protocol instance of node `id`, with its own random stream.
 pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
     let rng = node_stream(cfg.seed, id, Stream::Protocol);
-    let n = &cfg.network;
-    match n.protocol {
-        ProtocolKind::Beacon => {
-            let interval = SimDuration::from_secs_f64(n.hello_interval_s);
-            let params = BeaconParams {
-                interval,
-                max_jitter: SimDuration::from_secs_f64(n.hello_interval_s * n.max_jitter_fraction),
-                hold: SimDuration::from_secs_f64(n.neighbour_hold_s),
-            };
-            Box::new(BeaconProtocol::new(id, params, rng))
-        }
+    let binc = |variant| Box::new(Binc::new(id, BincParams { variant, ..binc_params(cfg) }, rng.clone()));
+    match cfg.network.protocol {
+        ProtocolKind::Beacon => Box::new(BeaconProtocol::new(id, olsr_timing(cfg), rng)),
         ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
-        ProtocolKind::Binc => Box::new(Binc::new(id, binc_params(cfg), rng)),
-        ProtocolKind::Holsr => Box::new(Binc::new(id, BincParams { variant: Variant::Holsr, ..binc_params(cfg) }, rng)),
-        ProtocolKind::Clsr => Box::new(Binc::new(id, BincParams { variant: Variant::Clsr, ..binc_params(cfg) }, rng)),
+        ProtocolKind::Binc => binc(Variant::Binc),
+        ProtocolKind::Holsr => binc(Variant::Holsr),
+        ProtocolKind::Clsr => binc(Variant::Clsr),
     }
 }
 
-/// OLSR constants from the `[network]` section.
-pub fn olsr_params(cfg: &Config) -> OlsrParams {
+/// The RFC 3626 timing from the `[network]` section, for every protocol.
+pub fn olsr_timing(cfg: &Config) -> OlsrTiming {
     let n = &cfg.network;
     let s = SimDuration::from_secs_f64;
-    OlsrParams {
+    OlsrTiming {
         hello_interval: s(n.hello_interval_s),
         tc_interval: s(n.tc_interval_s),
         neighb_hold: s(n.neighbour_hold_s),
@@ -39,8 +31,13 @@ pub fn olsr_params(cfg: &Config) -> OlsrParams {
         dup_hold: s(n.duplicate_hold_s),
         max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
         willingness: n.willingness,
-        ..OlsrParams::default()
+        ..OlsrTiming::default()
     }
+}
+
+/// Flat OLSR from the `[network]` section.
+pub fn olsr_params(cfg: &Config) -> OlsrParams {
+    OlsrParams { timing: olsr_timing(cfg), ..OlsrParams::default() }
 }
 
 /// BINC timing from the `[network]` section (Table I).
@@ -48,17 +45,11 @@ pub fn binc_params(cfg: &Config) -> BincParams {
     let n = &cfg.network;
     let s = SimDuration::from_secs_f64;
     BincParams {
-        hello_interval: s(n.hello_interval_s),
+        timing: olsr_timing(cfg),
         c_hello_interval: s(n.c_hello_interval_s),
-        tc_interval: s(n.tc_interval_s),
         htc_interval: s(n.htc_interval_s),
         cmn_interval: s(n.cmn_interval_s),
         max_waiting_time: s(n.max_waiting_time_s),
-        neighb_hold: s(n.neighbour_hold_s),
-        top_hold: s(n.topology_hold_s),
-        dup_hold: s(n.duplicate_hold_s),
-        max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
-        willingness: n.willingness,
         election_delay: s(3.0 * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
         starling: cfg.control.starling,

@@ -28,7 +28,6 @@ fn packet(id: u32) -> Vec<u8> {
     PacketRepr {
         sequence: 1,
         messages: vec![MessageRepr {
-            msg_type: binc_wire::msg_type::BEACON,
             vtime: 0x86,
             originator: node_to_addr(id),
             ttl: 1,

@@ -174,10 +174,34 @@ pub enum MessageBody {
     Cia(CiaRepr),
     /// A type this crate does not decode; kept as bytes so that the default
     /// forwarding algorithm of RFC 3626 section 3.4 can still relay it.
-    Unknown(Vec<u8>),
+    Unknown {
+        /// Its Message Type (one this crate does not decode).
+        msg_type: u8,
+        /// The body bytes.
+        bytes: Vec<u8>,
+    },
 }
 
 impl MessageBody {
+    /// The Message Type of this body: a message's type is its body's, so
+    /// the two cannot disagree.
+    pub fn msg_type(&self) -> u8 {
+        match self {
+            MessageBody::Hello(_) => msg_type::HELLO,
+            MessageBody::Tc(_) => msg_type::TC,
+            MessageBody::Mid(_) => msg_type::MID,
+            MessageBody::Hna(_) => msg_type::HNA,
+            MessageBody::Beacon(_) => msg_type::BEACON,
+            MessageBody::BincHello(_) => msg_type::BINC_HELLO,
+            MessageBody::CHello(_) => msg_type::C_HELLO,
+            MessageBody::Cmn(_) => msg_type::CMN,
+            MessageBody::Htc(_) => msg_type::HTC,
+            MessageBody::ClusterState(_) => msg_type::CLUSTER_STATE,
+            MessageBody::Cia(_) => msg_type::CIA,
+            MessageBody::Unknown { msg_type, .. } => *msg_type,
+        }
+    }
+
     fn buffer_len(&self) -> usize {
         match self {
             MessageBody::Hello(h) => h.buffer_len(),
@@ -191,16 +215,15 @@ impl MessageBody {
             MessageBody::Htc(h) => h.buffer_len(),
             MessageBody::ClusterState(c) => c.buffer_len(),
             MessageBody::Cia(c) => c.buffer_len(),
-            MessageBody::Unknown(b) => b.len(),
+            MessageBody::Unknown { bytes, .. } => bytes.len(),
         }
     }
 }
 
-/// A parsed message: header fields and decoded body.
+/// A parsed message: header fields and decoded body. The Message Type is
+/// the body's ([`MessageRepr::msg_type`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MessageRepr {
-    /// Message Type; must agree with `body` for the types this crate decodes.
-    pub msg_type: u8,
     /// Vtime, encoded.
     pub vtime: u8,
     /// Originator Address.
@@ -231,10 +254,9 @@ impl MessageRepr {
             msg_type::HTC => MessageBody::Htc(HtcRepr::parse(m.body())?),
             msg_type::CLUSTER_STATE => MessageBody::ClusterState(ClusterStateRepr::parse(m.body())?),
             msg_type::CIA => MessageBody::Cia(CiaRepr::parse(m.body())?),
-            _ => MessageBody::Unknown(m.body().to_vec()),
+            _ => MessageBody::Unknown { msg_type: t, bytes: m.body().to_vec() },
         };
         Ok(MessageRepr {
-            msg_type: t,
             vtime: m.vtime(),
             originator: m.originator(),
             ttl: m.ttl(),
@@ -242,6 +264,11 @@ impl MessageRepr {
             sequence: m.sequence(),
             body,
         })
+    }
+
+    /// Message Type, from the body.
+    pub fn msg_type(&self) -> u8 {
+        self.body.msg_type()
     }
 
     /// Encoded length in bytes, header included.
@@ -256,7 +283,7 @@ impl MessageRepr {
         out.resize(start + field::HEADER_LEN, 0);
         {
             let mut m = Message::new_unchecked(&mut out[start..]);
-            m.set_message_type(self.msg_type);
+            m.set_message_type(self.msg_type());
             m.set_vtime(self.vtime);
             m.set_message_size(size);
             m.set_originator(self.originator);
@@ -276,7 +303,7 @@ impl MessageRepr {
             MessageBody::Htc(h) => h.emit(out)?,
             MessageBody::ClusterState(c) => c.emit(out)?,
             MessageBody::Cia(c) => c.emit(out)?,
-            MessageBody::Unknown(bytes) => out.extend_from_slice(bytes),
+            MessageBody::Unknown { bytes, .. } => out.extend_from_slice(bytes),
         }
         Ok(())
     }
@@ -305,7 +332,7 @@ mod tests {
         assert_eq!(m.body(), &[0, 5, 0, 0]);
         // An undecoded type survives parse and emit byte for byte.
         let repr = MessageRepr::parse(&m).unwrap();
-        assert_eq!(repr.body, MessageBody::Unknown(vec![0, 5, 0, 0]));
+        assert_eq!(repr.body, MessageBody::Unknown { msg_type: 200, bytes: vec![0, 5, 0, 0] });
         let mut out = Vec::new();
         repr.emit(&mut out).unwrap();
         assert_eq!(out, bytes);

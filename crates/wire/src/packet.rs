@@ -190,7 +190,7 @@ impl PacketRepr {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{BeaconRepr, MessageBody, msg_type};
+    use crate::{BeaconRepr, MessageBody};
     use std::net::Ipv4Addr;
 
     /// A packet with one beacon from 10.0.0.3, built by hand from the
@@ -210,7 +210,6 @@ mod tests {
         PacketRepr {
             sequence: 7,
             messages: vec![MessageRepr {
-                msg_type: msg_type::BEACON,
                 vtime: 0x86,
                 originator: Ipv4Addr::new(10, 0, 0, 3),
                 ttl: 1,
@@ -299,7 +298,7 @@ mod tests {
         );
         assert_eq!(r.messages[1].body, MessageBody::Tc(TcRepr { ansn: 7, advertised: vec![a(2)] }));
         assert_eq!((r.messages[1].ttl, r.messages[1].sequence), (255, 6));
-        assert_eq!(r.messages[2].body, MessageBody::Unknown(vec![]));
+        assert_eq!(r.messages[2].body, MessageBody::Unknown { msg_type: 200, bytes: vec![] });
         assert_eq!((r.messages[2].ttl, r.messages[2].hop_count), (64, 2));
         assert_eq!(r.to_bytes().unwrap(), MIXED_PACKET);
     }

@@ -3,7 +3,7 @@
 //! C-HELLO (not a new one of its own), and the group where the change began
 //! does not follow it back.
 
-use binc_wire::{CHelloRepr, FollowTag, MessageBody, MessageRepr, encode_vtime, msg_type, node_to_addr};
+use binc_wire::{CHelloRepr, FollowTag, MessageBody, MessageRepr, encode_vtime, node_to_addr};
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 
@@ -40,7 +40,6 @@ fn chello(from: u32, center: [f32; 2], velocity: [f32; 2], follow: FollowTag) ->
         groups: Vec::new(),
     };
     let m = MessageRepr {
-        msg_type: msg_type::C_HELLO,
         vtime: encode_vtime(60.0),
         originator: node_to_addr(from),
         ttl: 1,
@@ -68,12 +67,12 @@ fn a_copied_turn_keeps_its_origin_and_does_not_come_back() {
     let _ = a.c_hello(t(11.0), &kin(0.0, 0.0, 10.0, 0.0));
     let (m, c) = chello(1, [400.0, 0.0], [0.0, 10.0], FollowTag { velocity_seq: 1, ..FollowTag::default() });
     a.on_chello(t(12.0), 1, &m, &c);
-    let _ = a.cmn_body(t(12.1), &kin(0.0, 0.0, 10.0, 0.0));
-    assert_eq!(a.pattern, Some(Pattern::LocalFollowing(1)));
+    let _ = a.cmn(t(12.1), &kin(0.0, 0.0, 10.0, 0.0));
+    assert_eq!(a.formation.pattern, Some(Pattern::LocalFollowing(1)));
     // The next CMN goes out before the leader's HELLO shows the turn (the
     // change is not followed a second time)...
-    let _ = a.cmn_body(t(14.1), &kin(0.0, 0.0, 10.0, 0.0));
-    assert_eq!(a.pattern, Some(Pattern::Collective));
+    let _ = a.cmn(t(14.1), &kin(0.0, 0.0, 10.0, 0.0));
+    assert_eq!(a.formation.pattern, Some(Pattern::Collective));
     // ...and when the turn shows, A's C-HELLO names B's change, not a new
     // one of A's own.
     let turned = kin(0.0, 0.0, 0.0, 10.0);
@@ -87,20 +86,20 @@ fn a_copied_turn_keeps_its_origin_and_does_not_come_back() {
     b.on_chello(t(11.0), 0, &m0, &c0);
     let (m1, c1) = chello(0, [0.0, 0.0], [0.0, 10.0], tag);
     b.on_chello(t(13.0), 0, &m1, &c1);
-    let _ = b.cmn_body(t(13.1), &kin(400.0, 0.0, 0.0, 10.0));
-    assert_eq!(b.pattern, Some(Pattern::Collective), "B does not follow its own change back");
+    let _ = b.cmn(t(13.1), &kin(400.0, 0.0, 0.0, 10.0));
+    assert_eq!(b.formation.pattern, Some(Pattern::Collective), "B does not follow its own change back");
     // Without the origin in the tag, A's turn would look new to B.
     let mut b2 = head(1);
     b2.on_chello(t(11.0), 0, &m0, &c0);
     let (m1, c1) = chello(0, [0.0, 0.0], [0.0, 10.0], FollowTag { velocity_seq: 1, ..FollowTag::default() });
     b2.on_chello(t(13.0), 0, &m1, &c1);
-    let _ = b2.cmn_body(t(13.1), &kin(400.0, 0.0, 0.0, 10.0));
-    assert_eq!(b2.pattern, Some(Pattern::LocalFollowing(0)), "the test can tell the two apart");
+    let _ = b2.cmn(t(13.1), &kin(400.0, 0.0, 0.0, 10.0));
+    assert_eq!(b2.formation.pattern, Some(Pattern::LocalFollowing(0)), "the test can tell the two apart");
 
     // After the hold (2 T_CMN + T_HELLO) A is no longer copying; a new
     // turn of its own gets a new sequence number.
-    let _ = a.cmn_body(t(20.0), &turned);
-    assert_eq!(a.pattern, Some(Pattern::Collective), "the same change is not followed twice");
+    let _ = a.cmn(t(20.0), &turned);
+    assert_eq!(a.formation.pattern, Some(Pattern::Collective), "the same change is not followed twice");
     let tag = tag_of(&a.c_hello(t(21.0), &kin(0.0, 0.0, 10.0, 10.0)));
     assert_eq!((tag.velocity_seq, tag.followed_group), (1, std::net::Ipv4Addr::UNSPECIFIED));
 }

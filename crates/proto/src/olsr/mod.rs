@@ -9,53 +9,43 @@
 //! their sections. The repositories are components that the clustered
 //! protocols reuse.
 
+mod advertised;
+mod emitter;
 mod mpr;
 mod routing;
 pub mod state;
+mod timing;
 
+pub use advertised::AdvertisedSet;
+pub use emitter::{Emitter, ttl};
 pub use mpr::select_mprs;
 pub use routing::{compute_routes, routes_from};
+pub use state::{DuplicateSet, Neighbourhood, TopologySet};
+pub use timing::OlsrTiming;
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{
-    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, PACKET_HEADER_LEN, PacketRepr, TcRepr, addr_to_node,
-    decode_vtime, encode_vtime, msg_type, node_to_addr, willingness,
+    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, TcRepr, addr_to_node, decode_vtime, encode_vtime,
+    node_to_addr,
 };
-use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
 use self::state::Repositories;
-use crate::motion::{BeaconOutcome, beacon_message};
+use crate::motion::{BeaconOutcome, beacon_body};
 use crate::{
     Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, Route,
     RoutingSnapshot, SimDuration, SimTime,
 };
 
-/// OLSR constants (RFC 3626 section 18) and binc options.
+/// Flat OLSR's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OlsrParams {
-    /// HELLO_INTERVAL. Default 2 s (T_HELLO of Table I).
-    pub hello_interval: SimDuration,
-    /// TC_INTERVAL. Default 5 s (T_TC of Table I).
-    pub tc_interval: SimDuration,
-    /// NEIGHB_HOLD_TIME: Vtime of HELLOs. Default 3 x HELLO_INTERVAL = 6 s.
-    pub neighb_hold: SimDuration,
-    /// TOP_HOLD_TIME: Vtime of TCs. Default 3 x TC_INTERVAL = 15 s.
-    pub top_hold: SimDuration,
-    /// DUP_HOLD_TIME. Default 30 s.
-    pub dup_hold: SimDuration,
-    /// MAXJITTER (section 3.5): periodic messages come up to this much
-    /// early, forwarded messages wait up to this much. Default 0.5 s.
-    pub max_jitter: SimDuration,
-    /// This node's willingness. Default WILL_DEFAULT (3).
-    pub willingness: u8,
+    /// RFC 3626 timing, willingness and MTU (defaults in [`OlsrTiming`]).
+    pub timing: OlsrTiming,
     /// Send a BEACON (position, velocity) with every HELLO, as control data
     /// for the controller. Default true.
     pub beacon: bool,
-    /// Largest OLSR packet, bytes (an IPv4/UDP MTU of 1500 minus 28).
-    /// Default 1472.
-    pub max_packet_bytes: usize,
     /// Apply the optional redundant-MPR elimination of section 8.3.1.
     /// Default true.
     pub remove_redundant_mprs: bool,
@@ -63,126 +53,7 @@ pub struct OlsrParams {
 
 impl Default for OlsrParams {
     fn default() -> Self {
-        let s = SimDuration::from_secs_f64;
-        OlsrParams {
-            hello_interval: s(2.0),
-            tc_interval: s(5.0),
-            neighb_hold: s(6.0),
-            top_hold: s(15.0),
-            dup_hold: s(30.0),
-            max_jitter: s(0.5),
-            willingness: willingness::DEFAULT,
-            beacon: true,
-            max_packet_bytes: 1472,
-            remove_redundant_mprs: true,
-        }
-    }
-}
-
-/// Periodic emission with RFC 3626 section 3.5 jitter, a pending-forward
-/// buffer, sequence numbers and packet building: the parts of an OLSR-style
-/// node that do not depend on its message set.
-#[derive(Debug, Clone)]
-pub struct Emitter {
-    /// The node's own random stream.
-    pub rng: Pcg64Mcg,
-    /// MAXJITTER.
-    pub max_jitter: SimDuration,
-    /// Largest packet, bytes.
-    pub max_packet_bytes: usize,
-    message_seq: u16,
-    packet_seq: [u16; 2],
-    forward_at: SimTime,
-    forward_queue: [Vec<MessageRepr>; 2],
-}
-
-impl Emitter {
-    /// A new emitter.
-    pub fn new(rng: Pcg64Mcg, max_jitter: SimDuration, max_packet_bytes: usize) -> Emitter {
-        Emitter {
-            rng,
-            max_jitter,
-            max_packet_bytes,
-            message_seq: 0,
-            packet_seq: [0; 2],
-            forward_at: SimTime::NEVER,
-            forward_queue: [Vec::new(), Vec::new()],
-        }
-    }
-
-    /// A uniformly random start within `interval`.
-    pub fn first(&mut self, interval: SimDuration) -> SimTime {
-        SimTime(self.rng.random_range(0..interval.0.max(1)))
-    }
-
-    /// The next emission time: `interval` minus a jitter in [0, MAXJITTER].
-    pub fn next_after(&mut self, now: SimTime, interval: SimDuration) -> SimTime {
-        let j = SimDuration(self.rng.random_range(0..=self.max_jitter.0.min(interval.0)));
-        now + (interval - j)
-    }
-
-    /// A fresh message sequence number (one counter for every message the
-    /// node originates).
-    pub fn next_seq(&mut self) -> u16 {
-        self.message_seq = self.message_seq.wrapping_add(1);
-        self.message_seq
-    }
-
-    /// Queues a message for forwarding on `channel` after a jitter.
-    pub fn forward(&mut self, now: SimTime, channel: Channel, m: MessageRepr) {
-        if self.forward_queue.iter().all(Vec::is_empty) {
-            self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
-        }
-        self.forward_queue[channel.index()].push(m);
-    }
-
-    /// When pending forwards are due.
-    pub fn forward_at(&self) -> SimTime {
-        self.forward_at
-    }
-
-    /// Sends `own[c]` on each channel c, with the pending forwards if they
-    /// are due or if something goes out on their channel anyway.
-    pub fn flush(&mut self, now: SimTime, mut own: [Vec<MessageRepr>; 2], out: &mut Vec<Outgoing>) {
-        let due = now >= self.forward_at;
-        for ch in Channel::ALL {
-            let c = ch.index();
-            if due || !own[c].is_empty() {
-                own[c].append(&mut self.forward_queue[c]);
-            }
-        }
-        if self.forward_queue.iter().all(Vec::is_empty) {
-            self.forward_at = SimTime::NEVER;
-        }
-        for ch in Channel::ALL {
-            let messages = std::mem::take(&mut own[ch.index()]);
-            self.packets(ch, messages, out);
-        }
-    }
-
-    /// Packs messages into packets of at most `max_packet_bytes`.
-    fn packets(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
-        let mut current: Vec<MessageRepr> = Vec::new();
-        let mut size = PACKET_HEADER_LEN;
-        for m in messages {
-            let len = m.buffer_len();
-            if !current.is_empty() && size + len > self.max_packet_bytes {
-                self.emit_packet(ch, std::mem::take(&mut current), out);
-                size = PACKET_HEADER_LEN;
-            }
-            size += len;
-            current.push(m);
-        }
-        if !current.is_empty() {
-            self.emit_packet(ch, current, out);
-        }
-    }
-
-    fn emit_packet(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
-        let seq = &mut self.packet_seq[ch.index()];
-        *seq = seq.wrapping_add(1);
-        let bytes = PacketRepr { sequence: *seq, messages }.to_bytes().expect("packets fit 64 KiB");
-        out.push(Outgoing { channel: ch, bytes });
+        OlsrParams { timing: OlsrTiming::default(), beacon: true, remove_redundant_mprs: true }
     }
 }
 
@@ -222,9 +93,8 @@ pub struct Olsr {
     motion: NeighbourTable,
     next_hello: SimTime,
     next_tc: SimTime,
-    ansn: u16,
-    advertised: BTreeSet<NodeId>,
-    empty_tc_until: SimTime,
+    /// The MPR selectors last advertised in a TC (section 9.3).
+    advertised: AdvertisedSet<BTreeSet<NodeId>>,
     routes: BTreeMap<NodeId, Route>,
     routes_dirty: bool,
     /// The routing table is valid until the first tuple it used expires.
@@ -236,9 +106,10 @@ impl Olsr {
     /// A new node with its own random stream. Its first HELLO and TC timers
     /// fire at uniformly random times within their first interval.
     pub fn new(id: NodeId, params: OlsrParams, rng: Pcg64Mcg) -> Olsr {
-        let mut emitter = Emitter::new(rng, params.max_jitter, params.max_packet_bytes);
-        let next_hello = emitter.first(params.hello_interval);
-        let next_tc = emitter.first(params.tc_interval);
+        let t = params.timing;
+        let mut emitter = Emitter::new(id, rng, t.max_jitter, t.max_packet_bytes);
+        let next_hello = emitter.first(t.hello_interval);
+        let next_tc = emitter.first(t.tc_interval);
         Olsr {
             id,
             params,
@@ -247,9 +118,7 @@ impl Olsr {
             motion: NeighbourTable::new(),
             next_hello,
             next_tc,
-            ansn: 0,
-            advertised: BTreeSet::new(),
-            empty_tc_until: SimTime::ZERO,
+            advertised: AdvertisedSet::default(),
             routes: BTreeMap::new(),
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
@@ -270,50 +139,31 @@ impl Olsr {
     // ---- section 6.2: HELLO generation ------------------------------------
 
     fn hello_message(&mut self, now: SimTime) -> MessageRepr {
+        let t = self.params.timing;
         let entries = self.repo.nb.hello_entries(self.id, now, self.params.remove_redundant_mprs);
         let hello = HelloRepr {
-            htime: encode_vtime(self.params.hello_interval.as_secs_f64()),
-            willingness: self.params.willingness,
+            htime: encode_vtime(t.hello_interval.as_secs_f64()),
+            willingness: t.willingness,
             blocks: link_blocks(&entries),
         };
-        MessageRepr {
-            msg_type: msg_type::HELLO,
-            vtime: encode_vtime(self.params.neighb_hold.as_secs_f64()),
-            originator: node_to_addr(self.id),
-            ttl: 1,
-            hop_count: 0,
-            sequence: self.emitter.next_seq(),
-            body: MessageBody::Hello(hello),
-        }
+        self.emitter.message(ttl::ONE_HOP, t.neighb_hold, MessageBody::Hello(hello))
     }
 
     // ---- section 9.3: TC generation ---------------------------------------
 
     fn tc_message(&mut self, now: SimTime) -> Option<MessageRepr> {
         let selectors: BTreeSet<NodeId> = self.repo.nb.selectors(now).collect();
-        if selectors != self.advertised {
-            self.ansn = self.ansn.wrapping_add(1);
-            if selectors.is_empty() {
-                // Keep announcing the empty set so that others drop ours.
-                self.empty_tc_until = now + self.params.top_hold;
-            }
-            self.advertised = selectors;
-        }
-        if self.advertised.is_empty() && now >= self.empty_tc_until {
+        let hold = self.params.timing.top_hold;
+        let empty = selectors.is_empty();
+        self.advertised.update(now, selectors, empty, hold);
+        if !self.advertised.must_send(now, self.advertised.content().is_empty()) {
             return None;
         }
-        Some(MessageRepr {
-            msg_type: msg_type::TC,
-            vtime: encode_vtime(self.params.top_hold.as_secs_f64()),
-            originator: node_to_addr(self.id),
-            ttl: 255,
-            hop_count: 0,
-            sequence: self.emitter.next_seq(),
-            body: MessageBody::Tc(TcRepr {
-                ansn: self.ansn,
-                advertised: self.advertised.iter().copied().map(node_to_addr).collect(),
-            }),
-        })
+        let body = TcRepr {
+            ansn: self.advertised.ansn(),
+            advertised: self.advertised.content().iter().copied().map(node_to_addr).collect(),
+        };
+        Some(self.emitter.message(ttl::NETWORK, hold, MessageBody::Tc(body)))
     }
 
     // ---- HELLO (7.1.1, 8.1.1, 8.2.1, 8.4.1) and TC (9.5) processing -------
@@ -322,8 +172,8 @@ impl Olsr {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let entries = hello_entries(hello);
         let nb = &mut self.repo.nb;
-        let changed =
-            nb.process_hello(self.id, now, from, validity, self.params.neighb_hold, hello.willingness, &entries);
+        let hold = self.params.timing.neighb_hold;
+        let changed = nb.process_hello(self.id, now, from, validity, hold, hello.willingness, &entries);
         // Refreshed times alone do not change routes; expiry is caught by
         // `routes_valid_until`.
         self.routes_dirty |= changed;
@@ -346,11 +196,9 @@ impl Olsr {
             return;
         }
         let from_selector = self.repo.nb.is_selector(sender, now);
-        if self.repo.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, self.params.dup_hold) {
-            let mut copy = m.clone();
-            copy.ttl -= 1;
-            copy.hop_count = copy.hop_count.saturating_add(1);
-            self.emitter.forward(now, Channel::Short, copy);
+        let hold = self.params.timing.dup_hold;
+        if self.repo.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, hold) {
+            self.emitter.forward(now, Channel::Short, m);
         }
     }
 
@@ -378,15 +226,14 @@ impl Protocol for Olsr {
             }
             messages.push(self.hello_message(now));
             if self.params.beacon {
-                let seq = self.emitter.next_seq();
-                messages.push(beacon_message(self.id, seq, self.params.neighb_hold, own));
+                messages.push(self.emitter.message(ttl::ONE_HOP, self.params.timing.neighb_hold, beacon_body(own)));
             }
             self.motion.expire(now);
-            self.next_hello = self.emitter.next_after(now, self.params.hello_interval);
+            self.next_hello = self.emitter.next_after(now, self.params.timing.hello_interval);
         }
         if now >= self.next_tc {
             messages.extend(self.tc_message(now));
-            self.next_tc = self.emitter.next_after(now, self.params.tc_interval);
+            self.next_tc = self.emitter.next_after(now, self.params.timing.tc_interval);
         }
         self.emitter.flush(now, [messages, Vec::new()], out);
     }

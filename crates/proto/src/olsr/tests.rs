@@ -91,7 +91,7 @@ impl Net {
     fn messages(&self, t: u8) -> impl Iterator<Item = (NodeId, &MessageRepr)> {
         self.log
             .iter()
-            .flat_map(move |(_, s, p)| p.messages.iter().filter(move |m| m.msg_type == t).map(move |m| (*s, m)))
+            .flat_map(move |(_, s, p)| p.messages.iter().filter(move |m| m.msg_type() == t).map(move |m| (*s, m)))
     }
 }
 
@@ -132,8 +132,8 @@ fn three_node_chain_link_codes_progress_and_only_the_middle_sends_tc() {
             vec![Route { destination: 1, next_hop: 1, hops: 1 }, Route { destination: 2, next_hop: 1, hops: 2 }]
         );
         // A HELLO carries a BEACON in the same packet.
-        let (_, _, p) = net.log.iter().find(|(_, _, p)| p.messages[0].msg_type == msg_type::HELLO).unwrap();
-        assert_eq!(p.messages[1].msg_type, msg_type::BEACON);
+        let (_, _, p) = net.log.iter().find(|(_, _, p)| p.messages[0].msg_type() == msg_type::HELLO).unwrap();
+        assert_eq!(p.messages[1].msg_type(), msg_type::BEACON);
     }
 }
 
@@ -169,13 +169,12 @@ fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
     let mut net = Net::new(5, 3);
     net.run(30.0, &chain, None);
     let private = MessageRepr {
-        msg_type: 200,
         vtime: 0x86,
         originator: node_to_addr(0),
         ttl: 255,
         hop_count: 0,
         sequence: 60_000,
-        body: MessageBody::Unknown(vec![1, 2, 3, 4]),
+        body: MessageBody::Unknown { msg_type: 200, bytes: vec![1, 2, 3, 4] },
     };
     let bytes = PacketRepr { sequence: 1, messages: vec![private] }.to_bytes().unwrap();
     net.log.clear();
@@ -209,7 +208,6 @@ fn lost_link_code_removes_symmetry_at_once() {
     let mut a = Olsr::new(0, OlsrParams::default(), Pcg64Mcg::seed_from_u64(1));
     let t = secs(1.0);
     let hello = |code: LinkCode| MessageRepr {
-        msg_type: msg_type::HELLO,
         vtime: 0x86,
         originator: node_to_addr(1),
         ttl: 1,

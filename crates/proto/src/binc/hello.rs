@@ -1,0 +1,130 @@
+//! The BINC HELLO (Section IV-B-1): link sensing entries fused with each
+//! neighbour's clustering state, degree and position, and the sender's own
+//! clustering state, formation fields and motion. Its processing feeds the
+//! short-channel neighbourhood (RFC 3626 sections 7-8), the neighbour
+//! information the election and membership read, and the motion table the
+//! controller reads.
+
+use binc_wire::{BincHelloRepr, HelloEntry, LinkCode, LinkType, MessageBody, MessageRepr, addr_to_node, decode_vtime};
+
+use super::cluster::Role;
+use super::{Binc, f32x2};
+use crate::olsr::ttl;
+use crate::{Channel, Kinematics, NodeId, SimDuration, SimTime};
+
+/// What a node learnt from a neighbour's last BINC HELLO (or CLUSTER_STATE).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct NeighbourInfo {
+    /// Its advertised degree.
+    pub degree: u16,
+    /// Its [`binc_wire::state_bits`].
+    pub state: u8,
+    /// Its head, if it is clustered.
+    pub head: Option<NodeId>,
+    /// Its social level (255: unassigned or not reported).
+    pub level: u8,
+    /// When this information expires.
+    pub expires: SimTime,
+    /// Its symmetric neighbours: (id, flags, degree, position).
+    pub entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+}
+
+impl Binc {
+    /// The information of neighbour `n`, if still valid.
+    pub(super) fn info_of(&self, n: NodeId, now: SimTime) -> Option<&NeighbourInfo> {
+        self.info.get(&n).filter(|i| i.expires >= now)
+    }
+
+    pub(super) fn hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {
+        let body = self.hello_body(now, own);
+        self.emitter.message(ttl::ONE_HOP, self.params.timing.neighb_hold, MessageBody::BincHello(body))
+    }
+
+    /// The body of the node's HELLO (its link sensing entries recomputed).
+    pub(super) fn hello_body(&mut self, now: SimTime, own: &Kinematics) -> BincHelloRepr {
+        let my_head = self.my_head();
+        let links = self.short.hello_entries(self.id, now, true);
+        let entries = links
+            .iter()
+            .map(|&(n, code)| {
+                let (mut flags, degree, head) =
+                    self.info_of(n, now).map_or((0, 0, None), |i| (i.state & 0x03, i.degree, i.head));
+                if head.is_some() && head == my_head {
+                    flags |= binc_wire::state_bits::SAME_CLUSTER;
+                }
+                let position = self.motion.get(n).map_or([0.0; 2], |r| f32x2(r.position_at(now)));
+                HelloEntry { neighbour: binc_wire::node_to_addr(n), code, flags, degree, position }
+            })
+            .collect();
+        let (round, hops) = match self.role {
+            Role::Unclustered { round, .. } => (round, u8::MAX),
+            Role::Member { hops, .. } => (0, hops),
+            Role::Head { round, .. } => (round, 0),
+        };
+        BincHelloRepr {
+            degree: self.advertised_degree(now),
+            state: self.state_bits(),
+            round,
+            willingness: self.params.timing.willingness,
+            hops_to_head: hops,
+            social_level: self.formation.level,
+            head: my_head.map_or(std::net::Ipv4Addr::UNSPECIFIED, binc_wire::node_to_addr),
+            leader: self.formation.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, binc_wire::node_to_addr),
+            follow: self.follow_tag(),
+            position: f32x2(own.position),
+            velocity: f32x2(own.velocity),
+            entries,
+        }
+    }
+
+    pub(super) fn on_hello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, h: &BincHelloRepr) {
+        let mut links = Vec::with_capacity(h.entries.len());
+        let mut entries = Vec::with_capacity(h.entries.len());
+        for e in &h.entries {
+            let Some(n) = addr_to_node(e.neighbour) else { continue };
+            if e.code.is_valid() {
+                links.push((n, e.code));
+            }
+            if n != self.id && e.code.link_type() == LinkType::Sym {
+                entries.push((n, e.flags, e.degree, e.position));
+            }
+        }
+        self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
+        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head, h.social_level), entries);
+        self.motion.accept_report(now, self.id, m, h.position, h.velocity);
+    }
+
+    /// Link sensing, 2-hop set and MPR selectors of one channel.
+    pub(super) fn sense(
+        &mut self,
+        ch: Channel,
+        now: SimTime,
+        from: NodeId,
+        vtime: u8,
+        will: u8,
+        links: &[(NodeId, LinkCode)],
+    ) {
+        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
+        let hold = self.params.timing.neighb_hold;
+        let me = self.id;
+        let changed = self.neighbourhood_mut(ch).process_hello(me, now, from, validity, hold, will, links);
+        self.routes.dirty |= changed;
+    }
+
+    /// What a neighbour said of its own clustering state and neighbours.
+    pub(super) fn record_info(
+        &mut self,
+        now: SimTime,
+        from: NodeId,
+        vtime: u8,
+        (degree, state, head, level): (u16, u8, std::net::Ipv4Addr, u8),
+        entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+    ) {
+        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
+        let head = if state & binc_wire::state_bits::CLUSTERED != 0 { addr_to_node(head) } else { None };
+        let info = NeighbourInfo { degree, state, head, level, expires: now + validity, entries };
+        if self.info.insert(from, info).is_none_or(|old| old.head != head) {
+            self.routes.dirty = true;
+        }
+    }
+}

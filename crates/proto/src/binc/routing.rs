@@ -1,0 +1,208 @@
+//! Hierarchical routing (Section IV-B-4): routes inside the cluster (and
+//! the 2-hop neighbourhood) from the short channel and intra-cluster TCs;
+//! routes between clusters over the backbone from HTCs; the cluster of a
+//! destination from the HTC member lists.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use binc_wire::state_bits;
+
+use super::Binc;
+use super::cluster::Role;
+use crate::olsr::routes_from;
+use crate::{Channel, NextHop, NodeId, Route, RoutingSnapshot, SimTime};
+
+/// How clusters are linked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Backbone {
+    /// Heads only, over the long channel; an HTC advertises the head's
+    /// long-channel MPR selectors and floods through long-channel MPRs
+    /// (BINC, HOLSR).
+    HeadGraph,
+    /// Heads and gateways (members with a symmetric neighbour in another
+    /// cluster) on the short channel; an HTC lists every symmetric link of
+    /// its sender, usable both ways, and every backbone node relays its
+    /// first copy; every node keeps the view, only the backbone relays
+    /// (CLSR).
+    SingleChannel,
+}
+
+impl Backbone {
+    /// The channel of the inter-cluster layer.
+    pub(super) fn channel(self) -> Channel {
+        match self {
+            Backbone::HeadGraph => Channel::Long,
+            Backbone::SingleChannel => Channel::Short,
+        }
+    }
+
+    /// Whether every node, not only the backbone, keeps the inter-cluster
+    /// topology and member lists.
+    pub(super) fn everyone_keeps_view(self) -> bool {
+        self == Backbone::SingleChannel
+    }
+
+    /// Whether every backbone node relays the first copy of an HTC (beside
+    /// the MPR rule).
+    pub(super) fn floods(self) -> bool {
+        self == Backbone::SingleChannel
+    }
+
+    /// Whether an advertised backbone link is usable in both directions.
+    pub(super) fn links_both_ways(self) -> bool {
+        self == Backbone::SingleChannel
+    }
+
+    /// The links a backbone node advertises in its HTC.
+    pub(super) fn advertised_links(self, node: &Binc, now: SimTime) -> BTreeSet<NodeId> {
+        match self {
+            Backbone::HeadGraph => node.long.selectors(now).collect(),
+            Backbone::SingleChannel => node.short.sym_neighbours(now).map(|(n, _)| n).collect(),
+        }
+    }
+
+    /// Whether `node` is on the backbone: heads, and gateways where they
+    /// join it.
+    pub(super) fn carries(self, node: &Binc, now: SimTime) -> bool {
+        match node.role {
+            Role::Head { .. } => true,
+            Role::Member { head, .. } if self == Backbone::SingleChannel => node
+                .short
+                .sym_neighbours(now)
+                .any(|(n, _)| node.info_of(n, now).and_then(|i| i.head).is_some_and(|h| h != head)),
+            _ => false,
+        }
+    }
+}
+
+/// A node's routing tables.
+#[derive(Debug, Clone)]
+pub(super) struct Routes {
+    /// Routes over the short channel and the intra-cluster topology.
+    pub intra: BTreeMap<NodeId, Route>,
+    /// Routes to backbone nodes over the backbone channel.
+    pub heads: BTreeMap<NodeId, Route>,
+    /// Destination -> its cluster head, rebuilt from the HTC member lists.
+    pub cluster_of: BTreeMap<NodeId, NodeId>,
+    /// The member lists changed since `cluster_of` was built.
+    pub cluster_of_dirty: bool,
+    /// An input of the tables changed since they were computed.
+    pub dirty: bool,
+    /// The tables are valid until the first tuple they used expires.
+    pub valid_until: SimTime,
+}
+
+impl Default for Routes {
+    fn default() -> Self {
+        Routes {
+            intra: BTreeMap::new(),
+            heads: BTreeMap::new(),
+            cluster_of: BTreeMap::new(),
+            cluster_of_dirty: false,
+            dirty: false,
+            valid_until: SimTime::NEVER,
+        }
+    }
+}
+
+impl Binc {
+    /// Whether the node carries inter-cluster routing.
+    pub(super) fn on_backbone(&self, now: SimTime) -> bool {
+        self.backbone.carries(self, now)
+    }
+
+    /// Whether the node keeps the inter-cluster topology and member lists.
+    pub(super) fn knows_backbone(&self, now: SimTime) -> bool {
+        self.backbone.everyone_keeps_view() || self.on_backbone(now)
+    }
+
+    pub(super) fn refresh_routes(&mut self, now: SimTime) {
+        if self.routes.cluster_of_dirty {
+            let cluster_of = &mut self.routes.cluster_of;
+            cluster_of.clear();
+            for (&head, (_, t, members)) in &self.topology.htc_members {
+                if *t >= now {
+                    for &m in members {
+                        cluster_of.insert(m, head);
+                    }
+                    cluster_of.insert(head, head);
+                }
+            }
+            self.routes.cluster_of_dirty = false;
+        }
+        if !self.routes.dirty && now <= self.routes.valid_until {
+            return;
+        }
+        let (intra, a) = routes_from(self.id, now, &self.short, self.topology.intra.edges(now));
+        let (heads, b) = if self.knows_backbone(now) {
+            let both = self.backbone.links_both_ways();
+            let graph = &self.topology.heads;
+            let reversed = graph.edges(now).filter(move |_| both).map(|((a, b), t)| ((b, a), t));
+            let upper = self.neighbourhood(self.backbone.channel());
+            routes_from(self.id, now, upper, graph.edges(now).chain(reversed))
+        } else {
+            (BTreeMap::new(), SimTime::NEVER)
+        };
+        self.routes.intra = intra;
+        self.routes.heads = heads;
+        self.routes.dirty = false;
+        self.routes.valid_until = a.min(b);
+    }
+
+    /// Hierarchical routing: inside the cluster (and the 2-hop
+    /// neighbourhood) directly; a member sends everything else to its head;
+    /// a head looks the destination's cluster up in the HTC member lists
+    /// and routes to its head over the backbone.
+    pub(super) fn route(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
+        self.refresh_routes(now);
+        if let Some(r) = self.routes.intra.get(&dest) {
+            return Some(NextHop { node: r.next_hop, channel: Channel::Short });
+        }
+        if self.knows_backbone(now) {
+            let upper = self.backbone.channel();
+            let hop = self
+                .routes
+                .cluster_of
+                .get(&dest)
+                .and_then(|t| self.routes.heads.get(t))
+                .map(|r| NextHop { node: r.next_hop, channel: upper });
+            if hop.is_some() || self.role.is_head() {
+                return hop;
+            }
+        }
+        match self.role {
+            Role::Unclustered { .. } | Role::Head { .. } => None,
+            Role::Member { head, .. } => {
+                // A head that stepped down says so in its HELLO: while the
+                // member waits out MAX_WAITING_TIME, traffic goes to the
+                // head its old head now names, not back through it.
+                let stepped_down = self.info_of(head, now).filter(|i| i.state & state_bits::HEAD == 0);
+                let via = match stepped_down.and_then(|i| i.head) {
+                    Some(h) if self.routes.intra.contains_key(&h) => h,
+                    _ if stepped_down.is_some() => return None,
+                    _ => head,
+                };
+                self.routes.intra.get(&via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+            }
+        }
+    }
+
+    /// The MPR set and every route, inter-cluster ones included.
+    pub(super) fn snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
+        self.refresh_routes(now);
+        let mut routes: BTreeMap<NodeId, Route> = self.routes.intra.clone();
+        if self.knows_backbone(now) {
+            for (&dest, &head) in &self.routes.cluster_of {
+                if routes.contains_key(&dest) || dest == self.id {
+                    continue;
+                }
+                if let Some(r) = self.routes.heads.get(&head) {
+                    let hops = if dest == head { r.hops } else { r.hops + 1 };
+                    routes.insert(dest, Route { destination: dest, next_hop: r.next_hop, hops });
+                }
+            }
+        }
+        let mprs = self.short.compute_mprs(self.id, now, true).into_iter().collect();
+        RoutingSnapshot { mprs, routes: routes.into_values().collect() }
+    }
+}
