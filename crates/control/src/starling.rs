@@ -6,6 +6,9 @@
 
 use std::collections::BTreeMap;
 
+pub use binc_proto::law::{
+    ChangeId, FollowMemory, Group, GroupDecision as StarlingOutcome, GroupLaw, GroupSituation, Hazard, Pattern,
+};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -46,19 +49,6 @@ impl Default for StarlingParams {
             evasion_steer: true,
         }
     }
-}
-
-/// A formation as seen by another: from C-HELLO (or its own head).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Group {
-    /// Head id.
-    pub id: u32,
-    /// Centre P, m.
-    pub center: DVec2,
-    /// Equivalent radius R, m.
-    pub radius: f64,
-    /// Velocity V, m/s.
-    pub velocity: DVec2,
 }
 
 /// The sector (0..8, 45 degrees each, counter-clockwise from straight
@@ -115,17 +105,6 @@ pub fn neighbour_force(p: &StarlingParams, me: &Group, k: &Group) -> DVec2 {
     }
 }
 
-/// The pattern a formation is in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pattern {
-    /// Velocity balancing with the neighbours.
-    Collective,
-    /// Obstacle avoidance.
-    Evasion,
-    /// Copying the velocity change of the group with this head id.
-    LocalFollowing(u32),
-}
-
 /// The velocity-change indicator A_mk = (1 - cos(V_k(t), V_k(t - dt))) /
 /// |D_mk|; zero when a velocity is zero.
 pub fn change_indicator(me: &Group, k: &Group, previous_velocity: DVec2) -> f64 {
@@ -142,15 +121,6 @@ pub fn threshold(p: &StarlingParams, me: &Group, neighbours: &[Group]) -> f64 {
         .map(|v| v.try_normalize().unwrap_or(DVec2::ZERO))
         .sum();
     (-p.alpha / (neighbours.len() as f64 + 1.0) * s.length()).exp()
-}
-
-/// A circular obstacle as the formation's members sense it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hazard {
-    /// Centre P_obs, m.
-    pub center: DVec2,
-    /// Avoidance radius R_obs, m.
-    pub avoid_radius: f64,
 }
 
 /// The evasion force: `evasion_gain * |ln((|D_mo| - R_m) / R_obs)|` (NOTES 2
@@ -173,51 +143,6 @@ pub fn evasion_force(p: &StarlingParams, me: &Group, o: &Hazard, heading: DVec2)
         away
     };
     Some(dir * p.evasion_gain * capped_ln(p, edge / o.avoid_radius))
-}
-
-/// Which velocity change a group's velocity shows: the group that first
-/// made it and that group's identification sequence number. A group that
-/// copies a neighbour's change passes the neighbour's id on unchanged.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct ChangeId {
-    /// Head id of the group where the change began.
-    pub origin: u32,
-    /// That group's velocity-identification sequence number.
-    pub seq: u16,
-}
-
-/// What the starling-like law decided for one formation.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StarlingOutcome {
-    /// F_m, m/s^2.
-    pub force: DVec2,
-    /// The pattern chosen.
-    pub pattern: Pattern,
-    /// In local following: the change being copied (to advertise in
-    /// C-HELLO and HELLO).
-    pub followed: Option<ChangeId>,
-}
-
-/// Remembers which velocity changes (group, identification sequence
-/// number) a leader has already followed, so it never follows one twice
-/// (velocity-loop suppression, IV-D-3).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct FollowMemory {
-    followed: BTreeMap<u32, u16>,
-}
-
-impl FollowMemory {
-    /// Whether the change `seq` of group `group` may be followed; if so it
-    /// is remembered.
-    pub fn allow(&mut self, group: u32, seq: u16) -> bool {
-        match self.followed.get(&group) {
-            Some(&s) if s == seq || s.wrapping_sub(seq) < 0x8000 => false,
-            _ => {
-                self.followed.insert(group, seq);
-                true
-            }
-        }
-    }
 }
 
 /// The inter-formation force `F_m = F^N + F^P` and the pattern chosen, with
@@ -260,6 +185,16 @@ pub fn starling_force(
         force: f_n + sum.try_normalize().unwrap_or(DVec2::ZERO),
         pattern: Pattern::Collective,
         followed: None,
+    }
+}
+
+/// The starling-like law as the [`GroupLaw`] a BINC head applies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StarlingLaw(pub StarlingParams);
+
+impl GroupLaw for StarlingLaw {
+    fn decide(&self, s: &GroupSituation<'_>, memory: &mut FollowMemory) -> StarlingOutcome {
+        starling_force(&self.0, &s.me, s.heading, s.others, s.previous, s.changes, s.hazards, memory)
     }
 }
 

@@ -13,6 +13,7 @@
 
 mod beacon;
 pub mod binc;
+pub mod law;
 mod motion;
 mod neighbours;
 pub mod olsr;
@@ -71,7 +72,7 @@ pub struct Kinematics {
     pub velocity: DVec2,
     /// The obstacle the node's own sensor sees, if any, with the avoidance
     /// radius R_obs around its centre.
-    pub hazard: Option<binc_control::starling::Hazard>,
+    pub hazard: Option<law::Hazard>,
 }
 
 /// A packet as the receiving node's stack hands it to the protocol.
@@ -136,7 +137,7 @@ pub struct ClusterView {
     pub group_force: glam::DVec2,
     /// A head's starling-like pattern at its last CMN (`None` for members,
     /// and for heads that have not decided yet).
-    pub pattern: Option<binc_control::starling::Pattern>,
+    pub pattern: Option<law::Pattern>,
 }
 
 impl ClusterView {

@@ -1,6 +1,10 @@
 //! Building each node's protocol instance from the configuration.
 
+use std::sync::Arc;
+
+use binc_control::starling::StarlingLaw;
 use binc_proto::binc::Variant;
+use binc_proto::law::{GroupLaw, NoGroupLaw};
 use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
 use crate::config::{Config, ProtocolKind};
@@ -9,7 +13,14 @@ use crate::rng::{Stream, node_stream};
 /// The protocol instance of node `id`, with its own random stream.
 pub fn build_protocol(cfg: &Config, id: u32) -> Box<dyn Protocol> {
     let rng = node_stream(cfg.seed, id, Stream::Protocol);
-    let binc = |variant| Box::new(Binc::new(id, BincParams { variant, ..binc_params(cfg) }, rng.clone()));
+    let binc = |variant: Variant| {
+        // The baselines carry no formation data between heads: no group law.
+        let law: Arc<dyn GroupLaw> = match variant {
+            Variant::Binc => Arc::new(StarlingLaw(cfg.control.starling)),
+            Variant::Holsr | Variant::Clsr => Arc::new(NoGroupLaw),
+        };
+        Box::new(Binc::new(id, BincParams { variant, ..binc_params(cfg) }, rng.clone(), law))
+    };
     match cfg.network.protocol {
         ProtocolKind::Beacon => Box::new(BeaconProtocol::new(id, olsr_timing(cfg), rng)),
         ProtocolKind::Olsr => Box::new(Olsr::new(id, olsr_params(cfg), rng)),
@@ -52,7 +63,6 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         max_waiting_time: s(n.max_waiting_time_s),
         election_delay: s(3.0 * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
-        starling: cfg.control.starling,
         leader_margin_m: cfg.control.binc.leader_margin_m,
         ..BincParams::default()
     }

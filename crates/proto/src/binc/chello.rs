@@ -3,12 +3,12 @@
 //! velocity, leader and velocity-loop suppression tag, from which the other
 //! heads compute their group force.
 
-use binc_control::starling::ChangeId;
 use binc_wire::{CHelloRepr, GroupEntry, LinkCode, MessageBody, MessageRepr, addr_to_node, decode_vtime, willingness};
 use glam::DVec2;
 
 use super::formation::{group_shape, turned};
 use super::{Binc, dv, f32x2};
+use crate::law::ChangeId;
 use crate::olsr::ttl;
 use crate::{Kinematics, NodeId, SimDuration, SimTime};
 

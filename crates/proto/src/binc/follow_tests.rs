@@ -8,18 +8,44 @@ use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 
 use super::{Binc, BincParams, Role};
+use crate::law::{FollowMemory, GroupDecision, GroupLaw, GroupSituation, Pattern};
 use crate::{Kinematics, SimTime};
-use binc_control::starling::{Pattern, StarlingParams};
+
+/// A law that copies the neighbour whose velocity turned the most (per
+/// metre of distance) whenever the follow memory allows it and the change
+/// did not begin in its own group: the protocol's part of loop suppression
+/// without the starling-like thresholds (those are tested in the control
+/// crate).
+#[derive(Debug)]
+struct CopyAnyTurn;
+
+impl GroupLaw for CopyAnyTurn {
+    fn decide(&self, s: &GroupSituation<'_>, memory: &mut FollowMemory) -> GroupDecision {
+        let turn = |k: &crate::law::Group| {
+            let prev = s.previous.get(&k.id)?.try_normalize()?;
+            let a = 1.0 - prev.dot(k.velocity.try_normalize()?);
+            (a > 1e-9).then(|| a / (k.center - s.me.center).length())
+        };
+        let best = s.others.iter().filter_map(|k| turn(k).map(|a| (a, k))).max_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, k)) = best {
+            let change = s.changes[&k.id];
+            if change.origin != s.me.id && memory.allow(change.origin, change.seq) {
+                let force = k.velocity - s.me.velocity;
+                return GroupDecision { force, pattern: Pattern::LocalFollowing(k.id), followed: Some(change) };
+            }
+        }
+        GroupDecision { force: DVec2::ZERO, pattern: Pattern::Collective, followed: None }
+    }
+}
 
 fn t(s: f64) -> SimTime {
     SimTime((s * 1e6) as u64)
 }
 
-/// A head with no members and a threshold low enough (alpha 20) that any
-/// turn of a neighbouring group is worth following.
+/// A head with no members that copies any turn of a neighbouring group.
 fn head(id: u32) -> Binc {
-    let params = BincParams { starling: StarlingParams { alpha: 20.0, ..Default::default() }, ..Default::default() };
-    let mut b = Binc::new(id, params, Pcg64Mcg::new(u128::from(id) + 1));
+    let params = BincParams::default();
+    let mut b = Binc::new(id, params, Pcg64Mcg::new(u128::from(id) + 1), std::sync::Arc::new(CopyAnyTurn));
     b.role = Role::Head { round: 1, since: SimTime::ZERO };
     b
 }

@@ -6,12 +6,12 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use binc_control::starling::{ChangeId, FollowMemory, Pattern};
 use binc_wire::{CmnRepr, FollowTag, MemberEntry, MessageBody, MessageRepr, addr_to_node, node_to_addr, state_bits};
 use glam::DVec2;
 
 use super::chello::GroupInfo;
 use super::{Binc, dv, f32x2};
+use crate::law::{ChangeId, FollowMemory, Group, GroupSituation, Pattern};
 use crate::olsr::ttl;
 use crate::{Kinematics, NodeId, SimDuration, SimTime};
 
@@ -231,11 +231,11 @@ impl Binc {
         (leader, level)
     }
 
-    /// F_m = F^N + F^P of the starling-like law (IV-D) over the groups
-    /// heard in C-HELLOs, with this group's centre, radius and the leader's
-    /// velocity. Evasion uses the obstacle the head's own sensor sees.
+    /// F_m from the node's group law (the starling-like law of IV-D in
+    /// BINC) over the groups heard in C-HELLOs, with this group's centre,
+    /// radius and the leader's velocity. Evasion uses the obstacle the
+    /// head's own sensor sees.
     fn compute_group_force(&mut self, now: SimTime, own: &Kinematics, center: DVec2, radius: f64) -> DVec2 {
-        use binc_control::starling::{Group, starling_force};
         let velocity = self.formation_velocity(own);
         let me = Group { id: self.id, center, radius, velocity };
         let f = &mut self.formation;
@@ -255,9 +255,10 @@ impl Binc {
             .try_normalize()
             .or_else(|| self.params.destination.and_then(|d| (d - center).try_normalize()))
             .unwrap_or(DVec2::ZERO);
-        let p = self.params.starling;
         let hazards = own.hazard.as_slice();
-        let out = starling_force(&p, &me, heading, &others, &previous, &changes, hazards, &mut f.follow_memory);
+        let situation =
+            GroupSituation { me, heading, others: &others, previous: &previous, changes: &changes, hazards };
+        let out = self.law.decide(&situation, &mut f.follow_memory);
         f.pattern = Some(out.pattern);
         // A copied change stays advertised while the turn it causes plays
         // out (see `followed_until`).

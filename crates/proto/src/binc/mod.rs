@@ -42,6 +42,7 @@ mod topology;
 mod follow_tests;
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use binc_wire::MessageRepr;
 use glam::DVec2;
@@ -55,6 +56,7 @@ use self::message_set::MessageSet;
 pub use self::params::{BincParams, Variant};
 use self::routing::{Backbone, Routes};
 use self::topology::{Advertised, Topology};
+use crate::law::GroupLaw;
 use crate::olsr::{DuplicateSet, Emitter, Neighbourhood};
 use crate::{
     Channel, ClusterRole, ClusterView, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats,
@@ -80,6 +82,8 @@ pub struct Binc {
     set: &'static dyn MessageSet,
     /// How its clusters are linked.
     backbone: Backbone,
+    /// The law a head applies between formations.
+    law: Arc<dyn GroupLaw>,
     emitter: Emitter,
     timers: Timers,
     /// Short-channel neighbourhood (RFC 3626 sections 4.2-4.3, 8), every node.
@@ -115,8 +119,9 @@ fn dv(v: [f32; 2]) -> DVec2 {
 }
 
 impl Binc {
-    /// A new, unclustered node with its own random stream.
-    pub fn new(id: NodeId, params: BincParams, rng: Pcg64Mcg) -> Binc {
+    /// A new, unclustered node with its own random stream; as a head it
+    /// computes its group force with `law`.
+    pub fn new(id: NodeId, params: BincParams, rng: Pcg64Mcg, law: Arc<dyn GroupLaw>) -> Binc {
         let t = params.timing;
         let mut emitter = Emitter::new(id, rng, t.max_jitter, t.max_packet_bytes);
         let timers = Timers {
@@ -132,6 +137,7 @@ impl Binc {
             params,
             set: params.variant.message_set(),
             backbone: params.variant.backbone(),
+            law,
             emitter,
             timers,
             short: Neighbourhood::default(),

@@ -32,9 +32,6 @@ pub struct BincParams {
     /// The mission's destination, m: the formation's forward direction
     /// while it has no velocity yet (for naming the leader). Default none.
     pub destination: Option<DVec2>,
-    /// The starling-like law a head applies to compute its group force F_m
-    /// (Table I radii and alpha).
-    pub starling: binc_control::starling::StarlingParams,
     /// A head keeps its current leader until another member is this much
     /// further forward, m (hysteresis: position reports are up to a HELLO
     /// period old). Default 20.
@@ -53,7 +50,6 @@ impl Default for BincParams {
             election_delay: s(6.0),
             variant: Variant::Binc,
             destination: None,
-            starling: binc_control::starling::StarlingParams::default(),
             leader_margin_m: 20.0,
         }
     }
