@@ -19,6 +19,8 @@ mod neighbours;
 pub mod olsr;
 mod received;
 mod seq;
+#[cfg(test)]
+mod testnet;
 mod time;
 
 pub use beacon::BeaconProtocol;

@@ -40,6 +40,8 @@ mod topology;
 
 #[cfg(test)]
 mod follow_tests;
+#[cfg(test)]
+mod tests;
 
 use std::collections::BTreeMap;
 use std::sync::Arc;

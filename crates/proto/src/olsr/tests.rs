@@ -8,73 +8,30 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use super::*;
+use crate::testnet::{Links, TestNet, secs};
 
-struct Net {
-    nodes: Vec<Olsr>,
-    now: SimTime,
-    /// Every packet sent: (time, sender, parsed packet).
-    log: Vec<(SimTime, NodeId, PacketRepr)>,
-}
+type Net = TestNet<Olsr>;
 
-fn secs(s: f64) -> SimTime {
-    SimTime::ZERO + SimDuration::from_secs_f64(s)
-}
-
-impl Net {
-    fn new(n: u32, seed: u64) -> Net {
-        let nodes = (0..n)
+fn net(n: u32, seed: u64) -> Net {
+    TestNet::new(
+        (0..n)
             .map(|i| Olsr::new(i, OlsrParams::default(), Pcg64Mcg::seed_from_u64(seed * 1000 + u64::from(i))))
-            .collect();
-        Net { nodes, now: SimTime::ZERO, log: Vec::new() }
-    }
+            .collect(),
+    )
+}
 
-    /// Runs until `end` with bidirectional `links`.
-    fn run(&mut self, end: f64, links: &[(NodeId, NodeId)], inject: Option<(NodeId, Vec<u8>)>) {
-        let end = secs(end);
-        let linked = |a: NodeId, b: NodeId| links.iter().any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b));
-        let own = Kinematics::default();
-        let mut inject = inject;
-        loop {
-            let next = self.nodes.iter().map(|n| n.poll_at()).min().unwrap();
-            if next >= end {
-                self.now = end;
-                break;
-            }
-            self.now = next;
-            for i in 0..self.nodes.len() as NodeId {
-                if self.nodes[i as usize].poll_at() > self.now {
-                    continue;
-                }
-                let mut out = Vec::new();
-                self.nodes[i as usize].on_timer(self.now, &own, &mut out);
-                if let Some((_, bytes)) = inject.take_if(|(at, _)| *at == i) {
-                    out.push(Outgoing { channel: Channel::Short, bytes });
-                }
-                for o in out {
-                    self.log.push((self.now, i, PacketRepr::parse_bytes(&o.bytes).expect("own packets parse")));
-                    for j in 0..self.nodes.len() as NodeId {
-                        if j != i && linked(i, j) {
-                            let rx = Received { channel: Channel::Short, source: i, bytes: &o.bytes };
-                            let mut none = Vec::new();
-                            self.nodes[j as usize].on_receive(self.now, rx, &own, &mut none);
-                            assert!(none.is_empty(), "OLSR never answers inline");
-                        }
-                    }
-                }
-            }
-        }
-    }
+trait OlsrLog {
+    fn codes(&self, from: NodeId, about: NodeId) -> Vec<(LinkType, NeighborType)>;
+}
 
+impl OlsrLog for Net {
     /// The link codes `from` advertised about `about`, consecutive repeats
     /// merged, in order.
     fn codes(&self, from: NodeId, about: NodeId) -> Vec<(LinkType, NeighborType)> {
         let addr = node_to_addr(about);
         let mut v: Vec<(LinkType, NeighborType)> = Vec::new();
-        for (_, sender, p) in &self.log {
-            if *sender != from {
-                continue;
-            }
-            for m in &p.messages {
+        for sent in self.log.iter().filter(|s| s.from == from) {
+            for m in &sent.packet.messages {
                 if let MessageBody::Hello(h) = &m.body {
                     for b in h.blocks.iter().filter(|b| b.addrs.contains(&addr)) {
                         let c = (b.code.link_type(), b.code.neighbor_type());
@@ -87,12 +44,6 @@ impl Net {
         }
         v
     }
-
-    fn messages(&self, t: u8) -> impl Iterator<Item = (NodeId, &MessageRepr)> {
-        self.log
-            .iter()
-            .flat_map(move |(_, s, p)| p.messages.iter().filter(move |m| m.msg_type() == t).map(move |m| (*s, m)))
-    }
 }
 
 const ASYM: (LinkType, NeighborType) = (LinkType::Asym, NeighborType::NotNeigh);
@@ -102,16 +53,16 @@ const MPR: (LinkType, NeighborType) = (LinkType::Sym, NeighborType::MprNeigh);
 #[test]
 fn three_node_chain_link_codes_progress_and_only_the_middle_sends_tc() {
     for seed in 1..=5 {
-        let mut net = Net::new(3, seed);
+        let mut net = net(3, seed);
         // Phase 1: only 0 - 1. The node that speaks second heard the other
         // first: it reports ASYM, then SYM once its HELLO has been heard.
-        net.run(20.0, &[(0, 1)], None);
-        let first = if net.log.iter().find(|(_, s, _)| *s < 2).unwrap().1 == 0 { 0 } else { 1 };
+        net.run(20.0, &Links::short(&[(0, 1)]));
+        let first = if net.log.iter().find(|s| s.from < 2).unwrap().from == 0 { 0 } else { 1 };
         let second = 1 - first;
         assert_eq!(net.codes(second, first), vec![ASYM, SYM], "seed {seed}");
         assert_eq!(net.codes(first, second), vec![SYM], "seed {seed}");
         // Phase 2: 2 joins on the far side of 1; the ends select 1 as MPR.
-        net.run(40.0, &[(0, 1), (1, 2)], None);
+        net.run(40.0, &Links::short(&[(0, 1), (1, 2)]));
         assert_eq!(net.codes(0, 1).last(), Some(&MPR), "seed {seed}");
         assert_eq!(net.codes(2, 1).last(), Some(&MPR), "seed {seed}");
         assert_eq!(net.codes(1, 0).last(), Some(&SYM));
@@ -132,7 +83,7 @@ fn three_node_chain_link_codes_progress_and_only_the_middle_sends_tc() {
             vec![Route { destination: 1, next_hop: 1, hops: 1 }, Route { destination: 2, next_hop: 1, hops: 2 }]
         );
         // A HELLO carries a BEACON in the same packet.
-        let (_, _, p) = net.log.iter().find(|(_, _, p)| p.messages[0].msg_type() == msg_type::HELLO).unwrap();
+        let p = &net.log.iter().find(|s| s.packet.messages[0].msg_type() == msg_type::HELLO).unwrap().packet;
         assert_eq!(p.messages[1].msg_type(), msg_type::BEACON);
     }
 }
@@ -140,8 +91,8 @@ fn three_node_chain_link_codes_progress_and_only_the_middle_sends_tc() {
 #[test]
 fn chain_floods_tc_through_mprs_once_and_routes_every_hop() {
     let chain: Vec<(NodeId, NodeId)> = (0..5).map(|i| (i, i + 1)).collect();
-    let mut net = Net::new(6, 9);
-    net.run(60.0, &chain, None);
+    let mut net = net(6, 9);
+    net.run(60.0, &Links::short(&chain));
     for a in 0..6u32 {
         let r = net.nodes[a as usize].routing_snapshot(net.now);
         let got: Vec<(NodeId, u32)> = r.routes.iter().map(|r| (r.destination, r.hops)).collect();
@@ -166,8 +117,8 @@ fn chain_floods_tc_through_mprs_once_and_routes_every_hop() {
 #[test]
 fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
     let chain: Vec<(NodeId, NodeId)> = (0..4).map(|i| (i, i + 1)).collect();
-    let mut net = Net::new(5, 3);
-    net.run(30.0, &chain, None);
+    let mut net = net(5, 3);
+    net.run(30.0, &Links::short(&chain));
     let private = MessageRepr {
         vtime: 0x86,
         originator: node_to_addr(0),
@@ -178,7 +129,8 @@ fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
     };
     let bytes = PacketRepr { sequence: 1, messages: vec![private] }.to_bytes().unwrap();
     net.log.clear();
-    net.run(40.0, &chain, Some((0, bytes)));
+    net.inject(0, Channel::Short, bytes, &Links::short(&chain));
+    net.run(40.0, &Links::short(&chain));
     let relays: Vec<(NodeId, u8)> = net.messages(200).map(|(s, m)| (s, m.hop_count)).collect();
     // Sent by 0, relayed once by each MPR 1, 2, 3; 4 (the end) does not relay.
     assert_eq!(relays, vec![(0, 0), (1, 1), (2, 2), (3, 3)]);
@@ -186,13 +138,13 @@ fn unknown_message_types_are_forwarded_by_the_default_algorithm() {
 
 #[test]
 fn lost_neighbour_expires_and_empty_tc_follows() {
-    let mut net = Net::new(3, 4);
-    net.run(30.0, &[(0, 1), (1, 2)], None);
+    let mut net = net(3, 4);
+    net.run(30.0, &Links::short(&[(0, 1), (1, 2)]));
     assert!(net.nodes[1].repositories().nb.selectors(net.now).count() == 2);
     // Both ends vanish: after NEIGHB_HOLD_TIME 1 has no neighbour left and
     // announces an empty TC (section 9.3).
     net.log.clear();
-    net.run(60.0, &[], None);
+    net.run(60.0, &Links::short(&[]));
     assert!(net.nodes[1].routing_snapshot(net.now).routes.is_empty());
     let empty_tc =
         net.messages(msg_type::TC).any(|(_, m)| matches!(&m.body, MessageBody::Tc(t) if t.advertised.is_empty()));

@@ -1,0 +1,157 @@
+//! BINC's clustering driven directly on scripted neighbourhoods (the
+//! two-channel test network of [`crate::testnet`]): the election rounds,
+//! merging, splitting and overlapping of Section IV-B-2/3, and the farewell
+//! HTC of a head that steps down.
+
+use std::sync::Arc;
+
+use binc_wire::{MessageBody, msg_type, node_to_addr};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+use super::cluster::Role;
+use super::{Binc, BincParams};
+use crate::law::NoGroupLaw;
+use crate::testnet::{Links, TestNet, secs};
+use crate::{Channel, NodeId, Protocol};
+
+fn net(n: u32, seed: u64) -> TestNet<Binc> {
+    let node = |i: u32| {
+        let rng = Pcg64Mcg::seed_from_u64(seed * 1000 + u64::from(i));
+        Binc::new(i, BincParams::default(), rng, Arc::new(NoGroupLaw))
+    };
+    TestNet::new((0..n).map(node).collect())
+}
+
+fn head_of(net: &TestNet<Binc>, i: NodeId) -> Option<(NodeId, u8)> {
+    match net.nodes[i as usize].role() {
+        Role::Member { head, hops, .. } => Some((head, hops)),
+        Role::Head { .. } => Some((i, 0)),
+        Role::Unclustered { .. } => None,
+    }
+}
+
+fn round_of_head(net: &TestNet<Binc>, i: NodeId) -> Option<u8> {
+    match net.nodes[i as usize].role() {
+        Role::Head { round, .. } => Some(round),
+        _ => None,
+    }
+}
+
+#[test]
+fn on_a_line_the_first_round_elects_the_highest_degree_and_the_far_end_heads_a_later_round() {
+    for seed in 1..=4 {
+        // 0 - 1 - 2 - 3 - 4: 1, 2 and 3 have degree 2; 1 wins on id within
+        // its 2-hop neighbourhood (round 1 starts at 6 s). Its CMN reaches
+        // 0 and 2 directly and 3 through 2. Node 4, three hops away, is
+        // left out of round 1 and waits MAX_WAITING_TIME.
+        let mut net = net(5, seed);
+        let line = Links::short(&[(0, 1), (1, 2), (2, 3), (3, 4)]);
+        net.run(14.0, &line);
+        assert_eq!(round_of_head(&net, 1), Some(1), "seed {seed}");
+        assert_eq!(head_of(&net, 0), Some((1, 1)));
+        assert_eq!(head_of(&net, 2), Some((1, 1)));
+        assert_eq!(head_of(&net, 3), Some((1, 2)));
+        assert_eq!(head_of(&net, 4), None, "seed {seed}");
+        // A later round ignores clustered nodes: 4 wins it, and 3, one hop
+        // from 4 but two from 1, switches to the nearer head (overlap).
+        net.run(60.0, &line);
+        assert!(round_of_head(&net, 4).is_some_and(|r| r >= 2), "seed {seed}: {:?}", net.nodes[4].role());
+        assert_eq!(head_of(&net, 3), Some((4, 1)));
+        assert_eq!(head_of(&net, 2), Some((1, 1)), "a tie in hops stays put");
+        // Only heads send CMNs, with TTL 2.
+        for (from, m) in net.messages(msg_type::CMN) {
+            if m.hop_count == 0 {
+                assert!(from == 1 || from == 4, "CMN from {from}");
+                assert_eq!(m.ttl, 2);
+            }
+        }
+    }
+}
+
+#[test]
+fn merge_the_head_with_the_lower_degree_steps_down_and_says_farewell() {
+    // Star 0 (leaves 1, 2, 3) and star 10 (leaves 11, 12): two heads. Then
+    // the heads meet: 10 hears 0's CMN, which advertises the higher degree,
+    // and steps down into 0's cluster; its last HTC withdraws its cluster.
+    let mut net = net(13, 7);
+    let apart = Links::short(&[(0, 1), (0, 2), (0, 3), (10, 11), (10, 12)]);
+    net.run(30.0, &apart);
+    assert_eq!(round_of_head(&net, 0), Some(1));
+    assert_eq!(round_of_head(&net, 10), Some(1));
+    let together = Links::short(&[(0, 1), (0, 2), (0, 3), (10, 11), (10, 12), (0, 10)]).with_long(&[(0, 10)]);
+    net.run(60.0, &together);
+    assert_eq!(head_of(&net, 10), Some((0, 1)));
+    assert_eq!(round_of_head(&net, 0), Some(1), "the stronger head stays");
+    assert!(!net.nodes[10].long_channel_enabled(), "a member's long radio is off");
+    let farewell = net.log.iter().any(|s| {
+        s.from == 10
+            && s.channel == Channel::Long
+            && s.at > secs(30.0)
+            && s.packet.messages.iter().any(|m| {
+                m.originator == node_to_addr(10)
+                    && matches!(&m.body, MessageBody::Htc(h) if h.heads.is_empty() && h.members.is_empty())
+            })
+    });
+    assert!(farewell, "10 withdrew its cluster with an empty HTC on the long channel");
+    // Its former members end up in 0's cluster, two hops from 0.
+    net.run(120.0, &together);
+    assert_eq!(head_of(&net, 11), Some((0, 2)));
+    assert_eq!(head_of(&net, 12), Some((0, 2)));
+}
+
+#[test]
+fn split_a_member_out_of_reach_waits_max_waiting_time_then_heads_its_own() {
+    // 1 - 0 - 2: 0 heads. At 30 s node 2 loses its link: it stays a member
+    // until no CMN has come for MAX_WAITING_TIME (10 s), then starts a new
+    // round and, alone, heads its own cluster.
+    let mut net = net(3, 3);
+    let both = Links::short(&[(0, 1), (0, 2)]);
+    net.run(30.0, &both);
+    assert_eq!(head_of(&net, 2), Some((0, 1)));
+    let Role::Member { last_cmn, .. } = net.nodes[2].role() else { unreachable!() };
+    let alone = Links::short(&[(0, 1)]);
+    let mut t = 30.0;
+    while t < 60.0 {
+        t += 0.25;
+        net.run(t, &alone);
+        let now = net.now;
+        match net.nodes[2].role() {
+            Role::Member { head: 0, .. } => {
+                assert!(now <= last_cmn + BincParams::default().max_waiting_time + secs_d(2.0), "left too late")
+            }
+            Role::Unclustered { round, .. } => {
+                assert!(round >= 2);
+                assert!(now > last_cmn + BincParams::default().max_waiting_time, "left before MAX_WAITING_TIME");
+            }
+            Role::Head { round, since } => {
+                assert!(round >= 2 && since > last_cmn + BincParams::default().max_waiting_time);
+                break;
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    assert!(net.nodes[2].role().is_head(), "2 heads its own cluster by 60 s");
+    assert_eq!(head_of(&net, 1), Some((0, 1)), "the rest of the cluster is untouched");
+}
+
+fn secs_d(s: f64) -> crate::SimDuration {
+    crate::SimDuration::from_secs_f64(s)
+}
+
+#[test]
+fn overlap_a_member_switches_only_to_a_strictly_nearer_head() {
+    // Cluster of 0: 1 and 2 at one hop, 5 at two hops (via 1). Star 10
+    // with 11, 12, 13. At 30 s, 5 meets 10: 10's CMN reaches 5 directly
+    // (1 hop < 2: 5 switches) and 1 through 5 (2 hops > 1: 1 stays).
+    let mut net = net(14, 5);
+    let before = Links::short(&[(0, 1), (0, 2), (1, 5), (10, 11), (10, 12), (10, 13)]);
+    net.run(30.0, &before);
+    assert_eq!(head_of(&net, 5), Some((0, 2)));
+    assert_eq!(head_of(&net, 11), Some((10, 1)));
+    let after = Links::short(&[(0, 1), (0, 2), (1, 5), (10, 11), (10, 12), (10, 13), (5, 10)]);
+    net.run(45.0, &after);
+    assert_eq!(head_of(&net, 5), Some((10, 1)), "5 switched to the nearer head");
+    assert_eq!(head_of(&net, 1), Some((0, 1)), "1 stays: 10 is not nearer");
+    assert!(net.nodes[0].role().is_head() && net.nodes[10].role().is_head(), "heads 3 hops apart do not merge");
+}
