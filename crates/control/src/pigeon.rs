@@ -20,8 +20,9 @@ pub struct PigeonParams {
     pub a: f64,
     /// Full angle of the blind area behind the UAV, degrees. Default 60.
     pub blind_angle_deg: f64,
-    /// Largest social-level gap to a superior that is followed (NOTES 4:
-    /// 0 < S_i - S_j <= this). Default 2.
+    /// Largest social-level gap to a superior that is followed: 0 < S_i -
+    /// S_j <= this (the printed condition selects inferiors; docs/model.md,
+    /// "BINC control"). Default 2.
     pub follow_levels: u8,
     /// Position following is the mean of the unit vectors toward the
     /// superiors instead of their sum. Default true: the sum grows with the

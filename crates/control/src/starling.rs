@@ -1,6 +1,7 @@
 //! Starling-like inter-formation control (Section IV-D): neighbouring
 //! groups in 5 observed sectors, the logarithmic neighbour force of
-//! equation (sneighbor) with the directions intended (NOTES 2), and the
+//! equation (sneighbor) with the directions intended (docs/model.md, "BINC
+//! control": the printed signs do the opposite), and the
 //! collective, evasion and local-following patterns with the adaptive
 //! threshold T_m; `F_m = F^N + F^P`.
 
@@ -24,8 +25,9 @@ pub struct StarlingParams {
     pub r_att_m: f64,
     /// Coefficient alpha of the adaptive threshold. Default 1 (Table I).
     pub alpha: f64,
-    /// Bound on the magnitude of each logarithmic force term (NOTES 2: the
-    /// printed terms diverge at the zone edges). Default 3 (= ln 20).
+    /// Bound on the magnitude of each logarithmic force term (the printed
+    /// terms diverge at the zone edges; docs/model.md, "BINC control").
+    /// Default 3 (= ln 20).
     pub max_log_force: f64,
     /// Gain on the evasion term, m/s^2 per unit of `|ln(edge / R_obs)|`.
     /// Default 8: the printed law alone (gain 1) gives 0.17 m/s^2 at the
@@ -123,8 +125,9 @@ pub fn threshold(p: &StarlingParams, me: &Group, neighbours: &[Group]) -> f64 {
     (-p.alpha / (neighbours.len() as f64 + 1.0) * s.length()).exp()
 }
 
-/// The evasion force: `evasion_gain * |ln((|D_mo| - R_m) / R_obs)|` (NOTES 2
-/// and 5), bounded, when `|D_mo| - R_m <= R_obs`; `None` outside. It points
+/// The evasion force: `evasion_gain * |ln((|D_mo| - R_m) / R_obs)|` (R_obs
+/// an avoidance radius, the sign the intended one: docs/model.md, "BINC
+/// control"), bounded, when `|D_mo| - R_m <= R_obs`; `None` outside. It points
 /// away from the obstacle centre, or, with `evasion_steer`, along
 /// `unit(n + t)`: the outward normal plus the obstacle's tangent on the side
 /// of `heading`.
