@@ -1,6 +1,6 @@
 //! Receiving and forwarding (RFC 3626 section 3.4): every message of a
-//! received packet is checked against the duplicate set, processed by its
-//! type, and considered for forwarding through the MPRs of the channel it
+//! received packet is processed by its type unless the duplicate set says
+//! it was processed already, and considered for forwarding through the MPRs of the channel it
 //! arrived on. One-hop messages (HELLO, C-HELLO, CLUSTER_STATE, BEACON) are
 //! neither recorded nor forwarded.
 
@@ -39,10 +39,10 @@ impl Binc {
                     _,
                 ) => {}
                 (body, _) => {
-                    if self.duplicates.seen(now, origin, m.sequence) {
+                    if self.duplicates.processed(now, origin, m.sequence) {
                         self.stats.rx_stale += 1;
-                    } else {
-                        self.process(now, &rx, origin, &m, body);
+                    } else if self.process(now, &rx, origin, &m, body) {
+                        self.duplicates.record_processed(now, origin, m.sequence, self.params.timing.dup_hold);
                     }
                     self.consider_forwarding(now, &rx, origin, &m);
                 }
@@ -50,8 +50,18 @@ impl Binc {
         }
     }
 
-    /// Processes a flooded or 2-hop message by its type.
-    fn process(&mut self, now: SimTime, rx: &Received<'_>, origin: NodeId, m: &MessageRepr, body: &MessageBody) {
+    /// Processes a flooded or 2-hop message by its type; returns whether it
+    /// was processed (its type's rules may discard it unprocessed: a TC or
+    /// HTC from a sender that is not a symmetric neighbour, or from outside
+    /// the cluster or the backbone).
+    fn process(
+        &mut self,
+        now: SimTime,
+        rx: &Received<'_>,
+        origin: NodeId,
+        m: &MessageRepr,
+        body: &MessageBody,
+    ) -> bool {
         let short = rx.channel == Channel::Short;
         match body {
             MessageBody::Cmn(c) if short => {
@@ -74,8 +84,9 @@ impl Binc {
             {
                 self.on_htc(now, origin, m, h)
             }
-            _ => {}
+            _ => return false,
         }
+        true
     }
 
     /// Whether `n` is in the node's own cluster (its head, or a neighbour
@@ -101,7 +112,7 @@ impl Binc {
         let relay = nb.is_selector(rx.source, now)
             || (matches!(m.body, MessageBody::Htc(_)) && self.backbone.floods() && self.on_backbone(now));
         let hold = self.params.timing.dup_hold;
-        if self.duplicates.consider(now, origin, m.sequence, relay, m.ttl, hold) {
+        if self.duplicates.consider(now, origin, m.sequence, rx.channel, relay, m.ttl, hold) {
             self.emitter.forward(now, rx.channel, m);
         }
     }

@@ -155,3 +155,26 @@ fn overlap_a_member_switches_only_to_a_strictly_nearer_head() {
     assert_eq!(head_of(&net, 1), Some((0, 1)), "1 stays: 10 is not nearer");
     assert!(net.nodes[0].role().is_head() && net.nodes[10].role().is_head(), "heads 3 hops apart do not merge");
 }
+
+#[test]
+fn a_cmn_is_processed_once_whoever_relays_it() {
+    // A CMN relayed twice, by two nodes not (yet) symmetric neighbours:
+    // the first copy makes the node a member, the second is a duplicate
+    // (RFC 3626 section 3.4), not a second membership.
+    let mut net = net(6, 1);
+    let cmn = binc_wire::MessageRepr {
+        vtime: 0x86,
+        originator: node_to_addr(1),
+        ttl: 1,
+        hop_count: 1,
+        sequence: 5,
+        body: MessageBody::Cmn(binc_wire::CmnRepr { force: [0.0; 2], degree: 3, round: 1, members: Vec::new() }),
+    };
+    let bytes = binc_wire::PacketRepr { sequence: 1, messages: vec![cmn] }.to_bytes().unwrap();
+    let star = Links::short(&[(2, 5), (3, 5)]);
+    net.run(1.0, &star);
+    net.inject(2, Channel::Short, bytes.clone(), &star);
+    net.inject(3, Channel::Short, bytes, &star);
+    assert_eq!(head_of(&net, 5), Some((1, 2)));
+    assert_eq!(net.nodes[5].stats().rx_stale, 1);
+}

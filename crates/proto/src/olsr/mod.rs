@@ -179,12 +179,14 @@ impl Olsr {
         self.routes_dirty |= changed;
     }
 
-    fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, vtime: u8, tc: &TcRepr) {
-        // Section 9.5 step 1: only from a symmetric neighbour.
+    fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &MessageRepr, tc: &TcRepr) {
+        // Section 9.5 step 1: only from a symmetric neighbour; otherwise
+        // discarded unprocessed.
         if !self.repo.nb.is_sym_neighbour(sender, now) {
             return;
         }
-        let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
+        self.repo.duplicates.record_processed(now, origin, m.sequence, self.params.timing.dup_hold);
+        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
         let advertised = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
         self.routes_dirty |= self.repo.topology.process_tc(now, origin, tc.ansn, advertised, validity);
     }
@@ -197,7 +199,7 @@ impl Olsr {
         }
         let from_selector = self.repo.nb.is_selector(sender, now);
         let hold = self.params.timing.dup_hold;
-        if self.repo.duplicates.consider(now, origin, m.sequence, from_selector, m.ttl, hold) {
+        if self.repo.duplicates.consider(now, origin, m.sequence, Channel::Short, from_selector, m.ttl, hold) {
             self.emitter.forward(now, Channel::Short, m);
         }
     }
@@ -255,10 +257,10 @@ impl Protocol for Olsr {
                     }
                 }
                 body => {
-                    if self.repo.duplicates.seen(now, origin, m.sequence) {
+                    if self.repo.duplicates.processed(now, origin, m.sequence) {
                         self.stats.rx_stale += 1;
                     } else if let MessageBody::Tc(tc) = body {
-                        self.process_tc(now, rx.source, origin, m.vtime, tc);
+                        self.process_tc(now, rx.source, origin, &m, tc);
                     }
                     self.consider_forwarding(now, rx.source, origin, &m);
                 }

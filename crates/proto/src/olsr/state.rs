@@ -258,11 +258,18 @@ impl TopologySet {
 pub struct DuplicateTuple {
     /// D_retransmitted.
     pub retransmitted: bool,
+    /// D_iface_list: the channels (bit [`crate::Channel::index`]) on which
+    /// the message was considered for forwarding. A node has one OLSR
+    /// interface per channel.
+    pub ifaces: u8,
     /// D_time.
     pub time: SimTime,
 }
 
-/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple.
+/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple. A tuple is
+/// made when a message is processed (step 3) or considered for forwarding
+/// (section 3.4.1), whichever comes first, so that a message is processed
+/// once whoever relays it, and relayed at most once per interface.
 #[derive(Debug, Clone, Default)]
 pub struct DuplicateSet {
     /// The tuples.
@@ -270,32 +277,61 @@ pub struct DuplicateSet {
 }
 
 impl DuplicateSet {
-    /// Whether (origin, seq) has been processed and is still remembered.
-    pub fn seen(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
+    /// Section 3.4 step 3.1: whether (origin, seq) has been processed and
+    /// is still remembered.
+    pub fn processed(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
         self.tuples.get(&(origin, seq)).is_some_and(|d| d.time >= now)
     }
 
-    /// The default forwarding algorithm (section 3.4.1) for one interface:
-    /// given that the sender is a symmetric neighbour, decides whether to
-    /// retransmit (first reception, from an MPR selector, TTL > 1) and
-    /// records the message for `hold`.
+    /// Section 3.4 step 3.2: records that (origin, seq) was processed, for
+    /// `hold`. A message its type's rules discard unprocessed (a TC from a
+    /// sender that is not a symmetric neighbour, section 9.5 step 1) is not
+    /// recorded, so a copy relayed by a symmetric neighbour is still
+    /// processed.
+    pub fn record_processed(&mut self, now: SimTime, origin: NodeId, seq: u16, hold: SimDuration) {
+        let d = self.tuples.entry((origin, seq)).or_insert(DuplicateTuple {
+            retransmitted: false,
+            ifaces: 0,
+            time: now + hold,
+        });
+        if d.time < now {
+            *d = DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold };
+        }
+    }
+
+    /// The default forwarding algorithm (section 3.4.1), steps 2-4, for a
+    /// message received on `channel` from a symmetric neighbour: it is
+    /// considered once per interface and never after it was retransmitted;
+    /// it is retransmitted if it came from an MPR selector with TTL > 1.
+    /// Returns whether to retransmit.
+    #[allow(clippy::too_many_arguments)]
     pub fn consider(
         &mut self,
         now: SimTime,
         origin: NodeId,
         seq: u16,
+        channel: crate::Channel,
         from_selector: bool,
         ttl: u8,
         hold: SimDuration,
     ) -> bool {
-        let time = now + hold;
-        if let Some(d) = self.tuples.get_mut(&(origin, seq)).filter(|d| d.time >= now) {
-            // Already received on this (the only) interface.
-            d.time = time;
+        let bit = 1u8 << channel.index();
+        let tuple = self.tuples.get_mut(&(origin, seq)).filter(|d| d.time >= now);
+        if tuple.as_ref().is_some_and(|d| d.retransmitted || d.ifaces & bit != 0) {
             return false;
         }
         let retransmit = from_selector && ttl > 1;
-        self.tuples.insert((origin, seq), DuplicateTuple { retransmitted: retransmit, time });
+        let updated = DuplicateTuple {
+            retransmitted: retransmit,
+            ifaces: tuple.as_ref().map_or(0, |d| d.ifaces) | bit,
+            time: now + hold,
+        };
+        match tuple {
+            Some(d) => *d = updated,
+            None => {
+                self.tuples.insert((origin, seq), updated);
+            }
+        }
         retransmit
     }
 

@@ -3,7 +3,9 @@
 
 use std::collections::BTreeSet;
 
-use binc_wire::{LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PacketRepr, msg_type, node_to_addr};
+use binc_wire::{
+    LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PacketRepr, TcRepr, msg_type, node_to_addr,
+};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -187,4 +189,50 @@ fn lost_link_code_removes_symmetry_at_once() {
     // Invalid link codes are ignored entirely.
     send(&mut a, hello(LinkCode(0x12)), secs(3.0));
     assert!(!a.repositories().nb.is_sym_neighbour(1, secs(3.0)));
+}
+
+#[test]
+fn a_tc_from_a_non_symmetric_relay_is_discarded_unrecorded_and_a_symmetric_copy_counts() {
+    // RFC 3626 sections 3.4 and 9.5: a TC relayed by a node that is not a
+    // symmetric neighbour is discarded before processing, so it does not
+    // enter the duplicate set: the same TC relayed by a symmetric
+    // neighbour is processed, once.
+    let mut a = Olsr::new(0, OlsrParams::default(), Pcg64Mcg::seed_from_u64(1));
+    let tc = MessageRepr {
+        vtime: 0x86,
+        originator: node_to_addr(9),
+        ttl: 200,
+        hop_count: 3,
+        sequence: 77,
+        body: MessageBody::Tc(TcRepr { ansn: 1, advertised: vec![node_to_addr(8)] }),
+    };
+    let hello = MessageRepr {
+        vtime: 0x86,
+        originator: node_to_addr(5),
+        ttl: 1,
+        hop_count: 0,
+        sequence: 1,
+        body: MessageBody::Hello(HelloRepr {
+            htime: 5,
+            willingness: 3,
+            blocks: vec![LinkBlock {
+                code: LinkCode::new(LinkType::Sym, NeighborType::SymNeigh),
+                addrs: vec![node_to_addr(0)],
+            }],
+        }),
+    };
+    let send = |a: &mut Olsr, source: NodeId, m: &MessageRepr| {
+        let bytes = PacketRepr { sequence: 1, messages: vec![m.clone()] }.to_bytes().unwrap();
+        let rx = Received { channel: Channel::Short, source, bytes: &bytes };
+        a.on_receive(secs(1.0), rx, &Kinematics::default(), &mut Vec::new());
+    };
+    send(&mut a, 4, &tc);
+    assert!(a.repositories().topology.tuples.is_empty() && a.repositories().duplicates.tuples.is_empty());
+    send(&mut a, 5, &hello);
+    assert!(a.repositories().nb.is_sym_neighbour(5, secs(1.0)));
+    send(&mut a, 5, &tc);
+    assert_eq!(a.repositories().topology.tuples.len(), 1, "processed from the symmetric relay");
+    send(&mut a, 4, &tc);
+    send(&mut a, 5, &tc);
+    assert_eq!(a.stats().rx_stale, 2, "then every copy is a duplicate");
 }
