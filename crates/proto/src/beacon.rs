@@ -117,8 +117,8 @@ mod tests {
         b.on_receive(t0, Received { channel: Channel::Short, source: 1, bytes: &pkt.bytes }, &kin(0.0, 0.0), &mut out);
         assert_eq!(b.stats().rx_stale, 1);
         // Valid for the 6 s hold time, then gone.
-        assert_eq!(b.neighbours().valid_at(t0 + SimDuration::from_secs_f64(5.99)).count(), 1);
-        assert_eq!(b.neighbours().valid_at(t0 + SimDuration::from_secs_f64(6.0)).count(), 0);
+        assert_eq!(b.neighbours().valid_at(t0 + SimDuration::from_secs_f64(6.0)).count(), 1);
+        assert_eq!(b.neighbours().valid_at(t0 + SimDuration(6_000_001)).count(), 0);
         // Garbage is counted, not trusted.
         b.on_receive(t0, Received { channel: Channel::Short, source: 9, bytes: &[0, 3, 1] }, &kin(0.0, 0.0), &mut out);
         assert_eq!(b.stats().rx_malformed, 1);

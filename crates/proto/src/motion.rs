@@ -57,7 +57,7 @@ impl NeighbourTable {
             sequence: m.sequence,
         };
         let stored = self.upsert(from, |old| match old {
-            Some(old) if old.expires_at > now && !seq_newer(m.sequence, old.sequence) => None,
+            Some(old) if old.is_valid(now) && !seq_newer(m.sequence, old.sequence) => None,
             _ => Some(report),
         });
         if stored { BeaconOutcome::Stored } else { BeaconOutcome::Stale }

@@ -26,6 +26,13 @@ impl NeighbourReport {
         now.saturating_since(self.heard_at).as_secs_f64()
     }
 
+    /// Whether the report is still valid at `now`: until and including its
+    /// expiry time, the rule of every RFC 3626 tuple (a tuple expires when
+    /// its time is earlier than the current time).
+    pub fn is_valid(&self, now: SimTime) -> bool {
+        self.expires_at >= now
+    }
+
     /// Position extrapolated to `now` from the report: p + v * age.
     pub fn position_at(&self, now: SimTime) -> DVec2 {
         self.position + self.velocity * self.age_s(now)
@@ -83,11 +90,11 @@ impl NeighbourTable {
         self.ids.binary_search(&id).ok().map(|k| &self.reports[k])
     }
 
-    /// Drops every report that has expired by `now`.
+    /// Drops every report no longer valid at `now`.
     pub fn expire(&mut self, now: SimTime) {
         let mut keep = 0;
         for k in 0..self.ids.len() {
-            if self.reports[k].expires_at > now {
+            if self.reports[k].is_valid(now) {
                 self.ids[keep] = self.ids[k];
                 self.reports[keep] = self.reports[k];
                 keep += 1;
@@ -99,7 +106,7 @@ impl NeighbourTable {
 
     /// Reports still valid at `now`, by increasing node id.
     pub fn valid_at(&self, now: SimTime) -> impl Iterator<Item = (NodeId, &NeighbourReport)> + '_ {
-        self.ids.iter().zip(&self.reports).filter(move |(_, r)| r.expires_at > now).map(|(id, r)| (*id, r))
+        self.ids.iter().zip(&self.reports).filter(move |(_, r)| r.is_valid(now)).map(|(id, r)| (*id, r))
     }
 
     /// Number of stored reports, valid or not.
@@ -134,11 +141,13 @@ mod tests {
         t.insert(3, report(0, 2_000_000));
         let r = t.get(7).unwrap();
         assert_eq!(r.position_at(SimTime(3_500_000)), DVec2::new(15.0, -2.5));
-        let ids: Vec<_> = t.valid_at(SimTime(1_999_999)).map(|(id, _)| id).collect();
-        assert_eq!(ids, vec![3, 7]);
         let ids: Vec<_> = t.valid_at(SimTime(2_000_000)).map(|(id, _)| id).collect();
+        assert_eq!(ids, vec![3, 7], "valid at its expiry time");
+        let ids: Vec<_> = t.valid_at(SimTime(2_000_001)).map(|(id, _)| id).collect();
         assert_eq!(ids, vec![7]);
         t.expire(SimTime(7_000_000));
+        assert_eq!(t.len(), 1);
+        t.expire(SimTime(7_000_001));
         assert!(t.is_empty());
     }
 }

@@ -236,3 +236,26 @@ fn a_tc_from_a_non_symmetric_relay_is_discarded_unrecorded_and_a_symmetric_copy_
     send(&mut a, 5, &tc);
     assert_eq!(a.stats().rx_stale, 2, "then every copy is a duplicate");
 }
+
+#[test]
+fn a_motion_report_and_the_link_it_came_with_expire_at_the_same_instant() {
+    // One rule for every validity time: a tuple is valid until and
+    // including its time. The HELLO and the BEACON of one packet share a
+    // Vtime, so the link tuple and the motion report end together.
+    let mut b = Olsr::new(1, OlsrParams::default(), Pcg64Mcg::seed_from_u64(2));
+    let mut out = Vec::new();
+    let mut t0 = SimTime::ZERO;
+    while out.is_empty() {
+        t0 = b.poll_at();
+        b.on_timer(t0, &Kinematics::default(), &mut out);
+    }
+    let mut a = Olsr::new(0, OlsrParams::default(), Pcg64Mcg::seed_from_u64(1));
+    let rx = Received { channel: Channel::Short, source: 1, bytes: &out[0].bytes };
+    a.on_receive(t0, rx, &Kinematics::default(), &mut Vec::new());
+    let end = t0 + SimDuration::from_secs_f64(binc_wire::decode_vtime(binc_wire::encode_vtime(6.0)));
+    for (t, valid) in [(end, true), (end + SimDuration(1), false)] {
+        let heard = a.repositories().nb.links[&1].asym_time >= t;
+        let reported = a.neighbours().valid_at(t).count() == 1;
+        assert_eq!((heard, reported), (valid, valid), "at {t:?}");
+    }
+}
