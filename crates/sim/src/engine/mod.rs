@@ -89,6 +89,8 @@ pub struct Simulation {
     long_on: Vec<bool>,
     channels: [ChannelModel; 2],
     grids: [Grid; 2],
+    /// Cells of swarm.safety_distance_m, for the close-pair count.
+    safety_grid: Grid,
     margin: f64,
     queue: EventQueue<Event>,
     txs: Vec<Option<Transmission>>,
@@ -144,6 +146,7 @@ impl Simulation {
             protocols,
             channels,
             grids,
+            safety_grid: Grid::new(if cfg.swarm.safety_distance_m > 0.0 { cfg.swarm.safety_distance_m } else { 1.0 }),
             margin,
             queue: EventQueue::new(),
             txs: Vec::new(),
@@ -476,7 +479,7 @@ impl Simulation {
         }
         let safety = self.cfg.swarm.safety_distance_m;
         if safety > 0.0 {
-            let mut g = Grid::new(safety);
+            let g = &mut self.safety_grid;
             g.rebuild(self.pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
             let pairs = &mut self.close_pairs;
             g.for_each_pair_within(safety, |a, b, d| {
