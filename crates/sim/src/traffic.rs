@@ -64,6 +64,13 @@ pub fn reach_pairs(cfg: &Config) -> Vec<(u32, u32)> {
         .collect()
 }
 
+/// The sequence number field of the `sent`-th data packet of a run (0
+/// first). The 32-bit wire field wraps modulo 2^32 (serial-number
+/// arithmetic, RFC 1982); the 64-bit counters of [`DataStats`] do not.
+pub fn wire_sequence(sent: u64) -> u32 {
+    u32::try_from(sent % (1 << 32)).expect("reduced modulo 2^32")
+}
+
 /// Counters of the data traffic.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct DataStats {
@@ -77,6 +84,12 @@ pub struct DataStats {
     pub dropped_ttl: u64,
     /// Dropped: the next hop did not receive the frame after every retry.
     pub dropped_link: u64,
+    /// Dropped: queued for a long radio that was switched off before the
+    /// frame went on air.
+    pub dropped_radio_off: u64,
+    /// Dropped: a hop could not parse the packet (a broken frame; always 0
+    /// unless the engine or a protocol is broken).
+    pub dropped_malformed: u64,
     /// Unicast frames transmitted (first tries and retries).
     pub frames: u64,
     /// Data bytes transmitted (not protocol overhead).
@@ -108,7 +121,11 @@ pub struct DataSummary {
     pub dropped_ttl: u64,
     /// Dropped after every link-layer retry failed.
     pub dropped_link: u64,
-    /// Still in flight at the end.
+    /// Dropped in the queue of a long radio that was switched off.
+    pub dropped_radio_off: u64,
+    /// Dropped because a hop could not parse the packet.
+    pub dropped_malformed: u64,
+    /// Still in flight at the end: sent minus delivered minus every drop.
     pub in_flight: u64,
 }
 
@@ -126,8 +143,15 @@ impl DataStats {
             dropped_no_route: self.dropped_no_route,
             dropped_ttl: self.dropped_ttl,
             dropped_link: self.dropped_link,
-            in_flight: self.sent - self.delivered - self.dropped_no_route - self.dropped_ttl - self.dropped_link,
+            dropped_radio_off: self.dropped_radio_off,
+            dropped_malformed: self.dropped_malformed,
+            in_flight: self.sent - self.delivered - self.dropped(),
         }
+    }
+
+    /// Packets dropped, all causes together.
+    pub fn dropped(&self) -> u64 {
+        self.dropped_no_route + self.dropped_ttl + self.dropped_link + self.dropped_radio_off + self.dropped_malformed
     }
 }
 
@@ -135,6 +159,32 @@ impl DataStats {
 mod tests {
     use super::*;
     use crate::config::ScenarioKind;
+
+    #[test]
+    fn sequence_numbers_wrap_at_32_bits() {
+        assert_eq!(wire_sequence(0), 0);
+        assert_eq!(wire_sequence(u64::from(u32::MAX)), u32::MAX);
+        assert_eq!(wire_sequence(u64::from(u32::MAX) + 1), 0);
+        assert_eq!(wire_sequence(5 << 32 | 7), 7);
+    }
+
+    #[test]
+    fn in_flight_is_what_no_cause_accounts_for() {
+        let d = DataStats {
+            sent: 100,
+            delivered: 50,
+            dropped_no_route: 1,
+            dropped_ttl: 2,
+            dropped_link: 3,
+            dropped_radio_off: 4,
+            dropped_malformed: 5,
+            ..DataStats::default()
+        };
+        let s = d.summary(1);
+        assert_eq!(d.dropped(), 15);
+        assert_eq!(s.in_flight, 35);
+        assert_eq!((s.dropped_radio_off, s.dropped_malformed), (4, 5));
+    }
 
     #[test]
     fn flows_are_distinct_pairs_and_stable() {

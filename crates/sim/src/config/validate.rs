@@ -125,8 +125,8 @@ impl Config {
             c.fail("network.willingness", n.willingness, "must be between 0 (never) and 7 (always)");
         }
         let t = &self.traffic;
-        if t.flows > 1_000_000 {
-            c.fail("traffic.flows", t.flows, "must be between 0 and 1000000");
+        if t.flows > 65_535 {
+            c.fail("traffic.flows", t.flows, "must be between 0 and 65535");
         }
         if t.flows > 0 && self.swarm.n < 2 {
             c.fail("traffic.flows", t.flows, "needs swarm.n >= 2");

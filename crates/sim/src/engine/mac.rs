@@ -10,6 +10,7 @@ use binc_wire::{DataPacket, DataRepr, addr_to_node, node_to_addr};
 
 use super::Simulation;
 use crate::event::EventClass;
+use crate::traffic::wire_sequence;
 
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Event {
@@ -107,6 +108,13 @@ pub trait PacketTap: Send + Sync {
 }
 
 impl Simulation {
+    /// Data packets queued at an interface or on air now.
+    pub fn data_in_flight(&self) -> u64 {
+        let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
+        let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
+        (queued + on_air) as u64
+    }
+
     pub(super) fn deliver(&mut self, end: SimTime) {
         while let Some((t, ev)) = self.queue.pop_before(end) {
             match ev {
@@ -161,7 +169,10 @@ impl Simulation {
         if channel == Channel::Long && !self.long_on[i as usize] {
             // The long radio was switched off (a head stepped down) with
             // frames still queued: they never go on air.
-            self.net.dropped_radio_off += 1;
+            match frame.kind {
+                FrameKind::Protocol => self.net.dropped_radio_off += 1,
+                FrameKind::Data => self.data.dropped_radio_off += 1,
+            }
             if !self.ifaces[i as usize][c].queue.is_empty() {
                 self.start_tx(i, channel, t);
             }
@@ -315,10 +326,10 @@ impl Simulation {
         let repr = DataRepr {
             source: node_to_addr(flow.source),
             destination: node_to_addr(flow.destination),
-            flow: f as u16,
+            flow: u16::try_from(f).expect("config validation caps traffic.flows at 65535"),
             ttl: self.cfg.traffic.ttl,
             hop_count: 0,
-            sequence: self.data.sent as u32,
+            sequence: wire_sequence(self.data.sent),
             origin_time_us: t.0,
             payload_len: self.cfg.traffic.packet_bytes as usize,
         };
@@ -329,7 +340,10 @@ impl Simulation {
 
     /// A data packet arrived at `node` over one hop.
     fn forward_data(&mut self, node: u32, mut bytes: Vec<u8>, t: SimTime) {
-        let Ok(mut p) = DataPacket::new_checked(&mut bytes[..]) else { return };
+        let Ok(mut p) = DataPacket::new_checked(&mut bytes[..]) else {
+            self.data.dropped_malformed += 1;
+            return;
+        };
         p.set_hop_count(p.hop_count().saturating_add(1));
         p.set_ttl(p.ttl().saturating_sub(1));
         self.route_data(node, bytes, t);
@@ -338,9 +352,15 @@ impl Simulation {
     /// `node` holds a data packet: deliver it, or hand it to the next hop
     /// its protocol names.
     fn route_data(&mut self, node: u32, bytes: Vec<u8>, t: SimTime) {
-        let Ok(p) = DataPacket::new_checked(&bytes[..]) else { return };
+        let Ok(p) = DataPacket::new_checked(&bytes[..]) else {
+            self.data.dropped_malformed += 1;
+            return;
+        };
         let r = DataRepr::parse(&p);
-        let Some(dest) = addr_to_node(r.destination) else { return };
+        let Some(dest) = addr_to_node(r.destination).filter(|d| (*d as usize) < self.pos.len()) else {
+            self.data.dropped_malformed += 1;
+            return;
+        };
         if dest == node {
             self.data.delivered += 1;
             self.data.sum_hops += u64::from(r.hop_count);
@@ -364,5 +384,47 @@ impl Simulation {
                 self.enqueue(node, h.channel, frame, t);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use binc_proto::SimTime;
+    use glam::DVec2;
+
+    use crate::config::{Config, Mobility, ScenarioKind};
+    use crate::{InitialState, Simulation};
+
+    fn two_nodes() -> Simulation {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 2;
+        cfg.swarm.mobility = Mobility::Static;
+        let init = InitialState { positions: vec![DVec2::ZERO, DVec2::X * 50.0], velocities: vec![DVec2::ZERO; 2] };
+        Simulation::new(cfg, init)
+    }
+
+    #[test]
+    fn malformed_data_packets_are_dropped_under_their_own_cause() {
+        let mut sim = two_nodes();
+        // Two packets counted as sent arrive broken at a hop: one truncated,
+        // one for an address that is no node.
+        sim.data.sent += 2;
+        sim.forward_data(1, vec![0; 3], SimTime(1));
+        let mut bad_dest = binc_wire::DataRepr {
+            source: binc_wire::node_to_addr(0),
+            destination: std::net::Ipv4Addr::new(192, 168, 0, 1),
+            flow: 0,
+            ttl: 8,
+            hop_count: 0,
+            sequence: 0,
+            origin_time_us: 0,
+            payload_len: 4,
+        }
+        .to_bytes();
+        bad_dest.truncate(binc_wire::DATA_HEADER_LEN + 4);
+        sim.forward_data(1, bad_dest, SimTime(1));
+        assert_eq!(sim.data.dropped_malformed, 2);
+        assert_eq!(sim.data.summary(1).in_flight, 0);
+        assert_eq!(sim.data_in_flight(), 0);
     }
 }

@@ -1,0 +1,112 @@
+//! Data traffic accounting: every packet a flow originates ends up
+//! delivered, dropped under a named cause, or still in flight.
+
+use binc_proto::SimTime;
+use binc_proto::{Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received};
+use binc_sim::config::{LinkModel, Mobility, ScenarioKind};
+use binc_sim::{Config, ConfigError, InitialState, NullObserver, Overrides, Simulation};
+use glam::DVec2;
+
+/// Routes every data packet straight to its destination on `channel`,
+/// with the long radio `long_on`; sends nothing itself.
+struct Direct {
+    channel: Channel,
+    long_on: bool,
+    table: NeighbourTable,
+}
+
+impl Protocol for Direct {
+    fn on_timer(&mut self, _: SimTime, _: &Kinematics, _: &mut Vec<Outgoing>) {}
+    fn on_receive(&mut self, _: SimTime, _: Received<'_>, _: &Kinematics, _: &mut Vec<Outgoing>) {}
+    fn poll_at(&self) -> SimTime {
+        SimTime::NEVER
+    }
+    fn neighbours(&self) -> &NeighbourTable {
+        &self.table
+    }
+    fn long_channel_enabled(&self) -> bool {
+        self.long_on
+    }
+    fn next_hop(&mut self, _: SimTime, dest: NodeId) -> Option<NextHop> {
+        Some(NextHop { node: dest, channel: self.channel })
+    }
+    fn stats(&self) -> ProtocolStats {
+        ProtocolStats::default()
+    }
+}
+
+/// Two static nodes 100 m apart on ideal radios, one flow between them.
+fn pair(channel: Channel, long_on: bool) -> Simulation {
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = 2;
+    cfg.swarm.mobility = Mobility::Static;
+    cfg.radio.short.model = LinkModel::Disk;
+    cfg.radio.long.model = LinkModel::Disk;
+    cfg.sim.duration_s = 5.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    cfg.traffic.flows = 1;
+    cfg.traffic.rate_pps = 10.0;
+    cfg.traffic.start_s = 1.0;
+    let init = InitialState { positions: vec![DVec2::ZERO, DVec2::new(100.0, 0.0)], velocities: vec![DVec2::ZERO; 2] };
+    let protos: Vec<Box<dyn Protocol>> = (0..2)
+        .map(|_| Box::new(Direct { channel, long_on, table: NeighbourTable::new() }) as Box<dyn Protocol>)
+        .collect();
+    let mut sim = Simulation::with_protocols(cfg, init, protos);
+    sim.run(&mut NullObserver, |_| {}).unwrap();
+    sim
+}
+
+#[test]
+fn data_dropped_at_a_switched_off_long_radio_is_not_in_flight() {
+    let s = pair(Channel::Long, false).summary(0.0).data;
+    assert!(s.sent >= 39, "{s:?}");
+    assert_eq!(s.delivered, 0, "{s:?}");
+    assert_eq!(s.in_flight, 0, "nothing can be on air from a switched-off radio: {s:?}");
+}
+
+#[test]
+fn flows_beyond_the_16_bit_flow_id_are_refused() {
+    let resolve = |flows: u32| {
+        Config::resolve(&Overrides { set: vec![format!("traffic.flows={flows}")], ..Overrides::default() })
+    };
+    assert!(resolve(65_535).is_ok());
+    match resolve(65_536) {
+        Err(ConfigError::Range { key, allowed, .. }) => {
+            assert_eq!(key, "traffic.flows");
+            assert_eq!(allowed, "must be between 0 and 65535");
+        }
+        other => panic!("65536 flows accepted: {other:?}"),
+    }
+}
+
+#[test]
+fn data_dropped_at_a_switched_off_long_radio_is_counted() {
+    let sim = pair(Channel::Long, false);
+    let s = sim.summary(0.0).data;
+    assert_eq!(s.dropped_radio_off, s.sent, "{s:?}");
+    assert_eq!(sim.data_in_flight(), 0);
+}
+
+#[test]
+fn sent_is_delivered_plus_drops_plus_in_flight() {
+    // BINC on a fading channel, loaded enough that packets are delivered,
+    // dropped for several causes, and some are still queued at the end;
+    // what is in flight is counted from the interfaces themselves.
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = 120;
+    cfg.network.protocol = binc_sim::config::ProtocolKind::Binc;
+    cfg.sim.duration_s = 60.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    cfg.traffic.flows = 60;
+    cfg.traffic.rate_pps = 50.0;
+    cfg.traffic.packet_bytes = 1000;
+    cfg.traffic.start_s = 10.0;
+    let init = InitialState::from_config(&cfg).unwrap();
+    let mut sim = Simulation::new(cfg, init);
+    sim.run(&mut NullObserver, |_| {}).unwrap();
+    let s = sim.summary(0.0).data;
+    let drops = s.dropped_no_route + s.dropped_ttl + s.dropped_link + s.dropped_radio_off + s.dropped_malformed;
+    assert_eq!(s.in_flight, sim.data_in_flight(), "{s:?}");
+    assert_eq!(s.sent, s.delivered + drops + s.in_flight, "{s:?}");
+    assert!(s.delivered > 0 && drops > 0 && s.in_flight > 0, "{s:?}");
+}
