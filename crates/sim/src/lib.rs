@@ -18,6 +18,6 @@ pub mod summary;
 pub mod traffic;
 
 pub use config::{Config, ConfigError, Overrides};
-pub use engine::{NullObserver, Observer, Simulation};
+pub use engine::{NullObserver, Observer, SimError, Simulation};
 pub use scenario::InitialState;
 pub use summary::Summary;

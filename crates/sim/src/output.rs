@@ -13,7 +13,7 @@ use binc_proto::ClusterRole;
 
 use crate::clusters::ClusterEvent;
 use crate::config::Config;
-use crate::engine::Observer;
+use crate::engine::{Observer, SimError};
 use crate::metrics::Sample;
 use crate::summary::Summary;
 
@@ -112,11 +112,11 @@ impl Drop for RunOutput {
 }
 
 impl Observer for RunOutput {
-    fn sample(&mut self, s: &Sample) -> io::Result<()> {
-        self.timeseries.serialize(s).map_err(io::Error::other)
+    fn sample(&mut self, s: &Sample) -> Result<(), SimError> {
+        Ok(self.timeseries.serialize(s).map_err(io::Error::other)?)
     }
 
-    fn cluster_events(&mut self, t: SimTime, events: &[ClusterEvent]) -> io::Result<()> {
+    fn cluster_events(&mut self, t: SimTime, events: &[ClusterEvent]) -> Result<(), SimError> {
         let ts = t.as_secs_f64();
         let role = |r: ClusterRole| match r {
             ClusterRole::Unclustered => "unclustered",
@@ -138,7 +138,7 @@ impl Observer for RunOutput {
         Ok(())
     }
 
-    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> io::Result<()> {
+    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> Result<(), SimError> {
         let Some(w) = self.trajectories.as_mut() else { return Ok(()) };
         let ts = t.as_secs_f64();
         for (i, ((p, v), h)) in pos.iter().zip(vel).zip(heads).enumerate() {

@@ -13,7 +13,7 @@ use binc_wire::node_to_addr;
 use pcap_file::DataLink;
 use pcap_file::pcap::{PcapHeader, PcapPacket, PcapWriter};
 
-use crate::engine::{FrameKind, PacketTap, TxRecord};
+use crate::engine::{FrameKind, PacketTap, SimError, TxRecord};
 
 /// UDP port of OLSR (RFC 3626 section 3.1).
 pub const OLSR_PORT: u16 = 698;
@@ -36,6 +36,10 @@ impl PcapTap {
         let header = PcapHeader { datalink: DataLink::IPV4, ..PcapHeader::default() };
         let writer = PcapWriter::with_header(BufWriter::new(File::create(&tmp)?), header).map_err(io::Error::other)?;
         Ok(PcapTap { writer, tmp, path: path.to_path_buf(), buf: Vec::new() })
+    }
+
+    fn error(&self, source: io::Error) -> SimError {
+        SimError::Tap { path: Some(self.path.clone()), source }
     }
 }
 
@@ -61,7 +65,7 @@ pub fn ipv4_udp(src: [u8; 4], dst: [u8; 4], port: u16, payload: &[u8], out: &mut
 }
 
 impl PacketTap for PcapTap {
-    fn frame(&mut self, rec: &TxRecord<'_>) -> io::Result<()> {
+    fn frame(&mut self, rec: &TxRecord<'_>) -> Result<(), SimError> {
         let src = node_to_addr(rec.sender).octets();
         let (dst, port) = match (rec.kind, rec.target) {
             (FrameKind::Data, Some(t)) => (node_to_addr(t).octets(), DATA_PORT),
@@ -70,16 +74,18 @@ impl PacketTap for PcapTap {
         };
         ipv4_udp(src, dst, port, rec.bytes, &mut self.buf);
         let ts = Duration::from_micros(rec.time.0);
-        self.writer.write_packet(&PcapPacket::new(ts, self.buf.len() as u32, &self.buf)).map_err(io::Error::other)?;
+        let len = u32::try_from(self.buf.len()).expect("a datagram is shorter than 64 KiB");
+        self.writer.write_packet(&PcapPacket::new(ts, len, &self.buf)).map_err(|e| self.error(io::Error::other(e)))?;
         Ok(())
     }
 
-    fn finish(self: Box<Self>) -> io::Result<()> {
+    fn finish(self: Box<Self>) -> Result<(), SimError> {
         let PcapTap { writer, tmp, path, .. } = *self;
+        let fail = |source| SimError::Tap { path: Some(path.clone()), source };
         let mut w = writer.into_writer();
-        io::Write::flush(&mut w)?;
+        io::Write::flush(&mut w).map_err(fail)?;
         drop(w);
-        std::fs::rename(&tmp, &path)
+        std::fs::rename(&tmp, &path).map_err(fail)
     }
 }
 

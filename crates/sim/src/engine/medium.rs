@@ -1,0 +1,356 @@
+//! The medium: the two channels, every node's two radio interfaces
+//! (queues, the frame on air, receptions in progress), the transmissions on
+//! air, and the packet tap. Phase **deliver** of the step: events,
+//! airtime, collisions, half duplex, and packet delivery to protocols.
+//! Data frames are handed on to [`super::traffic`].
+
+use std::collections::VecDeque;
+
+use binc_proto::{Channel, Outgoing, Received, SimTime};
+use rand_pcg::Pcg64Mcg;
+
+use super::{SimError, Simulation};
+use crate::config::Config;
+use crate::event::EventClass;
+use crate::radio::ChannelModel;
+use crate::rng::{Stream, node_stream};
+
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Event {
+    /// A protocol timer of a node.
+    Timer(u32),
+    /// A transmission ends (its receptions complete).
+    TxEnd(u32),
+    /// Data flow f originates its next packet.
+    FlowTick(u32),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Fate {
+    Ok,
+    Collided,
+    HalfDuplex,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Rx {
+    pub node: u32,
+    pub fate: Fate,
+}
+
+/// What a frame carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameKind {
+    /// An RFC 3626 packet, broadcast: protocol overhead.
+    Protocol,
+    /// A data packet, unicast to one next hop.
+    Data,
+}
+
+/// A frame waiting for, or on, an interface.
+#[derive(Debug, Clone)]
+pub(super) struct Frame {
+    pub kind: FrameKind,
+    pub bytes: Vec<u8>,
+    /// The next hop of a unicast frame.
+    pub target: Option<u32>,
+    /// Link-layer retries left (unicast).
+    pub retries_left: u8,
+}
+
+#[derive(Debug)]
+pub(super) struct Transmission {
+    sender: u32,
+    channel: Channel,
+    frame: Frame,
+    receivers: Vec<Rx>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ActiveRx {
+    tx: u32,
+    slot: u32,
+    /// When that transmission ends: one ending at t does not overlap one
+    /// starting at t, even before its end event has been handled.
+    end: SimTime,
+}
+
+/// One radio interface of one node.
+#[derive(Debug, Default)]
+pub(super) struct Iface {
+    /// The transmission on air from this interface, if any.
+    sending: Option<u32>,
+    /// Frames waiting for the interface.
+    pub queue: VecDeque<Frame>,
+    /// Receptions in progress.
+    active: Vec<ActiveRx>,
+}
+
+/// A transmitted frame, as a packet capture sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct TxRecord<'a> {
+    /// Start of the transmission.
+    pub time: SimTime,
+    /// Transmitting node.
+    pub sender: u32,
+    /// Channel.
+    pub channel: Channel,
+    /// Protocol (broadcast) or data (unicast).
+    pub kind: FrameKind,
+    /// Next hop of a unicast frame.
+    pub target: Option<u32>,
+    /// The frame's bytes (RFC 3626 packet or data packet).
+    pub bytes: &'a [u8],
+}
+
+/// Sees every transmitted frame (for example a pcap writer).
+pub trait PacketTap: Send + Sync {
+    /// One frame goes on air.
+    fn frame(&mut self, rec: &TxRecord<'_>) -> Result<(), SimError>;
+    /// The run is over: flush and close.
+    fn finish(self: Box<Self>) -> Result<(), SimError>;
+}
+
+/// The channels and the radios of every node.
+pub(super) struct Medium {
+    /// Short (0) and long (1) channel.
+    pub channels: [ChannelModel; 2],
+    /// Every node's short and long interface.
+    pub ifaces: Vec<[Iface; 2]>,
+    /// Every node's fading draws, as a receiver.
+    chan_rng: Vec<Pcg64Mcg>,
+    /// Whether each node's long radio is on (read in phase index).
+    pub long_on: Vec<bool>,
+    /// Transmissions on air, by id; `None`: a free slot.
+    txs: Vec<Option<Transmission>>,
+    free_txs: Vec<u32>,
+    /// Scratch: a protocol's outgoing packets.
+    out_buf: Vec<Outgoing>,
+    /// Scratch: the candidate receivers of a transmission and distances.
+    cand_buf: Vec<(u32, f64)>,
+    /// Sees every frame put on air.
+    pub tap: Option<Box<dyn PacketTap>>,
+    /// The first error of the tap, reported at the end of the step.
+    pub tap_error: Option<SimError>,
+}
+
+impl Medium {
+    /// Idle radios for `n` nodes, long radios off.
+    pub fn new(cfg: &Config, n: usize) -> Medium {
+        Medium {
+            channels: [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)],
+            ifaces: (0..n).map(|_| Default::default()).collect(),
+            chan_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Channel)).collect(),
+            long_on: vec![false; n],
+            txs: Vec::new(),
+            free_txs: Vec::new(),
+            out_buf: Vec::new(),
+            cand_buf: Vec::new(),
+            tap: None,
+            tap_error: None,
+        }
+    }
+
+    /// Data frames queued at an interface or on air now.
+    pub fn data_frames(&self) -> u64 {
+        let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
+        let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
+        (queued + on_air) as u64
+    }
+}
+
+impl Simulation {
+    /// Phase **deliver**: handles every event before `end`.
+    pub(super) fn deliver(&mut self, end: SimTime) {
+        while let Some((t, ev)) = self.queue.pop_before(end) {
+            match ev {
+                Event::Timer(i) => self.on_timer(i, t),
+                Event::TxEnd(tx) => self.on_tx_end(tx, t),
+                Event::FlowTick(f) => self.on_flow_tick(f, t),
+            }
+        }
+    }
+
+    /// Makes sure node `i` wakes up when its protocol asks, not before `t`.
+    pub(super) fn reschedule(&mut self, i: u32, t: SimTime) {
+        let at = self.protocols[i as usize].poll_at().max(t);
+        if at < self.wake[i as usize] {
+            self.wake[i as usize] = at;
+            self.queue.push(at, EventClass::Timer, Event::Timer(i));
+        }
+    }
+
+    fn on_timer(&mut self, i: u32, t: SimTime) {
+        if self.wake[i as usize] != t {
+            return; // superseded by an earlier wake-up
+        }
+        self.wake[i as usize] = SimTime::NEVER;
+        if self.protocols[i as usize].poll_at() <= t {
+            let k = self.kinematics(i, t);
+            let mut out = std::mem::take(&mut self.medium.out_buf);
+            self.protocols[i as usize].on_timer(t, &k, &mut out);
+            self.send_all(i, t, &mut out);
+            self.medium.out_buf = out;
+        }
+        self.reschedule(i, t);
+    }
+
+    fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
+        for o in out.drain(..) {
+            let frame = Frame { kind: FrameKind::Protocol, bytes: o.bytes, target: None, retries_left: 0 };
+            self.enqueue(i, o.channel, frame, t);
+        }
+    }
+
+    /// Queues a frame at node `i`'s interface, and starts sending if idle.
+    pub(super) fn enqueue(&mut self, i: u32, channel: Channel, frame: Frame, t: SimTime) {
+        let iface = &mut self.medium.ifaces[i as usize][channel.index()];
+        iface.queue.push_back(frame);
+        if iface.sending.is_none() {
+            self.start_tx(i, channel, t);
+        }
+    }
+
+    fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
+        let c = channel.index();
+        let Some(frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
+        if channel == Channel::Long && !self.medium.long_on[i as usize] {
+            // The long radio was switched off (a head stepped down) with
+            // frames still queued: they never go on air.
+            match frame.kind {
+                FrameKind::Protocol => self.recorder.net.dropped_radio_off += 1,
+                FrameKind::Data => self.traffic.data.dropped_radio_off += 1,
+            }
+            if !self.medium.ifaces[i as usize][c].queue.is_empty() {
+                self.start_tx(i, channel, t);
+            }
+            return;
+        }
+        match frame.kind {
+            FrameKind::Protocol => self.recorder.net.count_tx(channel, &frame.bytes),
+            FrameKind::Data => {
+                self.traffic.data.frames += 1;
+                self.traffic.data.bytes += frame.bytes.len() as u64;
+            }
+        }
+        if let Some(tap) = self.medium.tap.as_mut() {
+            let rec =
+                TxRecord { time: t, sender: i, channel, kind: frame.kind, target: frame.target, bytes: &frame.bytes };
+            if let Err(e) = tap.frame(&rec) {
+                self.medium.tap_error.get_or_insert(e);
+            }
+        }
+        let end = t + self.medium.channels[c].airtime(frame.bytes.len());
+        let id = self.medium.free_txs.pop().unwrap_or_else(|| {
+            self.medium.txs.push(None);
+            (self.medium.txs.len() - 1) as u32
+        });
+        let half_duplex = self.cfg.radio.half_duplex;
+        let collisions = self.cfg.radio.collisions;
+        if half_duplex {
+            // The sender stops hearing whatever it was receiving.
+            for a in self.medium.ifaces[i as usize][c].active.iter().filter(|a| a.end > t) {
+                if let Some(tx) = self.medium.txs[a.tx as usize].as_mut() {
+                    let rx = &mut tx.receivers[a.slot as usize];
+                    if rx.fate == Fate::Ok {
+                        rx.fate = Fate::HalfDuplex;
+                    }
+                }
+            }
+        }
+        self.medium.ifaces[i as usize][c].sending = Some(id);
+
+        let here = self.kinematics(i, t).position;
+        let mut cands = std::mem::take(&mut self.medium.cand_buf);
+        cands.clear();
+        let reach = self.medium.channels[c].reach();
+        self.world.grids[c].for_each_within(here, reach + self.world.margin, |j, _, _| {
+            if j != i {
+                cands.push((j, 0.0));
+            }
+        });
+        for cand in &mut cands {
+            cand.1 = self.kinematics(cand.0, t).position.distance(here);
+        }
+        let count_losses = frame.kind == FrameKind::Protocol;
+        let mut receivers = Vec::with_capacity(cands.len());
+        for &(j, d) in &cands {
+            if channel == Channel::Long && !self.medium.long_on[j as usize] {
+                continue;
+            }
+            if !self.medium.channels[c].receives(d, &mut self.medium.chan_rng[j as usize]) {
+                if count_losses && d <= self.medium.channels[c].range() {
+                    self.recorder.net.lost.fading += 1;
+                }
+                continue;
+            }
+            let slot = receivers.len() as u32;
+            let iface = &mut self.medium.ifaces[j as usize][c];
+            let mut fate = Fate::Ok;
+            if collisions && iface.active.iter().any(|a| a.end > t) {
+                fate = Fate::Collided;
+                for a in iface.active.iter().filter(|a| a.end > t) {
+                    if let Some(tx) = self.medium.txs[a.tx as usize].as_mut() {
+                        let rx = &mut tx.receivers[a.slot as usize];
+                        if rx.fate == Fate::Ok {
+                            rx.fate = Fate::Collided;
+                        }
+                    }
+                }
+            }
+            if half_duplex && iface.sending.is_some() {
+                fate = Fate::HalfDuplex;
+            }
+            // Every frame on air at a receiver interferes, even one it
+            // cannot take.
+            iface.active.push(ActiveRx { tx: id, slot, end });
+            receivers.push(Rx { node: j, fate });
+        }
+        self.medium.cand_buf = cands;
+        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, receivers });
+        self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
+    }
+
+    fn on_tx_end(&mut self, id: u32, t: SimTime) {
+        let tx = self.medium.txs[id as usize].take().expect("live transmission");
+        self.medium.free_txs.push(id);
+        let c = tx.channel.index();
+        // The receptions end first, so that nothing starting now overlaps them.
+        for rx in &tx.receivers {
+            let active = &mut self.medium.ifaces[rx.node as usize][c].active;
+            if let Some(k) = active.iter().position(|a| a.tx == id) {
+                active.swap_remove(k);
+            }
+        }
+        self.medium.ifaces[tx.sender as usize][c].sending = None;
+        match tx.frame.kind {
+            FrameKind::Protocol => self.deliver_broadcast(&tx, t),
+            FrameKind::Data => self.deliver_unicast(tx.sender, tx.channel, tx.frame, &tx.receivers, t),
+        }
+        // The sender's next queued frame goes on air (a retry goes first).
+        let sender = &self.medium.ifaces[tx.sender as usize][c];
+        if sender.sending.is_none() && !sender.queue.is_empty() {
+            self.start_tx(tx.sender, tx.channel, t);
+        }
+    }
+
+    fn deliver_broadcast(&mut self, tx: &Transmission, t: SimTime) {
+        let mut out = std::mem::take(&mut self.medium.out_buf);
+        for rx in &tx.receivers {
+            match rx.fate {
+                Fate::Collided => self.recorder.net.lost.collision += 1,
+                Fate::HalfDuplex => self.recorder.net.lost.half_duplex += 1,
+                Fate::Ok => {
+                    let j = rx.node;
+                    self.recorder.net.receptions += 1;
+                    let k = self.kinematics(j, t);
+                    let r = Received { channel: tx.channel, source: tx.sender, bytes: &tx.frame.bytes };
+                    self.protocols[j as usize].on_receive(t, r, &k, &mut out);
+                    self.send_all(j, t, &mut out);
+                    self.reschedule(j, t);
+                }
+            }
+        }
+        self.medium.out_buf = out;
+    }
+}

@@ -1,0 +1,215 @@
+//! The recorder: traffic counters, running totals, the close-pair set, the
+//! cluster tracker, and when the next sample and snapshot are due. Phases
+//! **observe clusters** and **measure** of the step, and the run summary.
+
+use std::collections::HashSet;
+
+use binc_proto::{ClusterRole, SimDuration, SimTime};
+use glam::DVec2;
+
+use super::{Observer, SimError, Simulation};
+use crate::clusters::{ClusterSample, ClusterTracker};
+use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
+use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
+
+/// What the run has measured so far.
+pub(super) struct Recorder {
+    /// Protocol traffic counters, from the transmitted bytes.
+    pub net: NetStats,
+    /// Running totals over samples and steps.
+    pub totals: RunTotals,
+    /// Distinct pairs (a << 32 | b, a < b) that came closer than
+    /// swarm.safety_distance_m.
+    pub close_pairs: HashSet<u64>,
+    /// When the next timeseries row is due.
+    pub next_sample: SimTime,
+    /// When the next trajectory snapshot is due.
+    pub next_snapshot: SimTime,
+    /// The last timeseries row.
+    pub last_sample: Option<Sample>,
+    /// Roles and heads over time.
+    pub clusters: ClusterTracker,
+    /// Cluster statistics of the last sample.
+    pub last_clusters: Option<ClusterSample>,
+    /// Scratch: every node's head for a snapshot.
+    heads: Vec<Option<u32>>,
+}
+
+impl Recorder {
+    /// Nothing recorded yet, for `n` nodes.
+    pub fn new(n: usize) -> Recorder {
+        Recorder {
+            net: NetStats::default(),
+            totals: RunTotals::default(),
+            close_pairs: HashSet::new(),
+            next_sample: SimTime::ZERO,
+            next_snapshot: SimTime::ZERO,
+            last_sample: None,
+            clusters: ClusterTracker::new(n),
+            last_clusters: None,
+            heads: Vec::with_capacity(n),
+        }
+    }
+}
+
+impl Simulation {
+    /// Phase **observe clusters**: role and head changes the deliver phase
+    /// caused, reported as of `end`.
+    pub(super) fn observe_clusters(&mut self, end: SimTime, obs: &mut dyn Observer) -> Result<(), SimError> {
+        let events = self.recorder.clusters.observe(&self.protocols);
+        if !events.is_empty() {
+            obs.cluster_events(end, &events)?;
+        }
+        Ok(())
+    }
+
+    /// Phase **measure**: obstacle, collision and (when due) sampled swarm
+    /// metrics and snapshots.
+    pub(super) fn measure(&mut self, obs: &mut dyn Observer) -> Result<(), SimError> {
+        let cfg = &self.cfg;
+        let rec = &mut self.recorder;
+        if cfg.obstacle.enabled {
+            let (min, inside) = self.world.obstacle_check(DVec2::from(cfg.obstacle.center_m), cfg.obstacle.radius_m);
+            rec.totals.min_obstacle_distance_m = rec.totals.min_obstacle_distance_m.min(min);
+            if self.step > 0 {
+                rec.totals.intrusion_uav_s += inside as f64 * cfg.sim.dt_s;
+            }
+        }
+        let safety = cfg.swarm.safety_distance_m;
+        if safety > 0.0 {
+            let g = &mut self.world.safety_grid;
+            g.rebuild(self.world.pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
+            let pairs = &mut rec.close_pairs;
+            g.for_each_pair_within(safety, |a, b, d| {
+                if d < safety {
+                    pairs.insert((u64::from(a) << 32) | u64::from(b));
+                }
+            });
+        }
+        if self.now >= rec.next_snapshot && cfg.output.trajectory_interval_s > 0.0 {
+            rec.heads.clear();
+            rec.heads.extend(
+                self.protocols
+                    .iter()
+                    .map(|p| p.cluster().filter(|v| v.role != ClusterRole::Unclustered).and_then(|v| v.head)),
+            );
+            obs.snapshot(self.now, &self.world.pos, &self.world.vel, &rec.heads)?;
+            rec.next_snapshot += SimDuration::from_secs_f64(cfg.output.trajectory_interval_s);
+        }
+        if self.now >= self.recorder.next_sample || self.finished() {
+            let s = self.sample();
+            let rec = &mut self.recorder;
+            rec.totals.add_sample(&s);
+            obs.sample(&s)?;
+            rec.last_sample = Some(s);
+            while rec.next_sample <= self.now {
+                rec.next_sample += SimDuration::from_secs_f64(self.cfg.output.sample_interval_s);
+            }
+        }
+        Ok(())
+    }
+
+    /// One timeseries row, now.
+    fn sample(&mut self) -> Sample {
+        let reachability = self.reachability();
+        let (world, medium, rec, cfg) = (&self.world, &self.medium, &mut self.recorder, &self.cfg);
+        let n = world.len();
+        let (pos, vel) = (&world.pos, &world.vel);
+        let short_range = medium.channels[0].range();
+        let destination = DVec2::from(cfg.mission.destination_m);
+        let cl = rec.clusters.sample((pos, vel), &world.grids[0], short_range, medium.channels[1].range(), destination);
+        rec.last_clusters = cl;
+        let mut uf = UnionFind::new(n);
+        let mut links = 0u64;
+        world.grids[0].for_each_pair_within(short_range, |a, b, _| {
+            links += 1;
+            uf.union(a, b);
+        });
+        let (components, largest) = uf.components();
+        let (var, pol) = velocity_stats(vel);
+        let centroid = pos.iter().copied().sum::<DVec2>() / n as f64;
+        let min_obstacle_distance_m = cfg.obstacle.enabled.then(|| {
+            let c = DVec2::from(cfg.obstacle.center_m);
+            pos.iter().map(|p| p.distance(c)).fold(f64::INFINITY, f64::min)
+        });
+        Sample {
+            time_s: self.now.as_secs_f64(),
+            velocity_variance: var,
+            polarization: pol,
+            mean_speed_mps: vel.iter().map(|v| v.length()).sum::<f64>() / n as f64,
+            mean_degree: 2.0 * links as f64 / n as f64,
+            components,
+            largest_component_fraction: largest as f64 / n as f64,
+            centroid_x_m: centroid.x,
+            centroid_y_m: centroid.y,
+            min_obstacle_distance_m,
+            cumulative_overhead_kbit: rec.net.total_bytes() as f64 * 8.0 / 1000.0,
+            cumulative_packets_lost: rec.net.lost.total(),
+            route_reachability: reachability,
+            cumulative_data_delivered: self.traffic.data.delivered,
+            clusters: cl.map(|c| c.clusters),
+            unclustered: cl.map(|c| c.unclustered),
+            mean_cluster_size: cl.map(|c| c.mean_cluster_size),
+            max_cluster_size: cl.map(|c| c.max_cluster_size),
+            detached_members: cl.map(|c| c.detached),
+            max_head_hops: cl.map(|c| c.max_head_hops),
+            cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
+            cumulative_leader_changes: cl.map(|c| c.cumulative_leader_changes),
+            pattern_collective: cl.map(|c| c.collective),
+            pattern_evasion: cl.map(|c| c.evasion),
+            pattern_following: cl.map(|c| c.following),
+            mean_radial_difference_m: cl.and_then(|c| c.mean_radial_difference_m),
+            cumulative_intrusion_uav_s: cfg.obstacle.enabled.then_some(rec.totals.intrusion_uav_s),
+            cumulative_close_pairs: rec.close_pairs.len(),
+        }
+    }
+
+    /// The run summary (call when finished).
+    pub fn summary(&self, wall_time_s: f64) -> Summary {
+        let rec = &self.recorder;
+        let last = rec.last_sample.as_ref().expect("the run has been measured");
+        let n = self.world.len();
+        let secs = self.now.as_secs_f64();
+        let k = rec.totals.samples.max(1) as f64;
+        Summary {
+            n,
+            seed: self.cfg.seed,
+            scenario: self.cfg.scenario.name().to_string(),
+            protocol: format!("{:?}", self.cfg.network.protocol).to_lowercase(),
+            control: format!("{:?}", self.cfg.control.algorithm).to_lowercase(),
+            sim_time_s: secs,
+            wall_time_s,
+            steps: self.step,
+            events: self.queue.popped(),
+            mean_degree: rec.totals.sum_degree / k,
+            initial_mean_degree: rec.totals.initial_degree,
+            final_mean_degree: last.mean_degree,
+            largest_component_fraction: rec.totals.sum_lcf / k,
+            initial_largest_component_fraction: rec.totals.initial_lcf,
+            final_largest_component_fraction: last.largest_component_fraction,
+            final_components: last.components,
+            overhead_kbps_per_node: rec.net.overhead_kbps_per_node(n, secs),
+            packets: PacketCounts {
+                sent_short: rec.net.packets_sent[0],
+                sent_long: rec.net.packets_sent[1],
+                receptions: rec.net.receptions,
+                malformed_tx: rec.net.malformed_tx,
+                malformed_rx: self.protocols.iter().map(|p| p.stats().rx_malformed).sum(),
+            },
+            packets_lost: LostCounts::from(rec.net.lost),
+            messages_by_type: rec.net.messages_by_type(),
+            data: self.traffic.data.summary(self.cfg.traffic.flows),
+            final_route_reachability: last.route_reachability,
+            clustering: rec.clusters.summary(rec.last_clusters.as_ref()),
+            min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(rec.totals.min_obstacle_distance_m),
+            obstacle_intrusions: rec.totals.intrusion_uav_s,
+            obstacle_intruders: self.world.ever_inside.iter().filter(|b| **b).count(),
+            collisions: rec.close_pairs.len(),
+            final_velocity_variance: last.velocity_variance,
+            final_polarization: last.polarization,
+            final_mean_speed_mps: last.mean_speed_mps,
+            initial_centroid_m: rec.totals.initial_centroid,
+            final_centroid_m: [last.centroid_x_m, last.centroid_y_m],
+        }
+    }
+}

@@ -1,0 +1,201 @@
+//! Traffic: the constant-bit-rate data flows, their counters, and the
+//! sampled pairs on which route reachability is measured. Data packets are
+//! originated on flow ticks (phase **deliver**), forwarded hop by hop over
+//! the medium, and delivered or dropped under a named cause.
+
+use binc_proto::{Channel, SimTime};
+use binc_wire::{DataPacket, DataRepr, addr_to_node, node_to_addr};
+
+use super::Simulation;
+use super::medium::{Event, Fate, Frame, FrameKind, Rx};
+use crate::config::Config;
+use crate::event::EventClass;
+use crate::traffic::{DataStats, Flow, flows, reach_pairs, wire_sequence};
+
+/// The data flows and what became of their packets.
+pub(super) struct Traffic {
+    /// The flows, by flow id.
+    pub flows: Vec<Flow>,
+    /// Counters of the data packets.
+    pub data: DataStats,
+    /// The ordered pairs route reachability is measured on.
+    pub reach_pairs: Vec<(u32, u32)>,
+}
+
+impl Traffic {
+    /// The flows and reachability pairs of `cfg`, nothing sent yet.
+    pub fn new(cfg: &Config) -> Traffic {
+        Traffic { flows: flows(cfg), data: DataStats::default(), reach_pairs: reach_pairs(cfg) }
+    }
+}
+
+impl Simulation {
+    /// Flow `f` originates its next packet at its source.
+    pub(super) fn on_flow_tick(&mut self, f: u32, t: SimTime) {
+        let flow = self.traffic.flows[f as usize];
+        let repr = DataRepr {
+            source: node_to_addr(flow.source),
+            destination: node_to_addr(flow.destination),
+            flow: u16::try_from(f).expect("config validation caps traffic.flows at 65535"),
+            ttl: self.cfg.traffic.ttl,
+            hop_count: 0,
+            sequence: wire_sequence(self.traffic.data.sent),
+            origin_time_us: t.0,
+            payload_len: self.cfg.traffic.packet_bytes as usize,
+        };
+        self.traffic.data.sent += 1;
+        self.route_data(flow.source, repr.to_bytes(), t);
+        self.queue.push(t + flow.interval, EventClass::Timer, Event::FlowTick(f));
+    }
+
+    /// Only the next hop takes a unicast frame; if it did not get it, the
+    /// sender retries (idealised link-layer acknowledgement).
+    pub(super) fn deliver_unicast(
+        &mut self,
+        sender: u32,
+        channel: Channel,
+        mut frame: Frame,
+        receivers: &[Rx],
+        t: SimTime,
+    ) {
+        let target = frame.target.expect("data frames have a next hop");
+        let got = receivers.iter().any(|r| r.node == target && r.fate == Fate::Ok);
+        if got {
+            self.forward_data(target, frame.bytes, t);
+        } else if frame.retries_left > 0 {
+            frame.retries_left -= 1;
+            self.medium.ifaces[sender as usize][channel.index()].queue.push_front(frame);
+        } else {
+            self.traffic.data.dropped_link += 1;
+        }
+    }
+
+    /// A data packet arrived at `node` over one hop.
+    pub(super) fn forward_data(&mut self, node: u32, mut bytes: Vec<u8>, t: SimTime) {
+        let Ok(mut p) = DataPacket::new_checked(&mut bytes[..]) else {
+            self.traffic.data.dropped_malformed += 1;
+            return;
+        };
+        p.set_hop_count(p.hop_count().saturating_add(1));
+        p.set_ttl(p.ttl().saturating_sub(1));
+        self.route_data(node, bytes, t);
+    }
+
+    /// `node` holds a data packet: deliver it, or hand it to the next hop
+    /// its protocol names.
+    fn route_data(&mut self, node: u32, bytes: Vec<u8>, t: SimTime) {
+        let n = self.world.len();
+        let data = &mut self.traffic.data;
+        let Ok(p) = DataPacket::new_checked(&bytes[..]) else {
+            data.dropped_malformed += 1;
+            return;
+        };
+        let r = DataRepr::parse(&p);
+        let Some(dest) = addr_to_node(r.destination).filter(|d| (*d as usize) < n) else {
+            data.dropped_malformed += 1;
+            return;
+        };
+        if dest == node {
+            data.delivered += 1;
+            data.sum_hops += u64::from(r.hop_count);
+            data.sum_delay_us += t.saturating_since(SimTime(r.origin_time_us)).0;
+            return;
+        }
+        if r.ttl == 0 {
+            data.dropped_ttl += 1;
+            return;
+        }
+        match self.protocols[node as usize].next_hop(t, dest) {
+            Some(h) if h.node as usize >= n || h.node == node => self.traffic.data.dropped_no_route += 1,
+            None => self.traffic.data.dropped_no_route += 1,
+            Some(h) => {
+                let frame = Frame {
+                    kind: FrameKind::Data,
+                    bytes,
+                    target: Some(h.node),
+                    retries_left: self.cfg.traffic.link_retries,
+                };
+                self.enqueue(node, h.channel, frame, t);
+            }
+        }
+    }
+
+    /// The fraction of the sampled pairs (a, b) for which following each
+    /// node's own next hop from a reaches b, loop-free within 64 hops, over
+    /// links no longer than the channel's nominal range.
+    pub(super) fn reachability(&mut self) -> f64 {
+        let pairs = &self.traffic.reach_pairs;
+        if pairs.is_empty() {
+            return 0.0;
+        }
+        let now = self.now;
+        let (pos, long_on) = (&self.world.pos, &self.medium.long_on);
+        let mut ok = 0usize;
+        let mut path = Vec::with_capacity(64);
+        for &(src, dst) in pairs {
+            path.clear();
+            let mut at = src;
+            for _ in 0..64 {
+                if at == dst {
+                    ok += 1;
+                    break;
+                }
+                path.push(at);
+                let Some(h) = self.protocols[at as usize].next_hop(now, dst) else { break };
+                if h.node as usize >= pos.len() {
+                    break;
+                }
+                let c = h.channel.index();
+                let d = pos[at as usize].distance(pos[h.node as usize]);
+                let radios = c == 0 || (long_on[at as usize] && long_on[h.node as usize]);
+                if d > self.medium.channels[c].range() || !radios || path.contains(&h.node) {
+                    break;
+                }
+                at = h.node;
+            }
+        }
+        ok as f64 / pairs.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use binc_proto::SimTime;
+    use glam::DVec2;
+
+    use crate::config::{Config, Mobility, ScenarioKind};
+    use crate::{InitialState, Simulation};
+
+    fn two_nodes() -> Simulation {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 2;
+        cfg.swarm.mobility = Mobility::Static;
+        let init = InitialState { positions: vec![DVec2::ZERO, DVec2::X * 50.0], velocities: vec![DVec2::ZERO; 2] };
+        Simulation::new(cfg, init)
+    }
+
+    #[test]
+    fn malformed_data_packets_are_dropped_under_their_own_cause() {
+        let mut sim = two_nodes();
+        // Two packets counted as sent arrive broken at a hop: one truncated,
+        // one for an address that is no node.
+        sim.traffic.data.sent += 2;
+        sim.forward_data(1, vec![0; 3], SimTime(1));
+        let bad_dest = binc_wire::DataRepr {
+            source: binc_wire::node_to_addr(0),
+            destination: std::net::Ipv4Addr::new(192, 168, 0, 1),
+            flow: 0,
+            ttl: 8,
+            hop_count: 0,
+            sequence: 0,
+            origin_time_us: 0,
+            payload_len: 4,
+        }
+        .to_bytes();
+        sim.forward_data(1, bad_dest, SimTime(1));
+        let data = &sim.traffic.data;
+        assert_eq!(data.dropped_malformed, 2);
+        assert_eq!(data.summary(1).in_flight, 0);
+        assert_eq!(sim.data_in_flight(), 0);
+    }
+}

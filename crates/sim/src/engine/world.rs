@@ -1,0 +1,123 @@
+//! The world: the bodies (positions and velocities), the spatial grids the
+//! radio and the measurements query, and the obstacle bookkeeping. Phases
+//! **integrate** and **index** of the step, and the kinematics the other
+//! phases read.
+
+use binc_control::starling::Hazard;
+use binc_proto::{Kinematics, SimTime};
+use glam::DVec2;
+
+use super::Simulation;
+use crate::config::Config;
+use crate::grid::Grid;
+
+/// The bodies and their spatial index.
+pub(super) struct World {
+    /// Positions at the start of the current step, m.
+    pub pos: Vec<DVec2>,
+    /// Velocities during the current step, m/s.
+    pub vel: Vec<DVec2>,
+    /// All nodes (short channel) and the nodes with their long radio on
+    /// (long channel), with cells of the channel's reach plus `margin`.
+    pub grids: [Grid; 2],
+    /// Cells of swarm.safety_distance_m, for the close-pair count.
+    pub safety_grid: Grid,
+    /// How far two nodes can close in on each other within a step, m.
+    pub margin: f64,
+    /// Nodes that have been inside the obstacle body at least once.
+    pub ever_inside: Vec<bool>,
+}
+
+impl World {
+    /// The world at t = 0, with grids for channels of the given reaches.
+    pub fn new(cfg: &Config, pos: Vec<DVec2>, vel: Vec<DVec2>, reach: [f64; 2]) -> World {
+        let n = pos.len();
+        // Both ends move at most v_max during a step.
+        let margin = 2.0 * cfg.swarm.v_max_mps * cfg.sim.dt_s;
+        let safety = cfg.swarm.safety_distance_m;
+        World {
+            pos,
+            vel,
+            grids: [Grid::new(reach[0] + margin), Grid::new(reach[1] + margin)],
+            safety_grid: Grid::new(if safety > 0.0 { safety } else { 1.0 }),
+            margin,
+            ever_inside: vec![false; n],
+        }
+    }
+
+    /// Number of bodies.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Node `i`'s position at `t`, `age` after the start of the step.
+    pub fn position_at(&self, i: u32, age: f64) -> DVec2 {
+        self.pos[i as usize] + self.vel[i as usize] * age
+    }
+
+    /// Phase **integrate**: p += v dt, v += f dt, with f clamped to a_max
+    /// and |v| to v_max. No forces: nothing moves (static mobility).
+    pub fn integrate(&mut self, forces: &[DVec2], cfg: &Config) {
+        if forces.is_empty() {
+            return;
+        }
+        let dt = cfg.sim.dt_s;
+        let (a_max, v_max) = (cfg.swarm.a_max_mps2, cfg.swarm.v_max_mps);
+        for ((p, v), f) in self.pos.iter_mut().zip(self.vel.iter_mut()).zip(forces) {
+            *p += *v * dt;
+            *v = (*v + f.clamp_length_max(a_max) * dt).clamp_length_max(v_max);
+        }
+    }
+
+    /// Phase **index**: rebuilds the channel grids (the long one holds only
+    /// the nodes whose long radio is on).
+    pub fn index(&mut self, long_on: &[bool]) {
+        let pos = &self.pos;
+        self.grids[0].rebuild(pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
+        self.grids[1].rebuild(pos.iter().enumerate().filter(|(i, _)| long_on[*i]).map(|(i, p)| (i as u32, *p)));
+    }
+
+    /// The obstacle a UAV at `position` senses: its edge within the
+    /// sensing range.
+    pub fn sensed(cfg: &Config, position: DVec2) -> Option<Hazard> {
+        let o = &cfg.obstacle;
+        let center = DVec2::from(o.center_m);
+        (o.enabled && position.distance(center) - o.radius_m <= cfg.sensing.obstacle_range_m)
+            .then_some(Hazard { center, avoid_radius: o.avoid_radius_m })
+    }
+
+    /// The smallest distance of a body to the obstacle centre and how many
+    /// are inside its body (marking them in `ever_inside`).
+    pub fn obstacle_check(&mut self, center: DVec2, radius: f64) -> (f64, u64) {
+        let mut min = f64::INFINITY;
+        let mut inside = 0u64;
+        for (i, p) in self.pos.iter().enumerate() {
+            let d = p.distance(center);
+            min = min.min(d);
+            if d < radius {
+                inside += 1;
+                self.ever_inside[i] = true;
+            }
+        }
+        (min, inside)
+    }
+}
+
+impl Simulation {
+    /// Node `i`'s own position and velocity at `t` within the current step,
+    /// and the obstacle it senses there.
+    pub(super) fn kinematics(&self, i: u32, t: SimTime) -> Kinematics {
+        let age = t.saturating_since(self.now).as_secs_f64();
+        let position = self.world.position_at(i, age);
+        Kinematics { position, velocity: self.world.vel[i as usize], hazard: World::sensed(&self.cfg, position) }
+    }
+
+    /// Phase **index**: reads which long radios are on, then rebuilds the
+    /// grids for the next step.
+    pub(super) fn index(&mut self) {
+        for (i, p) in self.protocols.iter().enumerate() {
+            self.medium.long_on[i] = p.long_channel_enabled();
+        }
+        self.world.index(&self.medium.long_on);
+    }
+}
