@@ -6,9 +6,11 @@
 
 use std::fs::File;
 use std::io::{self, BufWriter};
+use std::net::Ipv4Addr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use binc_wire::ip::Ipv4UdpRepr;
 use binc_wire::node_to_addr;
 use pcap_file::DataLink;
 use pcap_file::pcap::{PcapHeader, PcapPacket, PcapWriter};
@@ -43,36 +45,28 @@ impl PcapTap {
     }
 }
 
-/// An IPv4 header + UDP header + payload.
-pub fn ipv4_udp(src: [u8; 4], dst: [u8; 4], port: u16, payload: &[u8], out: &mut Vec<u8>) {
-    let total = 20 + 8 + payload.len();
-    out.clear();
-    out.extend_from_slice(&[0x45, 0x00]);
-    out.extend_from_slice(&(total as u16).to_be_bytes());
-    out.extend_from_slice(&[0, 0, 0x40, 0x00, 1, 17, 0, 0]); // id 0, DF, TTL 1, UDP
-    out.extend_from_slice(&src);
-    out.extend_from_slice(&dst);
-    let mut sum: u32 = out.chunks_exact(2).map(|w| u32::from(u16::from_be_bytes([w[0], w[1]]))).sum();
-    while sum > 0xffff {
-        sum = (sum & 0xffff) + (sum >> 16);
-    }
-    out[10..12].copy_from_slice(&(!(sum as u16)).to_be_bytes());
-    out.extend_from_slice(&port.to_be_bytes());
-    out.extend_from_slice(&port.to_be_bytes());
-    out.extend_from_slice(&((8 + payload.len()) as u16).to_be_bytes());
-    out.extend_from_slice(&[0, 0]); // no UDP checksum (allowed over IPv4)
-    out.extend_from_slice(payload);
+/// The IPv4/UDP datagram of a transmitted frame, into `out`: one hop
+/// (TTL 1) from the sender to the next hop or to 255.255.255.255.
+pub fn datagram(rec: &TxRecord<'_>, out: &mut Vec<u8>) -> binc_wire::Result<()> {
+    let (dst, port) = match (rec.kind, rec.target) {
+        (FrameKind::Data, Some(t)) => (node_to_addr(t), DATA_PORT),
+        (FrameKind::Data, None) => (Ipv4Addr::BROADCAST, DATA_PORT),
+        (FrameKind::Protocol, _) => (Ipv4Addr::BROADCAST, OLSR_PORT),
+    };
+    let repr = Ipv4UdpRepr {
+        src: node_to_addr(rec.sender),
+        dst,
+        src_port: port,
+        dst_port: port,
+        payload_len: rec.bytes.len(),
+        ttl: 1,
+    };
+    repr.emit_datagram(rec.bytes, out)
 }
 
 impl PacketTap for PcapTap {
     fn frame(&mut self, rec: &TxRecord<'_>) -> Result<(), SimError> {
-        let src = node_to_addr(rec.sender).octets();
-        let (dst, port) = match (rec.kind, rec.target) {
-            (FrameKind::Data, Some(t)) => (node_to_addr(t).octets(), DATA_PORT),
-            (FrameKind::Data, None) => ([255; 4], DATA_PORT),
-            (FrameKind::Protocol, _) => ([255; 4], OLSR_PORT),
-        };
-        ipv4_udp(src, dst, port, rec.bytes, &mut self.buf);
+        datagram(rec, &mut self.buf).map_err(|e| self.error(io::Error::other(e)))?;
         let ts = Duration::from_micros(rec.time.0);
         let len = u32::try_from(self.buf.len()).expect("a datagram is shorter than 64 KiB");
         self.writer.write_packet(&PcapPacket::new(ts, len, &self.buf)).map_err(|e| self.error(io::Error::other(e)))?;
@@ -91,17 +85,33 @@ impl PacketTap for PcapTap {
 
 #[cfg(test)]
 mod tests {
+    use binc_proto::{Channel, SimTime};
+
     use super::*;
 
     #[test]
-    fn ipv4_header_checksum_verifies() {
+    fn frames_become_the_same_datagrams_as_before() {
+        // Bytes of the hand-built header this module wrote before the
+        // headers moved to binc_wire::ip: a data frame from node 2 to
+        // node 5 with a 3-byte payload.
+        let rec = TxRecord {
+            time: SimTime(1),
+            sender: 2,
+            channel: Channel::Short,
+            kind: FrameKind::Data,
+            target: Some(5),
+            bytes: &[1, 2, 3],
+        };
         let mut out = Vec::new();
-        ipv4_udp([10, 0, 0, 1], [255; 4], OLSR_PORT, &[1, 2, 3, 4], &mut out);
-        assert_eq!(out.len(), 32);
-        let sum: u32 = out[..20].chunks_exact(2).map(|w| u32::from(u16::from_be_bytes([w[0], w[1]]))).sum();
-        let folded = (sum & 0xffff) + (sum >> 16);
-        assert_eq!(folded, 0xffff, "one's complement sum of a valid header");
-        assert_eq!(&out[20..22], &698u16.to_be_bytes());
-        assert_eq!(&out[24..26], &12u16.to_be_bytes());
+        datagram(&rec, &mut out).unwrap();
+        let want: [u8; 31] = [
+            0x45, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x40, 0x00, 0x01, 0x11, 0x65, 0xc6, 10, 0, 0, 3, 10, 0, 0, 6, 0x13,
+            0x89, 0x13, 0x89, 0x00, 0x0b, 0x00, 0x00, 1, 2, 3,
+        ];
+        assert_eq!(out, want);
+        let olsr = TxRecord { kind: FrameKind::Protocol, target: None, ..rec };
+        datagram(&olsr, &mut out).unwrap();
+        assert_eq!(&out[16..20], &[255; 4]);
+        assert_eq!(&out[20..24], &[0x02, 0xba, 0x02, 0xba]);
     }
 }

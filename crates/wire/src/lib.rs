@@ -20,6 +20,7 @@ mod cursor;
 mod data;
 mod error;
 mod hello;
+pub mod ip;
 mod message;
 mod packet;
 mod tc;
