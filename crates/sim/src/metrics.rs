@@ -60,8 +60,9 @@ pub struct NetStats {
     pub routing_bytes: [u64; 2],
     /// Control bytes (fields that carry control data), per channel.
     pub control_bytes: [u64; 2],
-    /// Queued long-channel frames dropped because the radio was switched
-    /// off before they went on air.
+    /// Queued long-channel protocol frames dropped because the radio was
+    /// switched off before they went on air (data frames are counted in
+    /// `DataStats::dropped_radio_off`).
     pub dropped_radio_off: u64,
 }
 
