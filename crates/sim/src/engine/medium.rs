@@ -1,15 +1,19 @@
-//! Phase 1, deliver: events, transmissions on the two channels (airtime,
-//! collisions, half duplex, interface queues), packet delivery to
-//! protocols, and hop-by-hop forwarding of data packets.
+//! The medium: the two channels, every node's two radio interfaces
+//! (queues, the frame on air, receptions in progress), the transmissions on
+//! air, and the packet tap. Phase **deliver** of the step: events,
+//! airtime, collisions, half duplex, and packet delivery to protocols.
+//! Data frames are handed on to [`super::traffic`].
 
 use std::collections::VecDeque;
-use std::io;
 
 use binc_proto::{Channel, Outgoing, Received, SimTime};
-use binc_wire::{DataPacket, DataRepr, addr_to_node, node_to_addr};
+use rand_pcg::Pcg64Mcg;
 
-use super::Simulation;
+use super::{SimError, Simulation};
+use crate::config::Config;
 use crate::event::EventClass;
+use crate::radio::ChannelModel;
+use crate::rng::{Stream, node_stream};
 
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Event {
@@ -22,16 +26,16 @@ pub(super) enum Event {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fate {
+pub(super) enum Fate {
     Ok,
     Collided,
     HalfDuplex,
 }
 
 #[derive(Debug, Clone, Copy)]
-struct Rx {
-    node: u32,
-    fate: Fate,
+pub(super) struct Rx {
+    pub node: u32,
+    pub fate: Fate,
 }
 
 /// What a frame carries.
@@ -46,11 +50,12 @@ pub enum FrameKind {
 /// A frame waiting for, or on, an interface.
 #[derive(Debug, Clone)]
 pub(super) struct Frame {
-    kind: FrameKind,
-    bytes: Vec<u8>,
+    pub kind: FrameKind,
+    pub bytes: Vec<u8>,
     /// The next hop of a unicast frame.
-    target: Option<u32>,
-    retries_left: u8,
+    pub target: Option<u32>,
+    /// Link-layer retries left (unicast).
+    pub retries_left: u8,
 }
 
 #[derive(Debug)]
@@ -76,7 +81,7 @@ pub(super) struct Iface {
     /// The transmission on air from this interface, if any.
     sending: Option<u32>,
     /// Frames waiting for the interface.
-    queue: VecDeque<Frame>,
+    pub queue: VecDeque<Frame>,
     /// Receptions in progress.
     active: Vec<ActiveRx>,
 }
@@ -101,12 +106,61 @@ pub struct TxRecord<'a> {
 /// Sees every transmitted frame (for example a pcap writer).
 pub trait PacketTap: Send + Sync {
     /// One frame goes on air.
-    fn frame(&mut self, rec: &TxRecord<'_>) -> io::Result<()>;
+    fn frame(&mut self, rec: &TxRecord<'_>) -> Result<(), SimError>;
     /// The run is over: flush and close.
-    fn finish(self: Box<Self>) -> io::Result<()>;
+    fn finish(self: Box<Self>) -> Result<(), SimError>;
+}
+
+/// The channels and the radios of every node.
+pub(super) struct Medium {
+    /// Short (0) and long (1) channel.
+    pub channels: [ChannelModel; 2],
+    /// Every node's short and long interface.
+    pub ifaces: Vec<[Iface; 2]>,
+    /// Every node's fading draws, as a receiver.
+    chan_rng: Vec<Pcg64Mcg>,
+    /// Whether each node's long radio is on (read in phase index).
+    pub long_on: Vec<bool>,
+    /// Transmissions on air, by id; `None`: a free slot.
+    txs: Vec<Option<Transmission>>,
+    free_txs: Vec<u32>,
+    /// Scratch: a protocol's outgoing packets.
+    out_buf: Vec<Outgoing>,
+    /// Scratch: the candidate receivers of a transmission and distances.
+    cand_buf: Vec<(u32, f64)>,
+    /// Sees every frame put on air.
+    pub tap: Option<Box<dyn PacketTap>>,
+    /// The first error of the tap, reported at the end of the step.
+    pub tap_error: Option<SimError>,
+}
+
+impl Medium {
+    /// Idle radios for `n` nodes, long radios off.
+    pub fn new(cfg: &Config, n: usize) -> Medium {
+        Medium {
+            channels: [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)],
+            ifaces: (0..n).map(|_| Default::default()).collect(),
+            chan_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Channel)).collect(),
+            long_on: vec![false; n],
+            txs: Vec::new(),
+            free_txs: Vec::new(),
+            out_buf: Vec::new(),
+            cand_buf: Vec::new(),
+            tap: None,
+            tap_error: None,
+        }
+    }
+
+    /// Data frames queued at an interface or on air now.
+    pub fn data_frames(&self) -> u64 {
+        let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
+        let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
+        (queued + on_air) as u64
+    }
 }
 
 impl Simulation {
+    /// Phase **deliver**: handles every event before `end`.
     pub(super) fn deliver(&mut self, end: SimTime) {
         while let Some((t, ev)) = self.queue.pop_before(end) {
             match ev {
@@ -117,6 +171,7 @@ impl Simulation {
         }
     }
 
+    /// Makes sure node `i` wakes up when its protocol asks, not before `t`.
     pub(super) fn reschedule(&mut self, i: u32, t: SimTime) {
         let at = self.protocols[i as usize].poll_at().max(t);
         if at < self.wake[i as usize] {
@@ -132,10 +187,10 @@ impl Simulation {
         self.wake[i as usize] = SimTime::NEVER;
         if self.protocols[i as usize].poll_at() <= t {
             let k = self.kinematics(i, t);
-            let mut out = std::mem::take(&mut self.out_buf);
+            let mut out = std::mem::take(&mut self.medium.out_buf);
             self.protocols[i as usize].on_timer(t, &k, &mut out);
             self.send_all(i, t, &mut out);
-            self.out_buf = out;
+            self.medium.out_buf = out;
         }
         self.reschedule(i, t);
     }
@@ -147,8 +202,9 @@ impl Simulation {
         }
     }
 
-    fn enqueue(&mut self, i: u32, channel: Channel, frame: Frame, t: SimTime) {
-        let iface = &mut self.ifaces[i as usize][channel.index()];
+    /// Queues a frame at node `i`'s interface, and starts sending if idle.
+    pub(super) fn enqueue(&mut self, i: u32, channel: Channel, frame: Frame, t: SimTime) {
+        let iface = &mut self.medium.ifaces[i as usize][channel.index()];
         iface.queue.push_back(frame);
         if iface.sending.is_none() {
             self.start_tx(i, channel, t);
@@ -157,41 +213,44 @@ impl Simulation {
 
     fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
         let c = channel.index();
-        let Some(frame) = self.ifaces[i as usize][c].queue.pop_front() else { return };
-        if channel == Channel::Long && !self.long_on[i as usize] {
+        let Some(frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
+        if channel == Channel::Long && !self.medium.long_on[i as usize] {
             // The long radio was switched off (a head stepped down) with
             // frames still queued: they never go on air.
-            self.net.dropped_radio_off += 1;
-            if !self.ifaces[i as usize][c].queue.is_empty() {
+            match frame.kind {
+                FrameKind::Protocol => self.recorder.net.dropped_radio_off += 1,
+                FrameKind::Data => self.traffic.data.dropped_radio_off += 1,
+            }
+            if !self.medium.ifaces[i as usize][c].queue.is_empty() {
                 self.start_tx(i, channel, t);
             }
             return;
         }
         match frame.kind {
-            FrameKind::Protocol => self.net.count_tx(channel, &frame.bytes),
+            FrameKind::Protocol => self.recorder.net.count_tx(channel, &frame.bytes),
             FrameKind::Data => {
-                self.data.frames += 1;
-                self.data.bytes += frame.bytes.len() as u64;
+                self.traffic.data.frames += 1;
+                self.traffic.data.bytes += frame.bytes.len() as u64;
             }
         }
-        if let Some(tap) = self.tap.as_mut() {
+        if let Some(tap) = self.medium.tap.as_mut() {
             let rec =
                 TxRecord { time: t, sender: i, channel, kind: frame.kind, target: frame.target, bytes: &frame.bytes };
             if let Err(e) = tap.frame(&rec) {
-                self.tap_error.get_or_insert(e);
+                self.medium.tap_error.get_or_insert(e);
             }
         }
-        let end = t + self.channels[c].airtime(frame.bytes.len());
-        let id = self.free_txs.pop().unwrap_or_else(|| {
-            self.txs.push(None);
-            (self.txs.len() - 1) as u32
+        let end = t + self.medium.channels[c].airtime(frame.bytes.len());
+        let id = self.medium.free_txs.pop().unwrap_or_else(|| {
+            self.medium.txs.push(None);
+            (self.medium.txs.len() - 1) as u32
         });
         let half_duplex = self.cfg.radio.half_duplex;
         let collisions = self.cfg.radio.collisions;
         if half_duplex {
             // The sender stops hearing whatever it was receiving.
-            for a in self.ifaces[i as usize][c].active.iter().filter(|a| a.end > t) {
-                if let Some(tx) = self.txs[a.tx as usize].as_mut() {
+            for a in self.medium.ifaces[i as usize][c].active.iter().filter(|a| a.end > t) {
+                if let Some(tx) = self.medium.txs[a.tx as usize].as_mut() {
                     let rx = &mut tx.receivers[a.slot as usize];
                     if rx.fate == Fate::Ok {
                         rx.fate = Fate::HalfDuplex;
@@ -199,13 +258,13 @@ impl Simulation {
                 }
             }
         }
-        self.ifaces[i as usize][c].sending = Some(id);
+        self.medium.ifaces[i as usize][c].sending = Some(id);
 
         let here = self.kinematics(i, t).position;
-        let mut cands = std::mem::take(&mut self.cand_buf);
+        let mut cands = std::mem::take(&mut self.medium.cand_buf);
         cands.clear();
-        let reach = self.channels[c].reach();
-        self.grids[c].for_each_within(here, reach + self.margin, |j, _, _| {
+        let reach = self.medium.channels[c].reach();
+        self.world.grids[c].for_each_within(here, reach + self.world.margin, |j, _, _| {
             if j != i {
                 cands.push((j, 0.0));
             }
@@ -216,22 +275,22 @@ impl Simulation {
         let count_losses = frame.kind == FrameKind::Protocol;
         let mut receivers = Vec::with_capacity(cands.len());
         for &(j, d) in &cands {
-            if channel == Channel::Long && !self.long_on[j as usize] {
+            if channel == Channel::Long && !self.medium.long_on[j as usize] {
                 continue;
             }
-            if !self.channels[c].receives(d, &mut self.chan_rng[j as usize]) {
-                if count_losses && d <= self.channels[c].range() {
-                    self.net.lost.fading += 1;
+            if !self.medium.channels[c].receives(d, &mut self.medium.chan_rng[j as usize]) {
+                if count_losses && d <= self.medium.channels[c].range() {
+                    self.recorder.net.lost.fading += 1;
                 }
                 continue;
             }
             let slot = receivers.len() as u32;
-            let iface = &mut self.ifaces[j as usize][c];
+            let iface = &mut self.medium.ifaces[j as usize][c];
             let mut fate = Fate::Ok;
             if collisions && iface.active.iter().any(|a| a.end > t) {
                 fate = Fate::Collided;
                 for a in iface.active.iter().filter(|a| a.end > t) {
-                    if let Some(tx) = self.txs[a.tx as usize].as_mut() {
+                    if let Some(tx) = self.medium.txs[a.tx as usize].as_mut() {
                         let rx = &mut tx.receivers[a.slot as usize];
                         if rx.fate == Fate::Ok {
                             rx.fate = Fate::Collided;
@@ -247,43 +306,43 @@ impl Simulation {
             iface.active.push(ActiveRx { tx: id, slot, end });
             receivers.push(Rx { node: j, fate });
         }
-        self.cand_buf = cands;
-        self.txs[id as usize] = Some(Transmission { sender: i, channel, frame, receivers });
+        self.medium.cand_buf = cands;
+        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, receivers });
         self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
     }
 
     fn on_tx_end(&mut self, id: u32, t: SimTime) {
-        let tx = self.txs[id as usize].take().expect("live transmission");
-        self.free_txs.push(id);
+        let tx = self.medium.txs[id as usize].take().expect("live transmission");
+        self.medium.free_txs.push(id);
         let c = tx.channel.index();
         // The receptions end first, so that nothing starting now overlaps them.
         for rx in &tx.receivers {
-            let active = &mut self.ifaces[rx.node as usize][c].active;
+            let active = &mut self.medium.ifaces[rx.node as usize][c].active;
             if let Some(k) = active.iter().position(|a| a.tx == id) {
                 active.swap_remove(k);
             }
         }
-        self.ifaces[tx.sender as usize][c].sending = None;
+        self.medium.ifaces[tx.sender as usize][c].sending = None;
         match tx.frame.kind {
             FrameKind::Protocol => self.deliver_broadcast(&tx, t),
             FrameKind::Data => self.deliver_unicast(tx.sender, tx.channel, tx.frame, &tx.receivers, t),
         }
         // The sender's next queued frame goes on air (a retry goes first).
-        let sender = &self.ifaces[tx.sender as usize][c];
+        let sender = &self.medium.ifaces[tx.sender as usize][c];
         if sender.sending.is_none() && !sender.queue.is_empty() {
             self.start_tx(tx.sender, tx.channel, t);
         }
     }
 
     fn deliver_broadcast(&mut self, tx: &Transmission, t: SimTime) {
-        let mut out = std::mem::take(&mut self.out_buf);
+        let mut out = std::mem::take(&mut self.medium.out_buf);
         for rx in &tx.receivers {
             match rx.fate {
-                Fate::Collided => self.net.lost.collision += 1,
-                Fate::HalfDuplex => self.net.lost.half_duplex += 1,
+                Fate::Collided => self.recorder.net.lost.collision += 1,
+                Fate::HalfDuplex => self.recorder.net.lost.half_duplex += 1,
                 Fate::Ok => {
                     let j = rx.node;
-                    self.net.receptions += 1;
+                    self.recorder.net.receptions += 1;
                     let k = self.kinematics(j, t);
                     let r = Received { channel: tx.channel, source: tx.sender, bytes: &tx.frame.bytes };
                     self.protocols[j as usize].on_receive(t, r, &k, &mut out);
@@ -292,77 +351,6 @@ impl Simulation {
                 }
             }
         }
-        self.out_buf = out;
-    }
-
-    /// Only the next hop takes a unicast frame; if it did not get it, the
-    /// sender retries (idealised link-layer acknowledgement).
-    fn deliver_unicast(&mut self, sender: u32, channel: Channel, mut frame: Frame, receivers: &[Rx], t: SimTime) {
-        let target = frame.target.expect("data frames have a next hop");
-        let got = receivers.iter().any(|r| r.node == target && r.fate == Fate::Ok);
-        if got {
-            self.forward_data(target, frame.bytes, t);
-        } else if frame.retries_left > 0 {
-            frame.retries_left -= 1;
-            self.ifaces[sender as usize][channel.index()].queue.push_front(frame);
-        } else {
-            self.data.dropped_link += 1;
-        }
-    }
-
-    fn on_flow_tick(&mut self, f: u32, t: SimTime) {
-        let flow = self.flows[f as usize];
-        let repr = DataRepr {
-            source: node_to_addr(flow.source),
-            destination: node_to_addr(flow.destination),
-            flow: f as u16,
-            ttl: self.cfg.traffic.ttl,
-            hop_count: 0,
-            sequence: self.data.sent as u32,
-            origin_time_us: t.0,
-            payload_len: self.cfg.traffic.packet_bytes as usize,
-        };
-        self.data.sent += 1;
-        self.route_data(flow.source, repr.to_bytes(), t);
-        self.queue.push(t + flow.interval, EventClass::Timer, Event::FlowTick(f));
-    }
-
-    /// A data packet arrived at `node` over one hop.
-    fn forward_data(&mut self, node: u32, mut bytes: Vec<u8>, t: SimTime) {
-        let Ok(mut p) = DataPacket::new_checked(&mut bytes[..]) else { return };
-        p.set_hop_count(p.hop_count().saturating_add(1));
-        p.set_ttl(p.ttl().saturating_sub(1));
-        self.route_data(node, bytes, t);
-    }
-
-    /// `node` holds a data packet: deliver it, or hand it to the next hop
-    /// its protocol names.
-    fn route_data(&mut self, node: u32, bytes: Vec<u8>, t: SimTime) {
-        let Ok(p) = DataPacket::new_checked(&bytes[..]) else { return };
-        let r = DataRepr::parse(&p);
-        let Some(dest) = addr_to_node(r.destination) else { return };
-        if dest == node {
-            self.data.delivered += 1;
-            self.data.sum_hops += u64::from(r.hop_count);
-            self.data.sum_delay_us += t.saturating_since(SimTime(r.origin_time_us)).0;
-            return;
-        }
-        if r.ttl == 0 {
-            self.data.dropped_ttl += 1;
-            return;
-        }
-        match self.protocols[node as usize].next_hop(t, dest) {
-            Some(h) if h.node as usize >= self.pos.len() || h.node == node => self.data.dropped_no_route += 1,
-            None => self.data.dropped_no_route += 1,
-            Some(h) => {
-                let frame = Frame {
-                    kind: FrameKind::Data,
-                    bytes,
-                    target: Some(h.node),
-                    retries_left: self.cfg.traffic.link_retries,
-                };
-                self.enqueue(node, h.channel, frame, t);
-            }
-        }
+        self.medium.out_buf = out;
     }
 }
