@@ -92,8 +92,7 @@ impl Binc {
             if !self.backbone.everyone_keeps_view() {
                 // Only heads keep the inter-cluster view.
                 self.topology.heads = TopologySet::default();
-                self.topology.htc_members.clear();
-                self.routes.cluster_of.clear();
+                self.topology.clusters.clear();
             }
             self.formation.groups.clear();
         }

@@ -195,9 +195,7 @@ impl Binc {
         changed |= self.topology.heads.purge(now);
         self.duplicates.purge(now);
         self.info.retain(|_, i| i.expires >= now);
-        let before = self.topology.htc_members.len();
-        self.topology.htc_members.retain(|_, (_, t, _)| *t >= now);
-        self.routes.cluster_of_dirty |= before != self.topology.htc_members.len();
+        self.topology.clusters.purge(now);
         self.formation.groups.retain(|_, g| g.expires >= now);
         self.motion.expire(now);
         self.routes.dirty |= changed;

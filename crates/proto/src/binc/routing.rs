@@ -82,10 +82,6 @@ pub(super) struct Routes {
     pub intra: BTreeMap<NodeId, Route>,
     /// Routes to backbone nodes over the backbone channel.
     pub heads: BTreeMap<NodeId, Route>,
-    /// Destination -> its cluster head, rebuilt from the HTC member lists.
-    pub cluster_of: BTreeMap<NodeId, NodeId>,
-    /// The member lists changed since `cluster_of` was built.
-    pub cluster_of_dirty: bool,
     /// An input of the tables changed since they were computed.
     pub dirty: bool,
     /// The tables are valid until the first tuple they used expires.
@@ -94,14 +90,7 @@ pub(super) struct Routes {
 
 impl Default for Routes {
     fn default() -> Self {
-        Routes {
-            intra: BTreeMap::new(),
-            heads: BTreeMap::new(),
-            cluster_of: BTreeMap::new(),
-            cluster_of_dirty: false,
-            dirty: false,
-            valid_until: SimTime::NEVER,
-        }
+        Routes { intra: BTreeMap::new(), heads: BTreeMap::new(), dirty: false, valid_until: SimTime::NEVER }
     }
 }
 
@@ -117,19 +106,6 @@ impl Binc {
     }
 
     pub(super) fn refresh_routes(&mut self, now: SimTime) {
-        if self.routes.cluster_of_dirty {
-            let cluster_of = &mut self.routes.cluster_of;
-            cluster_of.clear();
-            for (&head, (_, t, members)) in &self.topology.htc_members {
-                if *t >= now {
-                    for &m in members {
-                        cluster_of.insert(m, head);
-                    }
-                    cluster_of.insert(head, head);
-                }
-            }
-            self.routes.cluster_of_dirty = false;
-        }
         if !self.routes.dirty && now <= self.routes.valid_until {
             return;
         }
@@ -161,10 +137,10 @@ impl Binc {
         if self.knows_backbone(now) {
             let upper = self.backbone.channel();
             let hop = self
-                .routes
-                .cluster_of
-                .get(&dest)
-                .and_then(|t| self.routes.heads.get(t))
+                .topology
+                .clusters
+                .cluster_of(dest, now)
+                .and_then(|t| self.routes.heads.get(&t))
                 .map(|r| NextHop { node: r.next_hop, channel: upper });
             if hop.is_some() || self.role.is_head() {
                 return hop;
@@ -192,7 +168,7 @@ impl Binc {
         self.refresh_routes(now);
         let mut routes: BTreeMap<NodeId, Route> = self.routes.intra.clone();
         if self.knows_backbone(now) {
-            for (&dest, &head) in &self.routes.cluster_of {
+            for (dest, head) in self.topology.clusters.entries(now) {
                 if routes.contains_key(&dest) || dest == self.id {
                     continue;
                 }

@@ -19,9 +19,75 @@ pub(super) struct Topology {
     pub intra: TopologySet,
     /// Topology set of the backbone, from HTCs.
     pub heads: TopologySet,
-    /// HTC member lists by originating head: (ANSN, expiry, members). A
-    /// newer HTC replaces its head's list.
-    pub htc_members: BTreeMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
+    /// The clusters the backbone's HTCs describe.
+    pub clusters: ClusterDirectory,
+}
+
+/// The HTC member lists and, per node, the heads whose lists claim it
+/// (a head claims itself), kept up to date list by list: finding a
+/// destination's cluster costs the few claims on it, and an HTC costs its
+/// own list, whatever the number of clusters.
+#[derive(Debug, Clone, Default)]
+pub(super) struct ClusterDirectory {
+    /// Member lists by originating head: (ANSN, expiry, members). A newer
+    /// HTC replaces its head's list.
+    lists: BTreeMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
+    /// Node -> the heads claiming it.
+    claims: BTreeMap<NodeId, BTreeSet<NodeId>>,
+}
+
+impl ClusterDirectory {
+    /// Takes `head`'s list from an HTC with `ansn` valid until `expires`,
+    /// unless a newer list of that head is held. Returns whether it did.
+    pub fn update(&mut self, now: SimTime, head: NodeId, ansn: u16, expires: SimTime, members: Vec<NodeId>) -> bool {
+        let newer = self.lists.get(&head).is_none_or(|(a, t, _)| *t < now || !crate::seq_newer(*a, ansn));
+        if newer {
+            self.withdraw(head);
+            for &m in members.iter().chain(std::iter::once(&head)) {
+                self.claims.entry(m).or_default().insert(head);
+            }
+            self.lists.insert(head, (ansn, expires, members));
+        }
+        newer
+    }
+
+    fn withdraw(&mut self, head: NodeId) {
+        let Some((_, _, old)) = self.lists.remove(&head) else { return };
+        for m in old.iter().chain(std::iter::once(&head)) {
+            if let Some(c) = self.claims.get_mut(m) {
+                c.remove(&head);
+                if c.is_empty() {
+                    self.claims.remove(m);
+                }
+            }
+        }
+    }
+
+    /// The cluster head of `node`: of the heads whose valid lists claim
+    /// it, the highest id.
+    pub fn cluster_of(&self, node: NodeId, now: SimTime) -> Option<NodeId> {
+        let valid = |h: &NodeId| self.lists.get(h).is_some_and(|(_, t, _)| *t >= now);
+        self.claims.get(&node)?.iter().rev().copied().find(valid)
+    }
+
+    /// Every node some valid list claims, with its cluster head, by id.
+    pub fn entries(&self, now: SimTime) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
+        self.claims.keys().filter_map(move |&n| self.cluster_of(n, now).map(|h| (n, h)))
+    }
+
+    /// Drops expired lists.
+    pub fn purge(&mut self, now: SimTime) {
+        let expired: Vec<NodeId> = self.lists.iter().filter(|(_, (_, t, _))| *t < now).map(|(h, _)| *h).collect();
+        for h in expired {
+            self.withdraw(h);
+        }
+    }
+
+    /// Forgets every list.
+    pub fn clear(&mut self) {
+        self.lists.clear();
+        self.claims.clear();
+    }
 }
 
 /// What the node last advertised.
@@ -85,15 +151,37 @@ impl Binc {
         let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
         let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
         self.routes.dirty |= self.topology.heads.process_tc(now, origin, h.ansn, adv, v);
-        let newer = self
-            .topology
-            .htc_members
-            .get(&origin)
-            .is_none_or(|(ansn, t, _)| *t < now || !crate::seq_newer(*ansn, h.ansn));
-        if newer {
-            let members = h.members.iter().filter_map(|a| addr_to_node(*a)).collect();
-            self.topology.htc_members.insert(origin, (h.ansn, now + v, members));
-            self.routes.cluster_of_dirty = true;
-        }
+        let members = h.members.iter().filter_map(|a| addr_to_node(*a)).collect();
+        self.topology.clusters.update(now, origin, h.ansn, now + v, members);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testnet::secs;
+
+    #[test]
+    fn the_directory_names_the_highest_valid_claim_and_forgets_replaced_and_expired_lists() {
+        let mut d = ClusterDirectory::default();
+        assert!(d.update(secs(0.0), 10, 1, secs(15.0), vec![1, 2]));
+        assert!(d.update(secs(1.0), 20, 1, secs(5.0), vec![2, 3]));
+        assert_eq!(d.cluster_of(1, secs(2.0)), Some(10));
+        assert_eq!(d.cluster_of(2, secs(2.0)), Some(20), "two claims: the higher head id");
+        assert_eq!(d.cluster_of(20, secs(2.0)), Some(20), "a head is in its own cluster");
+        // 20's list expires at 5 s: from then on it claims nothing, purged
+        // or not.
+        assert_eq!(d.cluster_of(2, secs(5.0)), Some(20));
+        assert_eq!(d.cluster_of(2, secs(5.1)), Some(10));
+        assert_eq!(d.cluster_of(3, secs(5.1)), None);
+        // An older ANSN does not replace a list; a newer one does, whole.
+        assert!(!d.update(secs(6.0), 10, 0, secs(30.0), vec![9]));
+        assert!(d.update(secs(6.0), 10, 2, secs(30.0), vec![3]));
+        assert_eq!(d.cluster_of(1, secs(6.0)), None);
+        assert_eq!(d.cluster_of(3, secs(6.0)), Some(10));
+        d.purge(secs(6.0));
+        let all: Vec<(NodeId, NodeId)> = d.entries(secs(6.0)).collect();
+        assert_eq!(all, vec![(3, 10), (10, 10)]);
+        assert!(d.claims.values().all(|c| c.iter().all(|h| d.lists.contains_key(h))), "no claim outlives its list");
     }
 }
