@@ -52,9 +52,9 @@ struct ReproduceArgs {
     #[arg(long, default_value = "reproduction")]
     out: PathBuf,
     /// A directory of experiment files that replace or join the built-in
-    /// ones (same name: replaces).
-    #[arg(long, default_value = "experiments")]
-    experiments: PathBuf,
+    /// ones (same name: replaces). Default: ./experiments if it exists.
+    #[arg(long)]
+    experiments: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -73,6 +73,11 @@ struct RunArgs {
     /// Output directory (default: runs/<scenario>-n<N>-seed<S>).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace an earlier binc run in the output directory (a directory
+    /// holding a .binc-run file). Directories binc did not write are never
+    /// replaced.
+    #[arg(long)]
+    force: bool,
     /// No progress bar and no summary table.
     #[arg(long, short)]
     quiet: bool,
@@ -131,10 +136,14 @@ pub fn main() -> Result<()> {
 }
 
 fn reproduce(a: ReproduceArgs) -> Result<()> {
-    let all = binc_repro::load_experiments(Some(&a.experiments))?;
+    let out = if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out };
+    binc_repro::check_out(&out)?;
+    let default_dir = Path::new("experiments");
+    let dir = a.experiments.as_deref().or_else(|| default_dir.is_dir().then_some(default_dir));
+    let all = binc_repro::load_experiments(dir)?;
     let chosen = binc_repro::select(all, &a.names)?;
     let plan = binc_repro::Plan::new(chosen, a.quick)?;
-    let out = if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out };
+    binc_repro::prepare_out(&out)?;
     let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
     if !a.quiet {
@@ -179,17 +188,12 @@ fn run(a: RunArgs) -> Result<()> {
     let dir = a.out.unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
     });
+    // Every output path is checked before anything is written or run.
+    binc_sim::output::check_run_dir(&dir, a.force, "--out")?;
     if let Some(p) = &a.pcap {
-        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if !parent.is_dir() {
-            return Err(ConfigError::File {
-                file: p.display().to_string(),
-                message: format!("directory {} does not exist", parent.display()),
-            }
-            .into());
-        }
+        check_pcap_path(p)?;
     }
-    let mut out = RunOutput::create(&dir, &cfg).with_context(|| format!("creating {}", dir.display()))?;
+    let mut out = RunOutput::create(&dir, &cfg, a.force).with_context(|| format!("creating {}", dir.display()))?;
     let mut sim = Simulation::new(cfg, init);
     if let Some(p) = &a.pcap {
         let tap = PcapTap::create(p).with_context(|| format!("creating {}", p.display()))?;
@@ -217,6 +221,20 @@ fn run(a: RunArgs) -> Result<()> {
     }
     println!("outputs: {}", dir.display());
     Ok(())
+}
+
+/// The pcap file must be a file name in an existing directory.
+fn check_pcap_path(p: &Path) -> Result<(), ConfigError> {
+    let fail = |message: String| ConfigError::File { file: format!("--pcap {}", p.display()), message };
+    if p.file_name().is_none() || p.is_dir() {
+        return Err(fail("is a directory; --pcap takes a file name, such as capture.pcap".into()));
+    }
+    let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match std::fs::metadata(parent) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(fail(format!("{} is a file, not a directory", parent.display()))),
+        Err(_) => Err(fail(format!("directory {} does not exist", parent.display()))),
+    }
 }
 
 fn write_routing(sim: &mut Simulation, dir: &Path) -> std::io::Result<()> {

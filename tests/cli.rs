@@ -247,3 +247,84 @@ fn positions_file_and_static_mode_keep_nodes_in_place() {
     assert!((s["final_mean_degree"].as_f64().unwrap() - 4.0 / 3.0).abs() < 1e-12);
     assert_eq!(s["final_components"], 1);
 }
+
+/// Names in `dir` that start with a dot: temporary or old directories.
+fn hidden(dir: &Path) -> Vec<String> {
+    fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+fn assert_bad_input(o: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line, got {err}");
+    assert!(err.contains(needle), "`{needle}` not in {err}");
+}
+
+#[test]
+fn out_on_a_directory_binc_did_not_write_keeps_every_file() {
+    let d = scratch("foreign");
+    fs::create_dir_all(d.join("results/sub")).unwrap();
+    fs::write(d.join("results/sub/k"), "x").unwrap();
+    fs::write(d.join("results/notes.txt"), "mine").unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        let o = run_small(&d, "results", extra);
+        assert_bad_input(&o, "results");
+        assert_eq!(fs::read_to_string(d.join("results/sub/k")).unwrap(), "x");
+        assert_eq!(fs::read_to_string(d.join("results/notes.txt")).unwrap(), "mine");
+        assert!(!d.join("results/summary.json").exists());
+        assert!(hidden(&d).is_empty(), "{:?}", hidden(&d));
+    }
+    // An empty directory is fine.
+    fs::create_dir(d.join("empty")).unwrap();
+    let o = run_small(&d, "empty", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("empty/summary.json").is_file());
+}
+
+#[test]
+fn an_earlier_run_is_replaced_only_with_force() {
+    let d = scratch("force");
+    let o = run_small(&d, "out", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("out/.binc-run").is_file(), "a run directory is marked");
+    let first = fs::read(d.join("out/timeseries.csv")).unwrap();
+    let o = run_small(&d, "out", &["--set", "seed=2"]);
+    assert_bad_input(&o, "--force");
+    assert_eq!(fs::read(d.join("out/timeseries.csv")).unwrap(), first, "kept without --force");
+    let o = run_small(&d, "out", &["--set", "seed=2", "--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(fs::read(d.join("out/timeseries.csv")).unwrap(), first, "replaced with --force");
+    assert!(hidden(&d).is_empty(), "{:?}", hidden(&d));
+}
+
+#[test]
+fn output_paths_are_checked_before_anything_runs() {
+    let d = scratch("paths");
+    fs::write(d.join("afile"), "keep").unwrap();
+    fs::create_dir(d.join("adir")).unwrap();
+    // A long run: the checks must come before it.
+    let long = ["--set", "sim.duration_s=100000"];
+    let cases: &[(&[&str], &str)] = &[
+        (&["--out", "afile"], "afile"),
+        (&["--out", "afile/x"], "afile"),
+        (&["--out", "."], "--out"),
+        (&["--out", "o", "--pcap", "adir"], "adir"),
+        (&["--out", "o", "--pcap", "afile/x.pcap"], "afile"),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["run", "--quiet"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(SMALL);
+        all.extend_from_slice(&long);
+        let o = binc(&all, &d);
+        assert_bad_input(&o, needle);
+        assert_eq!(fs::read_to_string(d.join("afile")).unwrap(), "keep", "{args:?}");
+        assert!(!d.join("o").exists() && !d.join("runs").exists(), "{args:?}");
+        assert!(hidden(&d).is_empty(), "{args:?}: {:?}", hidden(&d));
+        assert_eq!(fs::read_dir(d.join("adir")).unwrap().count(), 0, "{args:?}");
+    }
+}

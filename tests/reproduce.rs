@@ -157,3 +157,23 @@ fn bad_experiments_exit_2_with_one_line() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("x.toml") && err.contains("colisions"), "{err}");
 }
+
+#[test]
+fn reproduce_out_keeps_foreign_files_and_experiments_dir_must_exist() {
+    let d = scratch("foreign");
+    fs::create_dir_all(d.join("mine/sub")).unwrap();
+    fs::write(d.join("mine/sub/k"), "x").unwrap();
+    let o = binc(&["reproduce", "variance", "--quick", "--quiet", "--out", "mine"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("mine"), "{err}");
+    assert_eq!(fs::read_to_string(d.join("mine/sub/k")).unwrap(), "x");
+    assert!(!d.join("mine/runs").exists());
+
+    let o = binc(&["reproduce", "variance", "--quick", "--experiments", "/nonexistent", "--out", "never"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("/nonexistent"), "{err}");
+    assert!(!d.join("never").exists());
+}

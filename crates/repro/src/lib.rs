@@ -33,6 +33,9 @@ pub enum ReproError {
         #[source]
         source: binc_sim::ConfigError,
     },
+    /// The output directory cannot be used (bad input).
+    #[error(transparent)]
+    Output(binc_sim::ConfigError),
     /// An experiment asked for does not exist.
     #[error("no experiment `{0}`; known: {1}")]
     Unknown(String, String),
@@ -54,7 +57,10 @@ impl ReproError {
 
     /// Whether the error is bad input (exit status 2).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, ReproError::Spec(_) | ReproError::Config { .. } | ReproError::Unknown(..))
+        matches!(
+            self,
+            ReproError::Spec(_) | ReproError::Config { .. } | ReproError::Output(_) | ReproError::Unknown(..)
+        )
     }
 }
 
@@ -78,14 +84,38 @@ pub const BUILTIN: [(&str, &str); 7] = [
     ("obstacle", include_str!("../../../experiments/obstacle.toml")),
 ];
 
+/// Marks a directory as a reproduction's: `binc reproduce --out` writes
+/// only into a new or empty directory or one holding this file.
+pub const MARKER: &str = ".binc-reproduction";
+
+/// Checks that `out` may receive a reproduction (absent, empty, or an
+/// earlier reproduction's); writes nothing.
+pub fn check_out(out: &Path) -> Result<(), ReproError> {
+    binc_sim::output::check_destination(out, MARKER, "--out").map(|_| ()).map_err(ReproError::Output)
+}
+
+/// Creates `out` (after [`check_out`]) and marks it as a reproduction's.
+pub fn prepare_out(out: &Path) -> Result<(), ReproError> {
+    check_out(out)?;
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let marker = out.join(MARKER);
+    std::fs::write(&marker, "The outputs of `binc reproduce`; later invocations resume here.\n")
+        .map_err(io_err(&marker))
+}
+
 /// The experiments: the built-in ones, replaced or joined by the `*.toml`
-/// files of `dir` when it exists; in built-in order, then by name.
+/// files of `dir`, which must then be a directory; in built-in order, then
+/// by name.
 pub fn load_experiments(dir: Option<&Path>) -> Result<Vec<Experiment>, ReproError> {
     let mut all: Vec<Experiment> = BUILTIN
         .iter()
         .map(|(n, t)| Experiment::parse(&format!("experiments/{n}.toml"), t))
         .collect::<Result<_, _>>()?;
-    if let Some(dir) = dir.filter(|d| d.is_dir()) {
+    if let Some(dir) = dir {
+        if !dir.is_dir() {
+            let m = "is not a directory of experiment files (--experiments)".to_string();
+            return Err(ReproError::spec(&dir.display().to_string(), m));
+        }
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(io_err(dir))?
             .filter_map(|e| e.ok().map(|e| e.path()))

@@ -153,7 +153,7 @@ fn run_one(out: &Path, id: &str, cfg: &Config) -> Result<(), ReproError> {
         path: dir.display().to_string(),
         source: std::io::Error::other(e.to_string()),
     })?;
-    let mut output = RunOutput::create(&dir, cfg).map_err(io)?;
+    let mut output = RunOutput::create(&dir, cfg, true).map_err(io)?;
     // Each run steps on the worker thread alone: the control phase's
     // parallel loop would otherwise compete with the other runs.
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| io(std::io::Error::other(e)))?;

@@ -12,7 +12,7 @@ use glam::DVec2;
 use binc_proto::ClusterRole;
 
 use crate::clusters::ClusterEvent;
-use crate::config::Config;
+use crate::config::{Config, ConfigError};
 use crate::engine::Observer;
 use crate::metrics::Sample;
 use crate::summary::Summary;
@@ -29,6 +29,72 @@ pub mod files {
     pub const TRAJECTORIES: &str = "trajectories.csv";
     /// Role and head changes (clustered protocols).
     pub const CLUSTER_EVENTS: &str = "cluster_events.csv";
+    /// Marks a directory as a binc run's: only such a directory is ever
+    /// replaced (with `--force`).
+    pub const MARKER: &str = ".binc-run";
+}
+
+/// What is at an output destination that may be written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Destination {
+    /// Nothing: it will be created (its parents are directories or absent).
+    Absent,
+    /// An empty directory.
+    Empty,
+    /// A directory holding the `marker` file: binc's own.
+    Marked,
+}
+
+/// Checks an output directory before anything is written: it must end in a
+/// directory name, and be absent (below directories), empty, or hold the
+/// `marker` file. `flag` (such as `--out`) names it in errors. Nothing is
+/// created or removed.
+pub fn check_destination(dir: &Path, marker: &str, flag: &str) -> Result<Destination, ConfigError> {
+    let fail = |at: &Path, message: String| ConfigError::File { file: format!("{flag} {}", at.display()), message };
+    if dir.file_name().is_none() {
+        return Err(fail(dir, "must end in a directory name, not `.`, `..` or `/`".into()));
+    }
+    match fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => return Err(fail(dir, "is a file, not a directory".into())),
+        Ok(_) => {
+            let mut entries = fs::read_dir(dir).map_err(|e| fail(dir, e.to_string()))?.peekable();
+            if entries.peek().is_none() {
+                return Ok(Destination::Empty);
+            }
+            if dir.join(marker).is_file() {
+                return Ok(Destination::Marked);
+            }
+            return Err(fail(
+                dir,
+                format!(
+                    "is a directory that binc did not write (it is not empty and has no {marker} file); binc never deletes such files: choose a new or empty directory"
+                ),
+            ));
+        }
+        Err(_) => {}
+    }
+    for a in dir.ancestors().skip(1).filter(|a| !a.as_os_str().is_empty()) {
+        if let Ok(m) = fs::metadata(a) {
+            if !m.is_dir() {
+                return Err(fail(a, "is a file, not a directory".into()));
+            }
+            break;
+        }
+    }
+    Ok(Destination::Absent)
+}
+
+/// Checks the destination of a run: an earlier run there (a directory with
+/// [`files::MARKER`]) is replaced only if `replace`.
+pub fn check_run_dir(dir: &Path, replace: bool, flag: &str) -> Result<Destination, ConfigError> {
+    let d = check_destination(dir, files::MARKER, flag)?;
+    if d == Destination::Marked && !replace {
+        return Err(ConfigError::File {
+            file: format!("{flag} {}", dir.display()),
+            message: "holds an earlier binc run; pass --force to replace it, or choose another directory".into(),
+        });
+    }
+    Ok(d)
 }
 
 /// An output directory being written.
@@ -38,6 +104,7 @@ pub struct RunOutput {
     timeseries: csv::Writer<BufWriter<File>>,
     trajectories: Option<BufWriter<File>>,
     cluster_events: BufWriter<File>,
+    replace: bool,
     done: bool,
 }
 
@@ -47,8 +114,12 @@ fn sibling(dir: &Path, tag: &str) -> PathBuf {
 }
 
 impl RunOutput {
-    /// Starts writing the outputs of a run that will end up in `dir`.
-    pub fn create(dir: &Path, cfg: &Config) -> io::Result<RunOutput> {
+    /// Starts writing the outputs of a run that will end up in `dir`. An
+    /// existing `dir` must be empty, or an earlier run's (and `replace` set);
+    /// anything else is refused (see [`check_run_dir`]).
+    pub fn create(dir: &Path, cfg: &Config, replace: bool) -> io::Result<RunOutput> {
+        check_run_dir(dir, replace, "output directory")
+            .map_err(|e| io::Error::new(io::ErrorKind::AlreadyExists, e.to_string()))?;
         if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
             fs::create_dir_all(parent)?;
         }
@@ -57,12 +128,17 @@ impl RunOutput {
             fs::remove_dir_all(&tmp_dir)?;
         }
         fs::create_dir(&tmp_dir)?;
+        fs::write(
+            tmp_dir.join(files::MARKER),
+            "The outputs of one binc run; `binc run --force` may replace this directory.\n",
+        )?;
         let mut out = RunOutput {
             final_dir: dir.to_path_buf(),
             timeseries: csv::Writer::from_writer(BufWriter::new(File::create(tmp_dir.join(files::TIMESERIES))?)),
             trajectories: None,
             cluster_events: BufWriter::new(File::create(tmp_dir.join(files::CLUSTER_EVENTS))?),
             tmp_dir,
+            replace,
             done: false,
         };
         fs::write(out.tmp_dir.join(files::CONFIG), cfg.to_toml())?;
@@ -90,7 +166,10 @@ impl RunOutput {
         self.cluster_events.flush()?;
         let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
         fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
-        if self.final_dir.exists() {
+        // Checked again: the destination may have changed during the run.
+        let existing = check_run_dir(&self.final_dir, self.replace, "output directory")
+            .map_err(|e| io::Error::new(io::ErrorKind::AlreadyExists, e.to_string()))?;
+        if existing != Destination::Absent {
             let old = sibling(&self.final_dir, "old");
             fs::rename(&self.final_dir, &old)?;
             fs::rename(&self.tmp_dir, &self.final_dir)?;
