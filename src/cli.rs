@@ -118,6 +118,32 @@ struct BenchArgs {
     set: Vec<String>,
 }
 
+/// The progress bar on screen, cleared by an interrupt.
+static BAR: std::sync::Mutex<Option<ProgressBar>> = std::sync::Mutex::new(None);
+
+fn show(bar: &ProgressBar) {
+    *BAR.lock().unwrap_or_else(|e| e.into_inner()) = Some(bar.clone());
+}
+
+/// On SIGINT or SIGTERM: clear the progress bar, remove every temporary
+/// output being written, and exit with 128 + the signal (130, 143).
+fn handle_interrupts() -> Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]).context("installing signal handlers")?;
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            if let Some(bar) = BAR.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+                bar.finish_and_clear();
+            }
+            binc_sim::output::remove_temporaries();
+            let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
+            eprintln!("interrupted by {name}: the unfinished outputs were removed");
+            std::process::exit(128 + sig);
+        }
+    });
+    Ok(())
+}
+
 pub fn main() -> Result<()> {
     let cli = Cli::parse();
     if let Some(t) = cli.threads {
@@ -143,6 +169,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let all = binc_repro::load_experiments(dir)?;
     let chosen = binc_repro::select(all, &a.names)?;
     let plan = binc_repro::Plan::new(chosen, a.quick)?;
+    handle_interrupts()?;
     binc_repro::prepare_out(&out)?;
     let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
@@ -162,6 +189,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} runs, eta {eta}")
             .expect("valid template"),
     );
+    show(&bar);
     let start = Instant::now();
     binc_repro::execute(&plan, &out, jobs, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
@@ -185,7 +213,7 @@ fn run(a: RunArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let init = InitialState::from_config(&cfg)?;
-    let dir = a.out.unwrap_or_else(|| {
+    let dir = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
     });
     // Every output path is checked before anything is written or run.
@@ -193,13 +221,34 @@ fn run(a: RunArgs) -> Result<()> {
     if let Some(p) = &a.pcap {
         check_pcap_path(p)?;
     }
-    let mut out = RunOutput::create(&dir, &cfg, a.force).with_context(|| format!("creating {}", dir.display()))?;
+    handle_interrupts()?;
+    let out = RunOutput::create(&dir, &cfg, a.force).with_context(|| format!("creating {}", dir.display()))?;
     let mut sim = Simulation::new(cfg, init);
+    let mut pcap_tmp = None;
     if let Some(p) = &a.pcap {
+        // PcapTap writes `.<name>.tmp-<pid>` beside the file.
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let parent = p.parent().unwrap_or(Path::new(""));
+        binc_sim::output::remove_stale_temporaries(parent, Some(&name));
+        let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        binc_sim::output::register_temporary(&tmp);
+        pcap_tmp = Some(tmp);
         let tap = PcapTap::create(p).with_context(|| format!("creating {}", p.display()))?;
         sim.set_packet_tap(Box::new(tap));
     }
-    let bar = progress_bar(sim.steps_total(), a.quiet);
+    let result = simulate(&mut sim, out, a.quiet, a.dump_routing, &dir);
+    if let Some(tmp) = pcap_tmp {
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        binc_sim::output::unregister_temporary(&tmp);
+    }
+    result
+}
+
+fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, dump_routing: bool, dir: &Path) -> Result<()> {
+    let bar = progress_bar(sim.steps_total(), quiet);
+    show(&bar);
     let start = Instant::now();
     sim.run(&mut out, |s| {
         if s.steps_done() % 10 == 0 {
@@ -208,15 +257,15 @@ fn run(a: RunArgs) -> Result<()> {
     })
     .with_context(|| format!("writing {}", dir.display()))?;
     bar.finish_and_clear();
-    if a.dump_routing {
-        write_routing(&mut sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
+    if dump_routing {
+        write_routing(sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
     }
     if let Some(tap) = sim.take_packet_tap() {
         tap.finish().context("writing the pcap file")?;
     }
     let summary = sim.summary(start.elapsed().as_secs_f64());
     let dir = out.finish(&summary).with_context(|| format!("writing {}", dir.display()))?;
-    if !a.quiet {
+    if !quiet {
         print_summary(&summary);
     }
     println!("outputs: {}", dir.display());

@@ -328,3 +328,63 @@ fn output_paths_are_checked_before_anything_runs() {
         assert_eq!(fs::read_dir(d.join("adir")).unwrap().count(), 0, "{args:?}");
     }
 }
+
+/// Starts `binc` with `args` in `cwd`, waits until `ready` holds (the run
+/// has begun writing), sends `signal` and returns the exit status.
+fn interrupt(args: &[&str], cwd: &Path, ready: impl Fn() -> bool, signal: &str) -> std::process::ExitStatus {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_binc"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("binc starts");
+    // Polls for the run to start; the bound only keeps a broken binary from
+    // hanging the suite.
+    let mut waited = 0;
+    while !ready() {
+        assert!(child.try_wait().unwrap().is_none(), "binc ended before it was interrupted");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        waited += 1;
+        assert!(waited < 30_000, "the run never started writing");
+    }
+    let k = Command::new("kill").args([signal, &child.id().to_string()]).status().expect("kill runs");
+    assert!(k.success());
+    child.wait().unwrap()
+}
+
+fn has_tmp(dir: &Path) -> bool {
+    fs::read_dir(dir).map(|r| r.flatten().any(|e| e.file_name().to_string_lossy().contains(".tmp-"))).unwrap_or(false)
+}
+
+#[test]
+fn an_interrupted_run_leaves_nothing_and_exits_128_plus_the_signal() {
+    let d = scratch("signal");
+    let mut args = vec!["run", "--out", "o", "--pcap", "x.pcap"];
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(&["--set", "sim.duration_s=1000000"]);
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let status = interrupt(&args, &d, || has_tmp(&d), signal);
+        assert_eq!(status.code(), Some(code), "{signal}");
+        assert!(hidden(&d).is_empty(), "{signal}: {:?}", hidden(&d));
+        assert!(!d.join("o").exists() && !d.join("x.pcap").exists());
+    }
+}
+
+#[test]
+fn stale_temporaries_of_dead_processes_are_removed() {
+    let d = scratch("stale");
+    // No process has this id (above Linux's largest pid).
+    fs::create_dir(d.join(".o.tmp-99999999")).unwrap();
+    fs::write(d.join(".o.tmp-99999999/.binc-run"), "").unwrap();
+    fs::create_dir(d.join(".other.tmp-99999999")).unwrap();
+    fs::write(d.join(".other.tmp-99999999/.binc-run"), "").unwrap();
+    fs::write(d.join(".x.pcap.tmp-99999999"), "").unwrap();
+    // Not binc's (no marker): kept.
+    fs::create_dir(d.join(".mine.tmp-99999999")).unwrap();
+    let o = run_small(&d, "o", &["--pcap", "x.pcap"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut left = hidden(&d);
+    left.sort();
+    assert_eq!(left, vec![".mine.tmp-99999999".to_string()]);
+}

@@ -177,3 +177,36 @@ fn reproduce_out_keeps_foreign_files_and_experiments_dir_must_exist() {
     assert!(err.contains("/nonexistent"), "{err}");
     assert!(!d.join("never").exists());
 }
+
+#[test]
+fn an_interrupted_reproduction_leaves_no_temporary_run() {
+    let d = scratch("signal");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(
+        d.join("mine/long.toml"),
+        "name = \"long\"\ntitle = \"L\"\nn = [60]\nseeds = 1\nset = [\"sim.duration_s=1000000\", \"swarm.area_side_m=1500\"]\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n",
+    )
+    .unwrap();
+    let runs = d.join("q/runs");
+    let has_tmp = || {
+        fs::read_dir(&runs)
+            .map(|r| r.flatten().any(|e| e.file_name().to_string_lossy().contains(".tmp-")))
+            .unwrap_or(false)
+    };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_binc"))
+        .args(["reproduce", "long", "--experiments", "mine", "--out", "q", "--quiet"])
+        .current_dir(&d)
+        .spawn()
+        .unwrap();
+    let mut waited = 0;
+    while !has_tmp() {
+        assert!(child.try_wait().unwrap().is_none(), "ended before it was interrupted");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        waited += 1;
+        assert!(waited < 30_000, "the run never started");
+    }
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let left: Vec<_> = fs::read_dir(&runs).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -5,6 +5,7 @@
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 use binc_proto::SimTime;
 use glam::DVec2;
@@ -108,6 +109,89 @@ pub struct RunOutput {
     done: bool,
 }
 
+/// Temporary files and directories being written, removed by
+/// [`remove_temporaries`] when the process is interrupted.
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn temporaries() -> MutexGuard<'static, Vec<PathBuf>> {
+    TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Records a temporary file or directory that is about to be written, so
+/// that an interrupt removes it. Register before creating it.
+pub fn register_temporary(p: &Path) {
+    temporaries().push(p.to_path_buf());
+}
+
+/// Forgets a temporary that was renamed into place or removed.
+pub fn unregister_temporary(p: &Path) {
+    temporaries().retain(|t| t != p);
+}
+
+fn remove_path(p: &Path) {
+    // Another thread may still be adding files to a directory: try again.
+    for _ in 0..20 {
+        let _ = if p.is_dir() { fs::remove_dir_all(p) } else { fs::remove_file(p) };
+        if fs::symlink_metadata(p).is_err() {
+            return;
+        }
+    }
+}
+
+/// Removes every registered temporary, for a signal handler about to end
+/// the process: the registry stays locked afterwards, so that no run
+/// starts a new temporary or renames one into place meanwhile.
+pub fn remove_temporaries() {
+    let guard = temporaries();
+    for p in guard.iter() {
+        remove_path(p);
+    }
+    std::mem::forget(guard);
+}
+
+/// Whether process `pid` may still be running (true where this cannot be
+/// told, so that nothing of a live process is removed).
+fn may_be_alive(pid: u32) -> bool {
+    if pid == std::process::id() || !Path::new("/proc/self").exists() {
+        return true;
+    }
+    Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// The process id of a binc temporary named `.<name>.<tag>-<pid>`.
+fn temporary_pid(file_name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?;
+    let (stem, pid) = rest.rsplit_once('-')?;
+    (stem.ends_with(".tmp") || stem.ends_with(".old")).then_some(())?;
+    pid.parse().ok()
+}
+
+/// Removes, in `parent`, the temporaries left by binc processes that are no
+/// longer running (killed before they could clean up): run directories
+/// (those holding [`files::MARKER`]) and, when `file` is given, the
+/// temporary files of that name (such as a pcap file's).
+pub fn remove_stale_temporaries(parent: &Path, file: Option<&str>) {
+    let Ok(entries) = fs::read_dir(if parent.as_os_str().is_empty() { Path::new(".") } else { parent }) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = temporary_pid(&name) else { continue };
+        if may_be_alive(pid) {
+            continue;
+        }
+        let path = e.path();
+        let ours = if path.is_dir() {
+            path.join(files::MARKER).is_file()
+        } else {
+            file.is_some_and(|f| name.starts_with(&format!(".{f}.tmp-")))
+        };
+        if ours {
+            remove_path(&path);
+        }
+    }
+}
+
 fn sibling(dir: &Path, tag: &str) -> PathBuf {
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
     dir.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
@@ -124,6 +208,8 @@ impl RunOutput {
             fs::create_dir_all(parent)?;
         }
         let tmp_dir = sibling(dir, "tmp");
+        remove_stale_temporaries(dir.parent().unwrap_or(Path::new("")), None);
+        register_temporary(&tmp_dir);
         if tmp_dir.exists() {
             fs::remove_dir_all(&tmp_dir)?;
         }
@@ -166,6 +252,8 @@ impl RunOutput {
         self.cluster_events.flush()?;
         let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
         fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
+        // No interrupt removes the directory while it is renamed into place.
+        let mut registry = temporaries();
         // Checked again: the destination may have changed during the run.
         let existing = check_run_dir(&self.final_dir, self.replace, "output directory")
             .map_err(|e| io::Error::new(io::ErrorKind::AlreadyExists, e.to_string()))?;
@@ -177,6 +265,7 @@ impl RunOutput {
         } else {
             fs::rename(&self.tmp_dir, &self.final_dir)?;
         }
+        registry.retain(|t| t != &self.tmp_dir);
         self.done = true;
         Ok(self.final_dir.clone())
     }
@@ -186,6 +275,7 @@ impl Drop for RunOutput {
     fn drop(&mut self) {
         if !self.done {
             let _ = fs::remove_dir_all(&self.tmp_dir);
+            unregister_temporary(&self.tmp_dir);
         }
     }
 }
