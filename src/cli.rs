@@ -144,10 +144,35 @@ fn handle_interrupts() -> Result<()> {
     Ok(())
 }
 
+/// A command-line value out of its range (bad input, exit status 2).
+#[derive(Debug)]
+pub struct BadArgument(pub String);
+
+impl std::fmt::Display for BadArgument {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadArgument {}
+
+/// Most worker threads or parallel runs allowed.
+const MAX_THREADS: usize = 1024;
+
+/// A thread or job count: 1..=1024.
+fn count(flag: &str, v: Option<usize>) -> Result<Option<usize>, BadArgument> {
+    match v {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => Err(BadArgument(format!(
+            "{flag} {n}: must be between 1 and {MAX_THREADS} (leave it out to use every core)"
+        ))),
+        v => Ok(v),
+    }
+}
+
 pub fn main() -> Result<()> {
     let cli = Cli::parse();
-    if let Some(t) = cli.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build_global().context("thread pool")?;
+    if let Some(t) = count("--threads", cli.threads)? {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("thread pool")?;
     }
     match cli.command {
         Command::Run(a) => run(a),
@@ -162,6 +187,7 @@ pub fn main() -> Result<()> {
 }
 
 fn reproduce(a: ReproduceArgs) -> Result<()> {
+    let jobs = count("--jobs", a.jobs)?.unwrap_or_else(rayon::current_num_threads);
     let out = if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out };
     binc_repro::check_out(&out)?;
     let default_dir = Path::new("experiments");
@@ -171,7 +197,6 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let plan = binc_repro::Plan::new(chosen, a.quick)?;
     handle_interrupts()?;
     binc_repro::prepare_out(&out)?;
-    let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
     if !a.quiet {
         eprintln!(

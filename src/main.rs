@@ -11,6 +11,7 @@ fn main() -> ExitCode {
             // Bad input (configuration, scenario or positions file) exits 2.
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<binc_sim::ConfigError>().is_some()
+                    || c.downcast_ref::<cli::BadArgument>().is_some()
                     || c.downcast_ref::<binc_repro::ReproError>().is_some_and(|r| r.is_bad_input())
             });
             eprintln!("error: {}", one_line(&e));

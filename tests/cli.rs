@@ -388,3 +388,78 @@ fn stale_temporaries_of_dead_processes_are_removed() {
     left.sort();
     assert_eq!(left, vec![".mine.tmp-99999999".to_string()]);
 }
+
+#[test]
+fn thread_and_job_counts_are_bounded() {
+    let d = scratch("threads");
+    for (args, needle) in [
+        (&["--threads", "0", "run", "--out", "o"][..], "--threads"),
+        (&["--threads", "100000", "run", "--out", "o"][..], "--threads"),
+        (&["reproduce", "--quick", "--jobs", "0", "--out", "o"][..], "--jobs"),
+        (&["reproduce", "--quick", "--jobs", "5000", "--out", "o"][..], "--jobs"),
+    ] {
+        let o = binc(args, &d);
+        assert_bad_input(&o, needle);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("1024"), "{args:?}: names the bound");
+        assert!(!d.join("o").exists(), "{args:?}");
+    }
+}
+
+#[test]
+fn linked_keys_name_the_key_set_and_the_rule() {
+    let d = scratch("linked");
+    let cases: &[(&[&str], &[&str], &str)] = &[
+        // (arguments, texts the one line must contain, text it must not)
+        (&["--set", "swarm.v_max_mps=0"], &["swarm.v_max_mps"], "between 0 and 0"),
+        (&["--set", "swarm.v_max_mps=5"], &["swarm.v_max_mps", "swarm.initial_speed_mps"], "between 0 and 5"),
+        (&["--set", "swarm.initial_speed_mps=30"], &["swarm.initial_speed_mps", "swarm.v_max_mps"], "@"),
+        (&["--set", "sim.duration_s=5", "--set", "sim.dt_s=0.3"], &["sim.duration_s", "sim.dt_s"], "@"),
+        (&["--set", "sim.duration_s=20.05"], &["sim.duration_s", "sim.dt_s"], "@"),
+    ];
+    for (args, needles, not) in cases {
+        let mut all = vec!["run", "--quiet", "--out", "never"];
+        all.extend_from_slice(args);
+        let o = binc(&all, &d);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: `{n}` not in {err}");
+        }
+        assert!(!err.contains(not), "{args:?}: {err}");
+        assert!(err.starts_with(&format!("error: config key `{}`", needles[0])), "{args:?}: blames {err}");
+    }
+    assert!(!d.join("never").exists());
+}
+
+#[test]
+fn a_run_directory_with_a_positions_file_reruns_from_anywhere() {
+    let d = scratch("rerun");
+    fs::create_dir_all(d.join("scn")).unwrap();
+    fs::create_dir_all(d.join("elsewhere")).unwrap();
+    fs::write(d.join("scn/p.csv"), "# x,y\n\n0,0  # the first\n150,0\n").unwrap();
+    fs::write(
+        d.join("scn/s.toml"),
+        "[swarm]\nn = 2\npositions_file = \"p.csv\"\nmobility = \"static\"\n[sim]\nduration_s = 4\n",
+    )
+    .unwrap();
+    // A path in a scenario file is relative to that file.
+    let o = binc(&["run", "--quiet", "--out", "o", "scn/s.toml"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cfg = fs::read_to_string(d.join("o/config.toml")).unwrap();
+    let abs = d.join("scn/p.csv");
+    assert!(cfg.contains(&format!("positions_file = \"{}\"", abs.display())), "{cfg}");
+    let o = binc(&["run", "--quiet", "--out", "again", "../o/config.toml"], &d.join("elsewhere"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        fs::read(d.join("o/timeseries.csv")).unwrap(),
+        fs::read(d.join("elsewhere/again/timeseries.csv")).unwrap()
+    );
+    // A --set path is relative to the current directory.
+    let o = binc(
+        &["run", "--quiet", "--out", "s", "--set", "swarm.positions_file=../scn/p.csv", "--set", "swarm.n=2"],
+        &d.join("elsewhere"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(fs::read_to_string(d.join("elsewhere/s/config.toml")).unwrap().contains(&abs.display().to_string()));
+}

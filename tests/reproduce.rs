@@ -210,3 +210,39 @@ fn an_interrupted_reproduction_leaves_no_temporary_run() {
     let left: Vec<_> = fs::read_dir(&runs).unwrap().flatten().map(|e| e.file_name()).collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// No part of a `: `-separated message is said twice.
+fn assert_no_repeats(err: &str) {
+    let parts: Vec<&str> = err.trim().split(": ").collect();
+    for (i, p) in parts.iter().enumerate() {
+        assert!(!parts[i + 1..].contains(p), "`{p}` twice in {err}");
+    }
+}
+
+#[test]
+fn error_chains_say_each_thing_once() {
+    let d = scratch("chain");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(
+        d.join("mine/x.toml"),
+        "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\nset = [\"sim.duration_s=2\"]\n[[series]]\nlabel = \"A\"\nset = [\"swarm.colour=red\"]\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n",
+    )
+    .unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "never"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("swarm.colour").count(), 1, "{err}");
+    assert_no_repeats(&err);
+    // A reproduction directory whose runs/ is a file: an I/O error, once.
+    fs::write(
+        d.join("mine/x.toml"),
+        fs::read_to_string(d.join("mine/x.toml")).unwrap().replace("set = [\"swarm.colour=red\"]\n", ""),
+    )
+    .unwrap();
+    fs::create_dir_all(d.join("q")).unwrap();
+    fs::write(d.join("q/.binc-reproduction"), "").unwrap();
+    fs::write(d.join("q/runs"), "not a directory").unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "q", "--quiet"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_no_repeats(&err);
+}

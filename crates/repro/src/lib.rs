@@ -23,7 +23,7 @@ pub enum ReproError {
     #[error(transparent)]
     Spec(binc_sim::ConfigError),
     /// A run's configuration is refused.
-    #[error("experiment `{experiment}`, series `{series}`: {source}")]
+    #[error("experiment `{experiment}`, series `{series}`")]
     Config {
         /// Experiment name.
         experiment: String,
@@ -40,11 +40,12 @@ pub enum ReproError {
     #[error("no experiment `{0}`; known: {1}")]
     Unknown(String, String),
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         /// The file or directory.
         path: String,
         /// Why.
+        #[source]
         source: std::io::Error,
     },
 }

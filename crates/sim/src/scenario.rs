@@ -57,28 +57,34 @@ impl InitialState {
     }
 }
 
-/// Reads `x,y[,vx,vy]` rows (m, m/s). A first row of column names is skipped.
+/// Reads `x,y[,vx,vy]` rows (m, m/s). A first row of column names is
+/// skipped; blank lines and `#` comments (whole lines or after a row) are
+/// ignored. Errors name the file and its line (blank lines counted).
 pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
     let file = path.display().to_string();
-    let err = |line: u64, message: String| ConfigError::File { file: format!("{file}:{line}"), message };
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
+    let err = |line: usize, message: String| ConfigError::File { file: format!("{file}:{line}"), message };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
-    for (i, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
-        let line = rec.position().map_or(i as u64 + 1, |p| p.line());
-        let nums: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
-        let nums = match nums {
-            Ok(n) => n,
-            Err(_) if i == 0 && rec.get(0).is_some_and(|f| f.eq_ignore_ascii_case("x")) => continue,
-            Err(_) => return Err(err(line, "expected numbers x,y[,vx,vy]".into())),
-        };
+    let mut first = true;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let row = raw.split_once('#').map_or(raw, |(data, _)| data).trim();
+        if row.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+        let header = first && fields[0].eq_ignore_ascii_case("x");
+        first = false;
+        if header {
+            continue;
+        }
+        let nums: Vec<f64> = fields
+            .iter()
+            .map(|f| f.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| err(line, "expected numbers x,y[,vx,vy]".into()))?;
         if nums.iter().any(|v| !v.is_finite()) {
             return Err(err(line, "values must be finite".into()));
         }
@@ -134,6 +140,14 @@ mod tests {
         std::fs::write(&bad, "0,0\n1,2,3\n").unwrap();
         let e = read_positions(&bad).unwrap_err().to_string();
         assert!(e.contains("bad.csv:2") && e.contains("3 columns"), "{e}");
+        // Line numbers count blank and comment lines; a row may end in a
+        // comment.
+        let blanks = dir.join("blanks.csv");
+        std::fs::write(&blanks, "# positions\n\nx,y\n\n0,0 # first\n\n1,abc\n").unwrap();
+        let e = read_positions(&blanks).unwrap_err().to_string();
+        assert!(e.contains("blanks.csv:7:"), "{e}");
+        std::fs::write(&blanks, "# positions\n\nx,y\n\n0,0 # first\n\n1,2   # second\n").unwrap();
+        assert_eq!(read_positions(&blanks).unwrap().positions, vec![DVec2::ZERO, DVec2::new(1.0, 2.0)]);
         let e = read_positions(&dir.join("missing.csv")).unwrap_err().to_string();
         assert!(e.contains("missing.csv"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();

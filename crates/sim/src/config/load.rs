@@ -120,6 +120,49 @@ fn scenario_kind(name: &str) -> Result<ScenarioKind, ConfigError> {
     })
 }
 
+/// The value at a dotted key of a table.
+fn lookup<'a>(t: &'a Table, key: &str) -> Option<&'a Value> {
+    let (head, rest) = key.split_once('.').map_or((key, None), |(h, r)| (h, Some(r)));
+    let v = t.get(head)?;
+    match rest {
+        None => Some(v),
+        Some(r) => lookup(v.as_table()?, r),
+    }
+}
+
+/// Every dotted leaf key of a configuration.
+fn all_keys(cfg: &Config) -> Vec<String> {
+    fn walk(prefix: &str, t: &Table, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            match v {
+                Value::Table(t) => walk(&key, t, out),
+                _ => out.push(key),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", &Table::try_from(cfg).expect("defaults serialise"), &mut out);
+    out
+}
+
+/// Makes a relative, non-empty `swarm.positions_file` absolute against
+/// `base` (relative itself to the current directory), so that the stored
+/// configuration reruns from anywhere.
+fn resolve_positions_file(table: &mut Table, base: &Path) {
+    let Some(Value::String(p)) =
+        table.get_mut("swarm").and_then(Value::as_table_mut).and_then(|t| t.get_mut("positions_file"))
+    else {
+        return;
+    };
+    if p.is_empty() || Path::new(p.as_str()).is_absolute() {
+        return;
+    }
+    let joined = base.join(p.as_str());
+    let resolved = std::fs::canonicalize(&joined).or_else(|_| std::path::absolute(&joined)).unwrap_or(joined);
+    *p = resolved.display().to_string();
+}
+
 impl Config {
     /// Resolves a configuration: built-in scenario, then file, then `--set`
     /// overrides; then checks every value.
@@ -146,10 +189,31 @@ impl Config {
         }
         let kind = scenario_kind(&name)?;
 
+        // Which layer set each key: 2 a --set, 1 the file, 0 the default.
+        let set_keys: Vec<String> = sets.iter().map(|(p, _)| p.join(".")).collect();
+        let file_has = |key: &str| lookup(&file, key).is_some();
+        let layers: Vec<(String, u8)> = all_keys(&Config::builtin(kind))
+            .into_iter()
+            .map(|k| {
+                let l = if set_keys.contains(&k) { 2 } else { u8::from(file_has(&k)) };
+                (k, l)
+            })
+            .collect();
+        // A relative positions file is relative to the layer that named it:
+        // the current directory for --set, the file's directory for a file.
+        let positions_base = match layers.iter().find(|(k, _)| k == "swarm.positions_file").map(|(_, l)| *l) {
+            Some(2) => Some(PathBuf::new()),
+            Some(1) => o.file.as_deref().and_then(Path::parent).map(Path::to_path_buf),
+            _ => None,
+        };
+
         let mut table = Table::try_from(Config::builtin(kind)).expect("defaults serialise");
         merge(&mut table, file);
         for (path, v) in sets {
             set_path(&mut table, &path, v)?;
+        }
+        if let Some(base) = positions_base {
+            resolve_positions_file(&mut table, &base);
         }
         table.insert("scenario".to_string(), Value::String(kind.name().to_string()));
 
@@ -157,7 +221,7 @@ impl Config {
             // The path names the key itself, unknown keys included.
             ConfigError::Key { key: e.path().to_string(), message: one_line(&e.inner().to_string()) }
         })?;
-        cfg.validate()?;
+        cfg.validate_layers(&|key| layers.iter().find(|(k, _)| k == key).map_or(0, |(_, l)| *l))?;
         Ok(cfg)
     }
 }

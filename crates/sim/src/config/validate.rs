@@ -3,11 +3,23 @@
 
 use super::{ChannelConfig, Config, ConfigError, ControlAlgorithm, ProtocolKind};
 
-struct Checker {
+struct Checker<'a> {
     first: Option<ConfigError>,
+    /// Which layer set a key: 2 `--set`, 1 a file, 0 the built-in default.
+    layer: &'a dyn Fn(&str) -> u8,
 }
 
-impl Checker {
+impl Checker<'_> {
+    /// A rule linking two keys, broken: the key the user set (the later
+    /// layer) is blamed, each with the rule in its own terms.
+    fn linked(&mut self, (key, v, rule): (&str, f64, String), (other, ov, other_rule): (&str, f64, String)) {
+        if (self.layer)(other) > (self.layer)(key) {
+            self.fail(other, ov, &other_rule);
+        } else {
+            self.fail(key, v, &rule);
+        }
+    }
+
     fn fail(&mut self, key: &str, value: impl ToString, allowed: &str) {
         if self.first.is_none() {
             self.first = Some(ConfigError::Range {
@@ -86,16 +98,56 @@ impl Config {
 
     /// Checks every value; the first offending key is reported.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let mut c = Checker { first: None };
-        c.within("sim.dt_s", self.sim.dt_s, 0.001, 10.0);
-        c.within("sim.duration_s", self.sim.duration_s, self.sim.dt_s.max(0.001), 1e7);
+        self.validate_layers(&|_| 0)
+    }
+
+    /// [`Config::validate`], told which layer set each dotted key (2 a
+    /// `--set`, 1 a file, 0 the built-in default), so that a broken rule
+    /// between two keys names the one the user set.
+    pub fn validate_layers(&self, layer: &dyn Fn(&str) -> u8) -> Result<(), ConfigError> {
+        let mut c = Checker { first: None, layer };
+        let (dt, duration) = (self.sim.dt_s, self.sim.duration_s);
+        c.within("sim.dt_s", dt, 0.001, 10.0);
+        c.within("sim.duration_s", duration, 0.0, 1e7);
+        let steps = duration / dt;
+        if duration < dt || (steps - steps.round()).abs() > 1e-9 * steps.max(1.0) {
+            let tidy = |x: f64| (x * 1e9).round() / 1e9;
+            let (lo, hi) = (tidy(steps.floor().max(1.0) * dt), tidy(steps.ceil().max(1.0) * dt));
+            c.linked(
+                (
+                    "sim.duration_s",
+                    duration,
+                    format!(
+                        "must be a whole number (at least 1) of control steps sim.dt_s = {dt}, such as {lo} or {hi}"
+                    ),
+                ),
+                ("sim.dt_s", dt, format!("must divide sim.duration_s = {duration} into whole control steps")),
+            );
+        }
         if self.swarm.n == 0 || self.swarm.n > 10_000_000 {
             c.fail("swarm.n", self.swarm.n, "must be between 1 and 10000000");
         }
         c.positive("swarm.area_side_m", self.swarm.area_side_m);
         c.finite("swarm.area_center_m", &self.swarm.area_center_m);
-        c.within("swarm.initial_speed_mps", self.swarm.initial_speed_mps, 0.0, self.swarm.v_max_mps);
-        c.positive("swarm.v_max_mps", self.swarm.v_max_mps);
+        let (v0, v_max) = (self.swarm.initial_speed_mps, self.swarm.v_max_mps);
+        c.positive("swarm.v_max_mps", v_max);
+        c.non_negative("swarm.initial_speed_mps", v0);
+        if v0 > v_max {
+            c.linked(
+                (
+                    "swarm.initial_speed_mps",
+                    v0,
+                    format!("must not exceed swarm.v_max_mps = {v_max} (no UAV starts above the speed limit)"),
+                ),
+                (
+                    "swarm.v_max_mps",
+                    v_max,
+                    format!(
+                        "must be at least swarm.initial_speed_mps = {v0} (no UAV starts above the speed limit); lower that too"
+                    ),
+                ),
+            );
+        }
         c.positive("swarm.a_max_mps2", self.swarm.a_max_mps2);
         c.within("swarm.safety_distance_m", self.swarm.safety_distance_m, 0.0, 1000.0);
         c.finite("mission.destination_m", &self.mission.destination_m);
@@ -177,7 +229,14 @@ impl Config {
                 "\"binc\" needs network.protocol = \"binc\" (its inputs ride in BINC messages); use \"boids\" with other protocols",
             );
         }
-        c.within("output.sample_interval_s", self.output.sample_interval_s, self.sim.dt_s, 1e7);
+        let sample = self.output.sample_interval_s;
+        c.within("output.sample_interval_s", sample, 0.0, 1e7);
+        if sample < dt {
+            c.linked(
+                ("output.sample_interval_s", sample, format!("must be at least one control step, sim.dt_s = {dt}")),
+                ("sim.dt_s", dt, format!("must not exceed output.sample_interval_s = {sample}")),
+            );
+        }
         c.non_negative("output.trajectory_interval_s", self.output.trajectory_interval_s);
         if self.output.reachability_pairs > 1_000_000 {
             c.fail("output.reachability_pairs", self.output.reachability_pairs, "must be between 0 and 1000000");
