@@ -144,6 +144,11 @@ fn handle_interrupts() -> Result<()> {
     Ok(())
 }
 
+/// `word` or `words` for `n` of them.
+fn plural(n: usize, word: &str) -> String {
+    if n == 1 { word.to_string() } else { format!("{word}s") }
+}
+
 /// A command-line value out of its range (bad input, exit status 2).
 #[derive(Debug)]
 pub struct BadArgument(pub String);
@@ -193,16 +198,19 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let default_dir = Path::new("experiments");
     let dir = a.experiments.as_deref().or_else(|| default_dir.is_dir().then_some(default_dir));
     let all = binc_repro::load_experiments(dir)?;
-    let chosen = binc_repro::select(all, &a.names)?;
+    let chosen = binc_repro::select(all.clone(), &a.names)?;
     let plan = binc_repro::Plan::new(chosen, a.quick)?;
+    binc_repro::check_plots(&plan)?;
     handle_interrupts()?;
     binc_repro::prepare_out(&out)?;
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
     if !a.quiet {
         eprintln!(
-            "{} distinct runs, {} already finished, {todo} to run on {jobs} threads",
+            "{} distinct {}, {} already finished, {todo} to run on {jobs} {}",
             plan.runs.len(),
-            plan.runs.len() - todo
+            plural(plan.runs.len(), "run"),
+            plan.runs.len() - todo,
+            plural(jobs, "thread")
         );
     }
     let bar = if a.quiet {
@@ -218,14 +226,28 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let start = Instant::now();
     binc_repro::execute(&plan, &out, jobs, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
+    // The report covers the experiments made now and every other one whose
+    // outputs are complete in `out` (made by an earlier invocation).
     let mut results = Vec::new();
-    for (e, refs) in &plan.experiments {
-        results.push(binc_repro::analyse(e, refs, &plan.runs, &out, &out.join(&e.name))?);
+    for e in all {
+        if let Some((e, refs)) = plan.experiments.iter().find(|(x, _)| x.name == e.name) {
+            results.push(binc_repro::analyse(e, refs, &plan.runs, &out, &out.join(&e.name))?);
+            continue;
+        }
+        if !out.join(&e.name).join("runs.csv").is_file() {
+            continue;
+        }
+        let Ok(other) = binc_repro::Plan::new(vec![e], a.quick) else { continue };
+        let (e, refs) = &other.experiments[0];
+        if refs.iter().all(|r| binc_repro::runs::finished(&out, &r.id)) {
+            results.push(binc_repro::analyse(e, refs, &other.runs, &out, &out.join(&e.name))?);
+        }
     }
     binc_repro::report::write(&out, &results, a.quick)?;
     println!(
-        "{} experiments in {:.0} s: {}",
+        "{} {} in {:.0} s: {}",
         results.len(),
+        plural(results.len(), "experiment"),
         start.elapsed().as_secs_f64(),
         out.join("report.html").display()
     );
@@ -233,14 +255,12 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let cfg = Config::resolve(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
-    for w in cfg.warnings() {
+    let (cfg, notes) = Config::resolve_with_notes(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
+    for w in notes.iter().chain(&cfg.warnings()) {
         eprintln!("warning: {w}");
     }
     let init = InitialState::from_config(&cfg)?;
-    let dir = a.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
-    });
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(default_run_name(&cfg)));
     // Every output path is checked before anything is written or run.
     binc_sim::output::check_run_dir(&dir, a.force, "--out")?;
     if let Some(p) = &a.pcap {
@@ -295,6 +315,15 @@ fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, dump_routing:
     }
     println!("outputs: {}", dir.display());
     Ok(())
+}
+
+/// `<scenario>-<protocol>-<control>-n<N>-seed<S>`: runs that differ in any
+/// of these get their own directory.
+fn default_run_name(cfg: &Config) -> String {
+    let protocol = serde_json::to_value(cfg.network.protocol).ok();
+    let control = serde_json::to_value(cfg.control.algorithm).ok();
+    let text = |v: Option<serde_json::Value>| v.and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+    format!("{}-{}-{}-n{}-seed{}", cfg.scenario.name(), text(protocol), text(control), cfg.swarm.n, cfg.seed)
 }
 
 /// The pcap file must be a file name in an existing directory.
@@ -364,14 +393,14 @@ fn print_summary(s: &Summary) {
             format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header),
         ),
         (
-            "receptions lost",
+            "receptions",
             format!(
-                "{} (fading {}, collision {}, half-duplex {}) of {} received",
+                "{} received intact; besides, {} lost (fading {}, collision {}, half-duplex {})",
+                s.packets.receptions,
                 s.packets_lost.total,
                 s.packets_lost.fading,
                 s.packets_lost.collision,
-                s.packets_lost.half_duplex,
-                s.packets.receptions
+                s.packets_lost.half_duplex
             ),
         ),
         (

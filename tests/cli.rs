@@ -463,3 +463,39 @@ fn a_run_directory_with_a_positions_file_reruns_from_anywhere() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(fs::read_to_string(d.join("elsewhere/s/config.toml")).unwrap().contains(&abs.display().to_string()));
 }
+
+#[test]
+fn default_run_names_differ_by_protocol_and_control() {
+    let d = scratch("names");
+    for p in ["beacon", "olsr"] {
+        let mut args = vec!["run", "--quiet"];
+        args.extend_from_slice(SMALL);
+        let set = format!("network.protocol={p}");
+        args.extend_from_slice(&["--set", &set]);
+        let o = binc(&args, &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(d.join(format!("runs/straight-{p}-boids-n60-seed1/summary.json")).is_file());
+    }
+}
+
+#[test]
+fn a_scenario_flag_the_file_contradicts_is_warned_about() {
+    let d = scratch("flag");
+    let o = binc(&["scenario", "print", "straight"], &d);
+    fs::write(d.join("my.toml"), o.stdout).unwrap();
+    let mut args = vec!["run", "--quiet", "--out", "o", "my.toml", "--scenario", "obstacle"];
+    args.extend_from_slice(SMALL);
+    let o = binc(&args, &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning") && err.contains("--scenario obstacle") && err.contains("obstacle.enabled"),
+        "{err}"
+    );
+    assert!(err.contains("my.toml"), "{err}");
+    // No warning when they agree.
+    let mut args = vec!["run", "--quiet", "--out", "p", "my.toml", "--scenario", "straight"];
+    args.extend_from_slice(SMALL);
+    let o = binc(&args, &d);
+    assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+}

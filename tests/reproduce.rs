@@ -246,3 +246,40 @@ fn error_chains_say_each_thing_once() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_no_repeats(&err);
 }
+
+fn tiny(name: &str, kind: &str, y: &str) -> String {
+    format!(
+        "name = \"{name}\"\ntitle = \"Tiny {name}\"\nn = [10]\nseeds = 1\nset = [\"sim.duration_s=2\", \"swarm.area_side_m=300\"]\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"p\"\nkind = \"{kind}\"\ny = [\"{y}\"]\n"
+    )
+}
+
+#[test]
+fn plot_values_are_checked_before_any_run_and_name_the_users_file() {
+    let d = scratch("typo");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    for (kind, y) in [("time", "mean_degre"), ("sweep", "colisions")] {
+        // Named like a built-in experiment: the message must name the copy.
+        fs::write(d.join("mine/variance.toml"), tiny("variance", kind, y)).unwrap();
+        let o = binc(&["reproduce", "variance", "--experiments", "mine", "--out", "q", "--quiet"], &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("mine/variance.toml") && err.contains(y), "{err}");
+        assert!(!d.join("q").exists(), "{kind}: nothing is written before the check");
+    }
+}
+
+#[test]
+fn the_report_covers_every_experiment_with_outputs() {
+    let d = scratch("report");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(d.join("mine/one.toml"), tiny("one", "sweep", "collisions")).unwrap();
+    fs::write(d.join("mine/two.toml"), tiny("two", "time", "mean_degree")).unwrap();
+    for names in [&["one", "two"][..], &["one"][..]] {
+        let mut args = vec!["reproduce", "--experiments", "mine", "--out", "q", "--quiet"];
+        args.extend_from_slice(names);
+        let o = binc(&args, &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let md = fs::read_to_string(d.join("q/report.md")).unwrap();
+        assert!(md.contains("Tiny one") && md.contains("Tiny two"), "{names:?}: {md}");
+    }
+}

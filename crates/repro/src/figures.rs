@@ -127,15 +127,19 @@ pub fn analyse(
     }
     let tidy = dir.join("runs.csv");
     write_csv(&tidy, &header, &rows)?;
-    let file = format!("experiments/{}.toml", e.name);
+    let file = &e.source;
     for p in e.plot.iter().filter(|p| p.kind == PlotKind::Sweep) {
         for y in &p.y {
             if !summaries.values().any(|s| has_path(s, y)) {
                 let m = format!("plot `{}`: `{y}` is not a summary.json value (docs/outputs.md)", p.file);
-                return Err(ReproError::spec(&file, m));
+                return Err(ReproError::spec(file, m));
             }
         }
     }
+    let mut sizes: Vec<u32> = refs.iter().map(|r| r.n).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    let title = retitle(&e.title, &sizes);
     let mut figures = Vec::new();
     for p in &e.plot {
         let lines = match p.kind {
@@ -149,7 +153,8 @@ pub fn analyse(
             PlotKind::Trajectories => {
                 let panels = trajectory_panels(e, p, refs, configs, out)?;
                 write_trajectory_csv(&csv, &panels)?;
-                plot::trajectories(&files, &e.title, &panels).map_err(|m| file_err(&files[0], m))?;
+                plot::trajectories(&files, &title, &panels)
+                    .map_err(|source| ReproError::Plot { path: files[0].display().to_string(), source })?;
             }
             kind => {
                 write_aggregate(&csv, kind, &lines)?;
@@ -158,14 +163,27 @@ pub fn analyse(
                     (_, PlotKind::Sweep) => "Number of UAVs".into(),
                     _ => "Time (s)".into(),
                 };
-                let title = if e.plot.len() > 1 { format!("{} ({})", e.title, p.file) } else { e.title.clone() };
+                let title = if e.plot.len() > 1 { format!("{} ({})", title, p.file) } else { title.clone() };
                 plot::lines(&files, &title, &x_label, &p.y_label, &lines, kind == PlotKind::Sweep)
-                    .map_err(|m| file_err(&files[0], m))?;
+                    .map_err(|source| ReproError::Plot { path: files[0].display().to_string(), source })?;
             }
         }
         figures.push(FigureResult { plot: p.clone(), files, csv, lines });
     }
-    Ok(ExperimentResult { experiment: e.clone(), tidy, figures, runs: refs.len(), wall_time_s: wall })
+    let mut experiment = e.clone();
+    experiment.title = title;
+    Ok(ExperimentResult { experiment, tidy, figures, runs: refs.len(), wall_time_s: wall })
+}
+
+/// The title with its `N = <number>` set to the swarm size actually run
+/// (the `--quick` sizes differ from the paper's).
+fn retitle(title: &str, sizes: &[u32]) -> String {
+    let (Some(i), [n]) = (title.find("N = "), sizes) else { return title.to_string() };
+    let digits = title[i + 4..].bytes().take_while(u8::is_ascii_digit).count();
+    if digits == 0 {
+        return title.to_string();
+    }
+    format!("{}N = {n}{}", &title[..i], &title[i + 4 + digits..])
 }
 
 fn series_of<'a>(e: &'a Experiment, p: &Plot) -> Vec<&'a str> {
@@ -177,7 +195,7 @@ fn scenario_of(e: &Experiment, series: &str) -> String {
 }
 
 /// Whether a dotted path exists in summary.json (its value may be null).
-fn has_path(v: &serde_json::Value, path: &str) -> bool {
+pub(crate) fn has_path(v: &serde_json::Value, path: &str) -> bool {
     path.split('.').try_fold(v, |v, k| v.get(k)).is_some()
 }
 
@@ -242,7 +260,7 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
                 for (k, y) in p.y.iter().enumerate() {
                     let Some(c) = col(y) else {
                         let m = format!("plot `{}`: `{y}` is not a timeseries.csv column (docs/outputs.md)", p.file);
-                        return Err(ReproError::spec(&format!("experiments/{}.toml", e.name), m));
+                        return Err(ReproError::spec(&e.source, m));
                     };
                     for row in &rows {
                         // Times keyed in ms so that seeds line up.

@@ -13,7 +13,7 @@ pub mod stats;
 use std::path::{Path, PathBuf};
 
 pub use figures::{ExperimentResult, analyse};
-pub use runs::{Plan, execute};
+pub use runs::{Plan, check_plots, execute};
 pub use spec::Experiment;
 
 /// Errors of a reproduction.
@@ -39,6 +39,15 @@ pub enum ReproError {
     /// An experiment asked for does not exist.
     #[error("no experiment `{0}`; known: {1}")]
     Unknown(String, String),
+    /// A figure could not be drawn.
+    #[error("{path}")]
+    Plot {
+        /// The figure's file.
+        path: String,
+        /// Why.
+        #[source]
+        source: plot::PlotError,
+    },
     /// Reading or writing a file failed.
     #[error("{path}")]
     Io {

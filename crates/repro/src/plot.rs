@@ -61,8 +61,13 @@ fn fonts() {
     });
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
+/// A figure that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("drawing the figure failed: {0}")]
+pub struct PlotError(String);
+
+fn err<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError(format!("{e:?}"))
 }
 
 /// Draws `lines` to the SVG and PNG in `files`.
@@ -73,7 +78,7 @@ pub fn lines(
     y_label: &str,
     lines: &[Line],
     error_bars: bool,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     fonts();
     draw_lines(SVGBackend::new(&files[0], SIZE).into_drawing_area(), title, x_label, y_label, lines, error_bars)?;
     draw_lines(BitMapBackend::new(&files[1], SIZE).into_drawing_area(), title, x_label, y_label, lines, error_bars)
@@ -96,7 +101,7 @@ fn draw_lines<DB: DrawingBackend>(
     y_label: &str,
     lines: &[Line],
     error_bars: bool,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let xs = range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)));
     let (y0, y1) = range(lines.iter().flat_map(|l| l.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2])));
@@ -142,14 +147,18 @@ fn draw_lines<DB: DrawingBackend>(
 }
 
 /// Draws the trajectory panels side by side to the SVG and PNG in `files`.
-pub fn trajectories(files: &[PathBuf; 2], title: &str, panels: &[Panel]) -> Result<(), String> {
+pub fn trajectories(files: &[PathBuf; 2], title: &str, panels: &[Panel]) -> Result<(), PlotError> {
     fonts();
     let size = (560 * panels.len().max(1) as u32, 560);
     draw_panels(SVGBackend::new(&files[0], size).into_drawing_area(), title, panels)?;
     draw_panels(BitMapBackend::new(&files[1], size).into_drawing_area(), title, panels)
 }
 
-fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, panels: &[Panel]) -> Result<(), String> {
+fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
     let all = || panels.iter().flat_map(|p| p.snapshots.iter().flat_map(|s| s.1.iter()));

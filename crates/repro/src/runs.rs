@@ -166,3 +166,61 @@ fn run_one(out: &Path, id: &str, cfg: &Config) -> Result<(), ReproError> {
     output.finish(&summary.map_err(io)?).map_err(io)?;
     Ok(())
 }
+
+/// Checks, before any run, that every plot's `y` names a summary.json value
+/// (sweeps) or a timeseries.csv column (time lines) of its runs: one
+/// control step of each series' first run is simulated, in a temporary
+/// directory, to learn what its outputs hold.
+pub fn check_plots(plan: &Plan) -> Result<(), ReproError> {
+    use crate::spec::PlotKind;
+    for (e, refs) in &plan.experiments {
+        let mut columns: Vec<String> = Vec::new();
+        let mut summaries = Vec::new();
+        let mut probed: Vec<&str> = Vec::new();
+        for r in refs {
+            if probed.contains(&r.series.as_str()) {
+                continue;
+            }
+            probed.push(&r.series);
+            let (header, summary) = probe(&plan.runs[&r.id])?;
+            columns.extend(header);
+            summaries.push(summary);
+        }
+        for p in &e.plot {
+            for y in &p.y {
+                let known = match p.kind {
+                    PlotKind::Sweep => summaries.iter().any(|s| crate::figures::has_path(s, y)),
+                    PlotKind::Time => columns.iter().any(|c| c == y),
+                    PlotKind::Trajectories => true,
+                };
+                if !known {
+                    let what =
+                        if p.kind == PlotKind::Sweep { "a summary.json value" } else { "a timeseries.csv column" };
+                    let m = format!("plot `{}`: `{y}` is not {what} (docs/outputs.md)", p.file);
+                    return Err(ReproError::spec(&e.source, m));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One control step of `cfg`: its timeseries.csv header and summary.json.
+fn probe(cfg: &Config) -> Result<(Vec<String>, serde_json::Value), ReproError> {
+    let mut cfg = cfg.clone();
+    cfg.sim.duration_s = cfg.sim.dt_s;
+    cfg.output.trajectory_interval_s = 0.0;
+    let dir = std::env::temp_dir().join(format!("binc-probe-{}", std::process::id()));
+    let io = |source| ReproError::Io { path: dir.display().to_string(), source };
+    let init = InitialState::from_config(&cfg).map_err(|e| io(std::io::Error::other(e.to_string())))?;
+    let mut output = RunOutput::create(&dir, &cfg, true).map_err(io)?;
+    let mut sim = Simulation::new(cfg, init);
+    sim.run(&mut output, |_| {}).map_err(|e| io(std::io::Error::other(e.to_string())))?;
+    let summary = sim.summary(0.0);
+    output.finish(&summary).map_err(io)?;
+    let header = std::fs::read_to_string(dir.join("timeseries.csv")).map_err(io);
+    let _ = std::fs::remove_dir_all(&dir);
+    let header = header?.lines().next().unwrap_or_default().split(',').map(String::from).collect();
+    let summary = serde_json::to_value(&summary).map_err(|e| io(std::io::Error::other(e)))?;
+    Ok((header, summary))
+}

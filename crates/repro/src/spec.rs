@@ -36,6 +36,10 @@ pub struct Experiment {
     pub quick: Option<Quick>,
     /// The figures drawn from the runs.
     pub plot: Vec<Plot>,
+    /// The file it was read from (for messages): `experiments/<name>.toml`
+    /// for a built-in one, the user's path otherwise.
+    #[serde(skip)]
+    pub source: String,
 }
 
 fn default_scenario() -> String {
@@ -117,8 +121,9 @@ pub struct Plot {
 impl Experiment {
     /// Parses and checks an experiment file (`file` names it in errors).
     pub fn parse(file: &str, text: &str) -> Result<Experiment, ReproError> {
-        let e: Experiment =
+        let mut e: Experiment =
             toml::from_str(text).map_err(|err| ReproError::spec(file, err.message().trim().replace('\n', " ")))?;
+        e.source = file.to_string();
         let fail = |m: String| Err(ReproError::spec(file, m));
         if e.n.is_empty() || e.seeds == 0 || e.series.is_empty() || e.plot.is_empty() {
             return fail("`n`, `seeds`, `series` and `plot` must not be empty".into());

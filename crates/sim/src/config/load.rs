@@ -167,6 +167,14 @@ impl Config {
     /// Resolves a configuration: built-in scenario, then file, then `--set`
     /// overrides; then checks every value.
     pub fn resolve(o: &Overrides) -> Result<Config, ConfigError> {
+        Config::resolve_with_notes(o).map(|(c, _)| c)
+    }
+
+    /// [`Config::resolve`], with warnings about the layers: `--scenario`
+    /// naming another scenario than the file's own `scenario` key, and the
+    /// file's keys that override that scenario's defaults (the file's layer
+    /// comes after the built-in scenario).
+    pub fn resolve_with_notes(o: &Overrides) -> Result<(Config, Vec<String>), ConfigError> {
         let file = o.file.as_deref().map(read_file).transpose()?.unwrap_or_default();
         let sets = o.set.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
 
@@ -188,6 +196,33 @@ impl Config {
             }
         }
         let kind = scenario_kind(&name)?;
+        let mut notes = Vec::new();
+        let own = file.get("scenario").and_then(Value::as_str);
+        if let (Some(flag), Some(path), Some(own)) = (&o.scenario, &o.file, own) {
+            if flag == kind.name() && own != flag {
+                let own_kind = scenario_kind(own)?;
+                let (mine, theirs) = (Config::builtin(kind), Config::builtin(own_kind));
+                let (a, b) =
+                    (Table::try_from(&mine).expect("serialises"), Table::try_from(&theirs).expect("serialises"));
+                let overridden: Vec<String> = all_keys(&mine)
+                    .into_iter()
+                    .filter(|k| k != "scenario" && lookup(&a, k) != lookup(&b, k))
+                    .filter_map(|k| {
+                        lookup(&file, &k).filter(|v| Some(*v) != lookup(&a, &k)).map(|v| format!("{k} = {v}"))
+                    })
+                    .collect();
+                let file = path.display();
+                let mut note =
+                    format!("--scenario {flag} replaces {file}'s scenario = \"{own}\" (the flag beats the file's key)");
+                if !overridden.is_empty() {
+                    note.push_str(&format!(
+                        ", but {file} sets {}, which override {flag}'s defaults (the file is applied after the built-in scenario); remove them from the file or drop --scenario",
+                        overridden.join(", ")
+                    ));
+                }
+                notes.push(note);
+            }
+        }
 
         // Which layer set each key: 2 a --set, 1 the file, 0 the default.
         let set_keys: Vec<String> = sets.iter().map(|(p, _)| p.join(".")).collect();
@@ -222,7 +257,7 @@ impl Config {
             ConfigError::Key { key: e.path().to_string(), message: one_line(&e.inner().to_string()) }
         })?;
         cfg.validate_layers(&|key| layers.iter().find(|(k, _)| k == key).map_or(0, |(_, l)| *l))?;
-        Ok(cfg)
+        Ok((cfg, notes))
     }
 }
 
