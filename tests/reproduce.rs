@@ -44,7 +44,10 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
     let md = fs::read_to_string(out.join("report.md")).unwrap();
     for e in &experiments {
         let dir = out.join(&e.name);
-        assert!(html.contains(&e.title) && md.contains(&e.title), "{} in the report", e.name);
+        // Titles give the N run (`N = 520` becomes the quick size).
+        let title = e.title.split("N = ").next().unwrap();
+        assert!(html.contains(title) && md.contains(title), "{} in the report", e.name);
+        assert!(!e.title.contains("N = ") || !md.contains(&e.title), "{}: the quick N in the title", e.name);
         // Every run of every series is in the tidy table.
         let (header, rows) = read_csv(&dir.join("runs.csv"));
         assert_eq!(&header[..5], ["series", "scenario", "n", "seed", "run"]);
