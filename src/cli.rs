@@ -52,9 +52,9 @@ struct ReproduceArgs {
     #[arg(long, default_value = "reproduction")]
     out: PathBuf,
     /// A directory of experiment files that replace or join the built-in
-    /// ones (same name: replaces).
-    #[arg(long, default_value = "experiments")]
-    experiments: PathBuf,
+    /// ones (same name: replaces). Default: ./experiments if it exists.
+    #[arg(long)]
+    experiments: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -73,6 +73,11 @@ struct RunArgs {
     /// Output directory (default: runs/<scenario>-n<N>-seed<S>).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace an earlier binc run in the output directory (a directory
+    /// holding a .binc-run file). Directories binc did not write are never
+    /// replaced.
+    #[arg(long)]
+    force: bool,
     /// No progress bar and no summary table.
     #[arg(long, short)]
     quiet: bool,
@@ -113,10 +118,66 @@ struct BenchArgs {
     set: Vec<String>,
 }
 
+/// The progress bar on screen, cleared by an interrupt.
+static BAR: std::sync::Mutex<Option<ProgressBar>> = std::sync::Mutex::new(None);
+
+fn show(bar: &ProgressBar) {
+    *BAR.lock().unwrap_or_else(|e| e.into_inner()) = Some(bar.clone());
+}
+
+/// On SIGINT or SIGTERM: clear the progress bar, remove every temporary
+/// output being written, and exit with 128 + the signal (130, 143).
+fn handle_interrupts() -> Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]).context("installing signal handlers")?;
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            if let Some(bar) = BAR.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+                bar.finish_and_clear();
+            }
+            binc_sim::output::remove_temporaries();
+            let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
+            eprintln!("interrupted by {name}: the unfinished outputs were removed");
+            std::process::exit(128 + sig);
+        }
+    });
+    Ok(())
+}
+
+/// `word` or `words` for `n` of them.
+fn plural(n: usize, word: &str) -> String {
+    if n == 1 { word.to_string() } else { format!("{word}s") }
+}
+
+/// A command-line value out of its range (bad input, exit status 2).
+#[derive(Debug)]
+pub struct BadArgument(pub String);
+
+impl std::fmt::Display for BadArgument {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadArgument {}
+
+/// Most worker threads or parallel runs allowed.
+const MAX_THREADS: usize = 1024;
+
+/// A thread or job count: 1..=1024.
+fn count(flag: &str, v: Option<usize>) -> Result<Option<usize>, BadArgument> {
+    match v {
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => Err(BadArgument(format!(
+            "{flag} {n}: must be between 1 and {MAX_THREADS} (leave it out to use every core)"
+        ))),
+        v => Ok(v),
+    }
+}
+
 pub fn main() -> Result<()> {
     let cli = Cli::parse();
-    if let Some(t) = cli.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build_global().context("thread pool")?;
+    if let Some(t) = count("--threads", cli.threads)? {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("thread pool")?;
     }
     match cli.command {
         Command::Run(a) => run(a),
@@ -131,17 +192,25 @@ pub fn main() -> Result<()> {
 }
 
 fn reproduce(a: ReproduceArgs) -> Result<()> {
-    let all = binc_repro::load_experiments(Some(&a.experiments))?;
-    let chosen = binc_repro::select(all, &a.names)?;
-    let plan = binc_repro::Plan::new(chosen, a.quick)?;
+    let jobs = count("--jobs", a.jobs)?.unwrap_or_else(rayon::current_num_threads);
     let out = if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out };
-    let jobs = a.jobs.unwrap_or_else(rayon::current_num_threads).max(1);
+    binc_repro::check_out(&out)?;
+    let default_dir = Path::new("experiments");
+    let dir = a.experiments.as_deref().or_else(|| default_dir.is_dir().then_some(default_dir));
+    let all = binc_repro::load_experiments(dir)?;
+    let chosen = binc_repro::select(all.clone(), &a.names)?;
+    let plan = binc_repro::Plan::new(chosen, a.quick)?;
+    binc_repro::check_plots(&plan)?;
+    handle_interrupts()?;
+    binc_repro::prepare_out(&out)?;
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
     if !a.quiet {
         eprintln!(
-            "{} distinct runs, {} already finished, {todo} to run on {jobs} threads",
+            "{} distinct {}, {} already finished, {todo} to run on {jobs} {}",
             plan.runs.len(),
-            plan.runs.len() - todo
+            plural(plan.runs.len(), "run"),
+            plan.runs.len() - todo,
+            plural(jobs, "thread")
         );
     }
     let bar = if a.quiet {
@@ -153,17 +222,32 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} runs, eta {eta}")
             .expect("valid template"),
     );
+    show(&bar);
     let start = Instant::now();
     binc_repro::execute(&plan, &out, jobs, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
+    // The report covers the experiments made now and every other one whose
+    // outputs are complete in `out` (made by an earlier invocation).
     let mut results = Vec::new();
-    for (e, refs) in &plan.experiments {
-        results.push(binc_repro::analyse(e, refs, &plan.runs, &out, &out.join(&e.name))?);
+    for e in all {
+        if let Some((e, refs)) = plan.experiments.iter().find(|(x, _)| x.name == e.name) {
+            results.push(binc_repro::analyse(e, refs, &plan.runs, &out, &out.join(&e.name))?);
+            continue;
+        }
+        if !out.join(&e.name).join("runs.csv").is_file() {
+            continue;
+        }
+        let Ok(other) = binc_repro::Plan::new(vec![e], a.quick) else { continue };
+        let (e, refs) = &other.experiments[0];
+        if refs.iter().all(|r| binc_repro::runs::finished(&out, &r.id)) {
+            results.push(binc_repro::analyse(e, refs, &other.runs, &out, &out.join(&e.name))?);
+        }
     }
     binc_repro::report::write(&out, &results, a.quick)?;
     println!(
-        "{} experiments in {:.0} s: {}",
+        "{} {} in {:.0} s: {}",
         results.len(),
+        plural(results.len(), "experiment"),
         start.elapsed().as_secs_f64(),
         out.join("report.html").display()
     );
@@ -171,31 +255,45 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let cfg = Config::resolve(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
-    for w in cfg.warnings() {
+    let (cfg, notes) = Config::resolve_with_notes(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
+    for w in notes.iter().chain(&cfg.warnings()) {
         eprintln!("warning: {w}");
     }
     let init = InitialState::from_config(&cfg)?;
-    let dir = a.out.unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!("{}-n{}-seed{}", cfg.scenario.name(), cfg.swarm.n, cfg.seed))
-    });
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(default_run_name(&cfg)));
+    // Every output path is checked before anything is written or run.
+    binc_sim::output::check_run_dir(&dir, a.force, "--out")?;
     if let Some(p) = &a.pcap {
-        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        if !parent.is_dir() {
-            return Err(ConfigError::File {
-                file: p.display().to_string(),
-                message: format!("directory {} does not exist", parent.display()),
-            }
-            .into());
-        }
+        check_pcap_path(p)?;
     }
-    let mut out = RunOutput::create(&dir, &cfg).with_context(|| format!("creating {}", dir.display()))?;
+    handle_interrupts()?;
+    let out = RunOutput::create(&dir, &cfg, a.force).with_context(|| format!("creating {}", dir.display()))?;
     let mut sim = Simulation::new(cfg, init);
+    let mut pcap_tmp = None;
     if let Some(p) = &a.pcap {
+        // PcapTap writes `.<name>.tmp-<pid>` beside the file.
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let parent = p.parent().unwrap_or(Path::new(""));
+        binc_sim::output::remove_stale_temporaries(parent, Some(&name));
+        let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        binc_sim::output::register_temporary(&tmp);
+        pcap_tmp = Some(tmp);
         let tap = PcapTap::create(p).with_context(|| format!("creating {}", p.display()))?;
         sim.set_packet_tap(Box::new(tap));
     }
-    let bar = progress_bar(sim.steps_total(), a.quiet);
+    let result = simulate(&mut sim, out, a.quiet, a.dump_routing, &dir);
+    if let Some(tmp) = pcap_tmp {
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        binc_sim::output::unregister_temporary(&tmp);
+    }
+    result
+}
+
+fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, dump_routing: bool, dir: &Path) -> Result<()> {
+    let bar = progress_bar(sim.steps_total(), quiet);
+    show(&bar);
     let start = Instant::now();
     sim.run(&mut out, |s| {
         if s.steps_done() % 10 == 0 {
@@ -204,19 +302,42 @@ fn run(a: RunArgs) -> Result<()> {
     })
     .with_context(|| format!("writing {}", dir.display()))?;
     bar.finish_and_clear();
-    if a.dump_routing {
-        write_routing(&mut sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
+    if dump_routing {
+        write_routing(sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
     }
     if let Some(tap) = sim.take_packet_tap() {
         tap.finish().context("writing the pcap file")?;
     }
     let summary = sim.summary(start.elapsed().as_secs_f64());
     let dir = out.finish(&summary).with_context(|| format!("writing {}", dir.display()))?;
-    if !a.quiet {
+    if !quiet {
         print_summary(&summary);
     }
     println!("outputs: {}", dir.display());
     Ok(())
+}
+
+/// `<scenario>-<protocol>-<control>-n<N>-seed<S>`: runs that differ in any
+/// of these get their own directory.
+fn default_run_name(cfg: &Config) -> String {
+    let protocol = serde_json::to_value(cfg.network.protocol).ok();
+    let control = serde_json::to_value(cfg.control.algorithm).ok();
+    let text = |v: Option<serde_json::Value>| v.and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+    format!("{}-{}-{}-n{}-seed{}", cfg.scenario.name(), text(protocol), text(control), cfg.swarm.n, cfg.seed)
+}
+
+/// The pcap file must be a file name in an existing directory.
+fn check_pcap_path(p: &Path) -> Result<(), ConfigError> {
+    let fail = |message: String| ConfigError::File { file: format!("--pcap {}", p.display()), message };
+    if p.file_name().is_none() || p.is_dir() {
+        return Err(fail("is a directory; --pcap takes a file name, such as capture.pcap".into()));
+    }
+    let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match std::fs::metadata(parent) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(fail(format!("{} is a file, not a directory", parent.display()))),
+        Err(_) => Err(fail(format!("directory {} does not exist", parent.display()))),
+    }
 }
 
 fn write_routing(sim: &mut Simulation, dir: &Path) -> std::io::Result<()> {
@@ -272,14 +393,14 @@ fn print_summary(s: &Summary) {
             format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header),
         ),
         (
-            "receptions lost",
+            "receptions",
             format!(
-                "{} (fading {}, collision {}, half-duplex {}) of {} received",
+                "{} received intact; besides, {} lost (fading {}, collision {}, half-duplex {})",
+                s.packets.receptions,
                 s.packets_lost.total,
                 s.packets_lost.fading,
                 s.packets_lost.collision,
-                s.packets_lost.half_duplex,
-                s.packets.receptions
+                s.packets_lost.half_duplex
             ),
         ),
         (

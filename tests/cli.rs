@@ -247,3 +247,255 @@ fn positions_file_and_static_mode_keep_nodes_in_place() {
     assert!((s["final_mean_degree"].as_f64().unwrap() - 4.0 / 3.0).abs() < 1e-12);
     assert_eq!(s["final_components"], 1);
 }
+
+/// Names in `dir` that start with a dot: temporary or old directories.
+fn hidden(dir: &Path) -> Vec<String> {
+    fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+fn assert_bad_input(o: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line, got {err}");
+    assert!(err.contains(needle), "`{needle}` not in {err}");
+}
+
+#[test]
+fn out_on_a_directory_binc_did_not_write_keeps_every_file() {
+    let d = scratch("foreign");
+    fs::create_dir_all(d.join("results/sub")).unwrap();
+    fs::write(d.join("results/sub/k"), "x").unwrap();
+    fs::write(d.join("results/notes.txt"), "mine").unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        let o = run_small(&d, "results", extra);
+        assert_bad_input(&o, "results");
+        assert_eq!(fs::read_to_string(d.join("results/sub/k")).unwrap(), "x");
+        assert_eq!(fs::read_to_string(d.join("results/notes.txt")).unwrap(), "mine");
+        assert!(!d.join("results/summary.json").exists());
+        assert!(hidden(&d).is_empty(), "{:?}", hidden(&d));
+    }
+    // An empty directory is fine.
+    fs::create_dir(d.join("empty")).unwrap();
+    let o = run_small(&d, "empty", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("empty/summary.json").is_file());
+}
+
+#[test]
+fn an_earlier_run_is_replaced_only_with_force() {
+    let d = scratch("force");
+    let o = run_small(&d, "out", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("out/.binc-run").is_file(), "a run directory is marked");
+    let first = fs::read(d.join("out/timeseries.csv")).unwrap();
+    let o = run_small(&d, "out", &["--set", "seed=2"]);
+    assert_bad_input(&o, "--force");
+    assert_eq!(fs::read(d.join("out/timeseries.csv")).unwrap(), first, "kept without --force");
+    let o = run_small(&d, "out", &["--set", "seed=2", "--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(fs::read(d.join("out/timeseries.csv")).unwrap(), first, "replaced with --force");
+    assert!(hidden(&d).is_empty(), "{:?}", hidden(&d));
+}
+
+#[test]
+fn output_paths_are_checked_before_anything_runs() {
+    let d = scratch("paths");
+    fs::write(d.join("afile"), "keep").unwrap();
+    fs::create_dir(d.join("adir")).unwrap();
+    // A long run: the checks must come before it.
+    let long = ["--set", "sim.duration_s=100000"];
+    let cases: &[(&[&str], &str)] = &[
+        (&["--out", "afile"], "afile"),
+        (&["--out", "afile/x"], "afile"),
+        (&["--out", "."], "--out"),
+        (&["--out", "o", "--pcap", "adir"], "adir"),
+        (&["--out", "o", "--pcap", "afile/x.pcap"], "afile"),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["run", "--quiet"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(SMALL);
+        all.extend_from_slice(&long);
+        let o = binc(&all, &d);
+        assert_bad_input(&o, needle);
+        assert_eq!(fs::read_to_string(d.join("afile")).unwrap(), "keep", "{args:?}");
+        assert!(!d.join("o").exists() && !d.join("runs").exists(), "{args:?}");
+        assert!(hidden(&d).is_empty(), "{args:?}: {:?}", hidden(&d));
+        assert_eq!(fs::read_dir(d.join("adir")).unwrap().count(), 0, "{args:?}");
+    }
+}
+
+/// Starts `binc` with `args` in `cwd`, waits until `ready` holds (the run
+/// has begun writing), sends `signal` and returns the exit status.
+fn interrupt(args: &[&str], cwd: &Path, ready: impl Fn() -> bool, signal: &str) -> std::process::ExitStatus {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_binc"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("binc starts");
+    // Polls for the run to start; the bound only keeps a broken binary from
+    // hanging the suite.
+    let mut waited = 0;
+    while !ready() {
+        assert!(child.try_wait().unwrap().is_none(), "binc ended before it was interrupted");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        waited += 1;
+        assert!(waited < 30_000, "the run never started writing");
+    }
+    let k = Command::new("kill").args([signal, &child.id().to_string()]).status().expect("kill runs");
+    assert!(k.success());
+    child.wait().unwrap()
+}
+
+fn has_tmp(dir: &Path) -> bool {
+    fs::read_dir(dir).map(|r| r.flatten().any(|e| e.file_name().to_string_lossy().contains(".tmp-"))).unwrap_or(false)
+}
+
+#[test]
+fn an_interrupted_run_leaves_nothing_and_exits_128_plus_the_signal() {
+    let d = scratch("signal");
+    let mut args = vec!["run", "--out", "o", "--pcap", "x.pcap"];
+    args.extend_from_slice(SMALL);
+    args.extend_from_slice(&["--set", "sim.duration_s=1000000"]);
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let status = interrupt(&args, &d, || has_tmp(&d), signal);
+        assert_eq!(status.code(), Some(code), "{signal}");
+        assert!(hidden(&d).is_empty(), "{signal}: {:?}", hidden(&d));
+        assert!(!d.join("o").exists() && !d.join("x.pcap").exists());
+    }
+}
+
+#[test]
+fn stale_temporaries_of_dead_processes_are_removed() {
+    let d = scratch("stale");
+    // No process has this id (above Linux's largest pid).
+    fs::create_dir(d.join(".o.tmp-99999999")).unwrap();
+    fs::write(d.join(".o.tmp-99999999/.binc-run"), "").unwrap();
+    fs::create_dir(d.join(".other.tmp-99999999")).unwrap();
+    fs::write(d.join(".other.tmp-99999999/.binc-run"), "").unwrap();
+    fs::write(d.join(".x.pcap.tmp-99999999"), "").unwrap();
+    // Not binc's (no marker): kept.
+    fs::create_dir(d.join(".mine.tmp-99999999")).unwrap();
+    let o = run_small(&d, "o", &["--pcap", "x.pcap"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut left = hidden(&d);
+    left.sort();
+    assert_eq!(left, vec![".mine.tmp-99999999".to_string()]);
+}
+
+#[test]
+fn thread_and_job_counts_are_bounded() {
+    let d = scratch("threads");
+    for (args, needle) in [
+        (&["--threads", "0", "run", "--out", "o"][..], "--threads"),
+        (&["--threads", "100000", "run", "--out", "o"][..], "--threads"),
+        (&["reproduce", "--quick", "--jobs", "0", "--out", "o"][..], "--jobs"),
+        (&["reproduce", "--quick", "--jobs", "5000", "--out", "o"][..], "--jobs"),
+    ] {
+        let o = binc(args, &d);
+        assert_bad_input(&o, needle);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("1024"), "{args:?}: names the bound");
+        assert!(!d.join("o").exists(), "{args:?}");
+    }
+}
+
+#[test]
+fn linked_keys_name_the_key_set_and_the_rule() {
+    let d = scratch("linked");
+    let cases: &[(&[&str], &[&str], &str)] = &[
+        // (arguments, texts the one line must contain, text it must not)
+        (&["--set", "swarm.v_max_mps=0"], &["swarm.v_max_mps"], "between 0 and 0"),
+        (&["--set", "swarm.v_max_mps=5"], &["swarm.v_max_mps", "swarm.initial_speed_mps"], "between 0 and 5"),
+        (&["--set", "swarm.initial_speed_mps=30"], &["swarm.initial_speed_mps", "swarm.v_max_mps"], "@"),
+        (&["--set", "sim.duration_s=5", "--set", "sim.dt_s=0.3"], &["sim.duration_s", "sim.dt_s"], "@"),
+        (&["--set", "sim.duration_s=20.05"], &["sim.duration_s", "sim.dt_s"], "@"),
+    ];
+    for (args, needles, not) in cases {
+        let mut all = vec!["run", "--quiet", "--out", "never"];
+        all.extend_from_slice(args);
+        let o = binc(&all, &d);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: `{n}` not in {err}");
+        }
+        assert!(!err.contains(not), "{args:?}: {err}");
+        assert!(err.starts_with(&format!("error: config key `{}`", needles[0])), "{args:?}: blames {err}");
+    }
+    assert!(!d.join("never").exists());
+}
+
+#[test]
+fn a_run_directory_with_a_positions_file_reruns_from_anywhere() {
+    let d = scratch("rerun");
+    fs::create_dir_all(d.join("scn")).unwrap();
+    fs::create_dir_all(d.join("elsewhere")).unwrap();
+    fs::write(d.join("scn/p.csv"), "# x,y\n\n0,0  # the first\n150,0\n").unwrap();
+    fs::write(
+        d.join("scn/s.toml"),
+        "[swarm]\nn = 2\npositions_file = \"p.csv\"\nmobility = \"static\"\n[sim]\nduration_s = 4\n",
+    )
+    .unwrap();
+    // A path in a scenario file is relative to that file.
+    let o = binc(&["run", "--quiet", "--out", "o", "scn/s.toml"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cfg = fs::read_to_string(d.join("o/config.toml")).unwrap();
+    let abs = d.join("scn/p.csv");
+    assert!(cfg.contains(&format!("positions_file = \"{}\"", abs.display())), "{cfg}");
+    let o = binc(&["run", "--quiet", "--out", "again", "../o/config.toml"], &d.join("elsewhere"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        fs::read(d.join("o/timeseries.csv")).unwrap(),
+        fs::read(d.join("elsewhere/again/timeseries.csv")).unwrap()
+    );
+    // A --set path is relative to the current directory.
+    let o = binc(
+        &["run", "--quiet", "--out", "s", "--set", "swarm.positions_file=../scn/p.csv", "--set", "swarm.n=2"],
+        &d.join("elsewhere"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(fs::read_to_string(d.join("elsewhere/s/config.toml")).unwrap().contains(&abs.display().to_string()));
+}
+
+#[test]
+fn default_run_names_differ_by_protocol_and_control() {
+    let d = scratch("names");
+    for p in ["beacon", "olsr"] {
+        let mut args = vec!["run", "--quiet"];
+        args.extend_from_slice(SMALL);
+        let set = format!("network.protocol={p}");
+        args.extend_from_slice(&["--set", &set]);
+        let o = binc(&args, &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(d.join(format!("runs/straight-{p}-boids-n60-seed1/summary.json")).is_file());
+    }
+}
+
+#[test]
+fn a_scenario_flag_the_file_contradicts_is_warned_about() {
+    let d = scratch("flag");
+    let o = binc(&["scenario", "print", "straight"], &d);
+    fs::write(d.join("my.toml"), o.stdout).unwrap();
+    let mut args = vec!["run", "--quiet", "--out", "o", "my.toml", "--scenario", "obstacle"];
+    args.extend_from_slice(SMALL);
+    let o = binc(&args, &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning") && err.contains("--scenario obstacle") && err.contains("obstacle.enabled"),
+        "{err}"
+    );
+    assert!(err.contains("my.toml"), "{err}");
+    // No warning when they agree.
+    let mut args = vec!["run", "--quiet", "--out", "p", "my.toml", "--scenario", "straight"];
+    args.extend_from_slice(SMALL);
+    let o = binc(&args, &d);
+    assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
+}

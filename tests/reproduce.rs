@@ -44,7 +44,10 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
     let md = fs::read_to_string(out.join("report.md")).unwrap();
     for e in &experiments {
         let dir = out.join(&e.name);
-        assert!(html.contains(&e.title) && md.contains(&e.title), "{} in the report", e.name);
+        // Titles give the N run (`N = 520` becomes the quick size).
+        let title = e.title.split("N = ").next().unwrap();
+        assert!(html.contains(title) && md.contains(title), "{} in the report", e.name);
+        assert!(!e.title.contains("N = ") || !md.contains(&e.title), "{}: the quick N in the title", e.name);
         // Every run of every series is in the tidy table.
         let (header, rows) = read_csv(&dir.join("runs.csv"));
         assert_eq!(&header[..5], ["series", "scenario", "n", "seed", "run"]);
@@ -156,4 +159,130 @@ fn bad_experiments_exit_2_with_one_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("x.toml") && err.contains("colisions"), "{err}");
+}
+
+#[test]
+fn reproduce_out_keeps_foreign_files_and_experiments_dir_must_exist() {
+    let d = scratch("foreign");
+    fs::create_dir_all(d.join("mine/sub")).unwrap();
+    fs::write(d.join("mine/sub/k"), "x").unwrap();
+    let o = binc(&["reproduce", "variance", "--quick", "--quiet", "--out", "mine"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("mine"), "{err}");
+    assert_eq!(fs::read_to_string(d.join("mine/sub/k")).unwrap(), "x");
+    assert!(!d.join("mine/runs").exists());
+
+    let o = binc(&["reproduce", "variance", "--quick", "--experiments", "/nonexistent", "--out", "never"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("/nonexistent"), "{err}");
+    assert!(!d.join("never").exists());
+}
+
+#[test]
+fn an_interrupted_reproduction_leaves_no_temporary_run() {
+    let d = scratch("signal");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(
+        d.join("mine/long.toml"),
+        "name = \"long\"\ntitle = \"L\"\nn = [60]\nseeds = 1\nset = [\"sim.duration_s=1000000\", \"swarm.area_side_m=1500\"]\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n",
+    )
+    .unwrap();
+    let runs = d.join("q/runs");
+    let has_tmp = || {
+        fs::read_dir(&runs)
+            .map(|r| r.flatten().any(|e| e.file_name().to_string_lossy().contains(".tmp-")))
+            .unwrap_or(false)
+    };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_binc"))
+        .args(["reproduce", "long", "--experiments", "mine", "--out", "q", "--quiet"])
+        .current_dir(&d)
+        .spawn()
+        .unwrap();
+    let mut waited = 0;
+    while !has_tmp() {
+        assert!(child.try_wait().unwrap().is_none(), "ended before it was interrupted");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        waited += 1;
+        assert!(waited < 30_000, "the run never started");
+    }
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let left: Vec<_> = fs::read_dir(&runs).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+/// No part of a `: `-separated message is said twice.
+fn assert_no_repeats(err: &str) {
+    let parts: Vec<&str> = err.trim().split(": ").collect();
+    for (i, p) in parts.iter().enumerate() {
+        assert!(!parts[i + 1..].contains(p), "`{p}` twice in {err}");
+    }
+}
+
+#[test]
+fn error_chains_say_each_thing_once() {
+    let d = scratch("chain");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(
+        d.join("mine/x.toml"),
+        "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\nset = [\"sim.duration_s=2\"]\n[[series]]\nlabel = \"A\"\nset = [\"swarm.colour=red\"]\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n",
+    )
+    .unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "never"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("swarm.colour").count(), 1, "{err}");
+    assert_no_repeats(&err);
+    // A reproduction directory whose runs/ is a file: an I/O error, once.
+    fs::write(
+        d.join("mine/x.toml"),
+        fs::read_to_string(d.join("mine/x.toml")).unwrap().replace("set = [\"swarm.colour=red\"]\n", ""),
+    )
+    .unwrap();
+    fs::create_dir_all(d.join("q")).unwrap();
+    fs::write(d.join("q/.binc-reproduction"), "").unwrap();
+    fs::write(d.join("q/runs"), "not a directory").unwrap();
+    let o = binc(&["reproduce", "x", "--experiments", "mine", "--out", "q", "--quiet"], &d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_no_repeats(&err);
+}
+
+fn tiny(name: &str, kind: &str, y: &str) -> String {
+    format!(
+        "name = \"{name}\"\ntitle = \"Tiny {name}\"\nn = [10]\nseeds = 1\nset = [\"sim.duration_s=2\", \"swarm.area_side_m=300\"]\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"p\"\nkind = \"{kind}\"\ny = [\"{y}\"]\n"
+    )
+}
+
+#[test]
+fn plot_values_are_checked_before_any_run_and_name_the_users_file() {
+    let d = scratch("typo");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    for (kind, y) in [("time", "mean_degre"), ("sweep", "colisions")] {
+        // Named like a built-in experiment: the message must name the copy.
+        fs::write(d.join("mine/variance.toml"), tiny("variance", kind, y)).unwrap();
+        let o = binc(&["reproduce", "variance", "--experiments", "mine", "--out", "q", "--quiet"], &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("mine/variance.toml") && err.contains(y), "{err}");
+        assert!(!d.join("q").exists(), "{kind}: nothing is written before the check");
+    }
+}
+
+#[test]
+fn the_report_covers_every_experiment_with_outputs() {
+    let d = scratch("report");
+    fs::create_dir_all(d.join("mine")).unwrap();
+    fs::write(d.join("mine/one.toml"), tiny("one", "sweep", "collisions")).unwrap();
+    fs::write(d.join("mine/two.toml"), tiny("two", "time", "mean_degree")).unwrap();
+    for names in [&["one", "two"][..], &["one"][..]] {
+        let mut args = vec!["reproduce", "--experiments", "mine", "--out", "q", "--quiet"];
+        args.extend_from_slice(names);
+        let o = binc(&args, &d);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let md = fs::read_to_string(d.join("q/report.md")).unwrap();
+        assert!(md.contains("Tiny one") && md.contains("Tiny two"), "{names:?}: {md}");
+    }
 }

@@ -120,10 +120,61 @@ fn scenario_kind(name: &str) -> Result<ScenarioKind, ConfigError> {
     })
 }
 
+/// The value at a dotted key of a table.
+fn lookup<'a>(t: &'a Table, key: &str) -> Option<&'a Value> {
+    let (head, rest) = key.split_once('.').map_or((key, None), |(h, r)| (h, Some(r)));
+    let v = t.get(head)?;
+    match rest {
+        None => Some(v),
+        Some(r) => lookup(v.as_table()?, r),
+    }
+}
+
+/// Every dotted leaf key of a configuration.
+fn all_keys(cfg: &Config) -> Vec<String> {
+    fn walk(prefix: &str, t: &Table, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            match v {
+                Value::Table(t) => walk(&key, t, out),
+                _ => out.push(key),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", &Table::try_from(cfg).expect("defaults serialise"), &mut out);
+    out
+}
+
+/// Makes a relative, non-empty `swarm.positions_file` absolute against
+/// `base` (relative itself to the current directory), so that the stored
+/// configuration reruns from anywhere.
+fn resolve_positions_file(table: &mut Table, base: &Path) {
+    let Some(Value::String(p)) =
+        table.get_mut("swarm").and_then(Value::as_table_mut).and_then(|t| t.get_mut("positions_file"))
+    else {
+        return;
+    };
+    if p.is_empty() || Path::new(p.as_str()).is_absolute() {
+        return;
+    }
+    let joined = base.join(p.as_str());
+    let resolved = std::fs::canonicalize(&joined).or_else(|_| std::path::absolute(&joined)).unwrap_or(joined);
+    *p = resolved.display().to_string();
+}
+
 impl Config {
     /// Resolves a configuration: built-in scenario, then file, then `--set`
     /// overrides; then checks every value.
     pub fn resolve(o: &Overrides) -> Result<Config, ConfigError> {
+        Config::resolve_with_notes(o).map(|(c, _)| c)
+    }
+
+    /// [`Config::resolve`], with warnings about the layers: `--scenario`
+    /// naming another scenario than the file's own `scenario` key, and the
+    /// file's keys that override that scenario's defaults (the file's layer
+    /// comes after the built-in scenario).
+    pub fn resolve_with_notes(o: &Overrides) -> Result<(Config, Vec<String>), ConfigError> {
         let file = o.file.as_deref().map(read_file).transpose()?.unwrap_or_default();
         let sets = o.set.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
 
@@ -145,11 +196,59 @@ impl Config {
             }
         }
         let kind = scenario_kind(&name)?;
+        let mut notes = Vec::new();
+        let own = file.get("scenario").and_then(Value::as_str);
+        if let (Some(flag), Some(path), Some(own)) = (&o.scenario, &o.file, own) {
+            if flag == kind.name() && own != flag {
+                let own_kind = scenario_kind(own)?;
+                let (mine, theirs) = (Config::builtin(kind), Config::builtin(own_kind));
+                let (a, b) =
+                    (Table::try_from(&mine).expect("serialises"), Table::try_from(&theirs).expect("serialises"));
+                let overridden: Vec<String> = all_keys(&mine)
+                    .into_iter()
+                    .filter(|k| k != "scenario" && lookup(&a, k) != lookup(&b, k))
+                    .filter_map(|k| {
+                        lookup(&file, &k).filter(|v| Some(*v) != lookup(&a, &k)).map(|v| format!("{k} = {v}"))
+                    })
+                    .collect();
+                let file = path.display();
+                let mut note =
+                    format!("--scenario {flag} replaces {file}'s scenario = \"{own}\" (the flag beats the file's key)");
+                if !overridden.is_empty() {
+                    note.push_str(&format!(
+                        ", but {file} sets {}, which override {flag}'s defaults (the file is applied after the built-in scenario); remove them from the file or drop --scenario",
+                        overridden.join(", ")
+                    ));
+                }
+                notes.push(note);
+            }
+        }
+
+        // Which layer set each key: 2 a --set, 1 the file, 0 the default.
+        let set_keys: Vec<String> = sets.iter().map(|(p, _)| p.join(".")).collect();
+        let file_has = |key: &str| lookup(&file, key).is_some();
+        let layers: Vec<(String, u8)> = all_keys(&Config::builtin(kind))
+            .into_iter()
+            .map(|k| {
+                let l = if set_keys.contains(&k) { 2 } else { u8::from(file_has(&k)) };
+                (k, l)
+            })
+            .collect();
+        // A relative positions file is relative to the layer that named it:
+        // the current directory for --set, the file's directory for a file.
+        let positions_base = match layers.iter().find(|(k, _)| k == "swarm.positions_file").map(|(_, l)| *l) {
+            Some(2) => Some(PathBuf::new()),
+            Some(1) => o.file.as_deref().and_then(Path::parent).map(Path::to_path_buf),
+            _ => None,
+        };
 
         let mut table = Table::try_from(Config::builtin(kind)).expect("defaults serialise");
         merge(&mut table, file);
         for (path, v) in sets {
             set_path(&mut table, &path, v)?;
+        }
+        if let Some(base) = positions_base {
+            resolve_positions_file(&mut table, &base);
         }
         table.insert("scenario".to_string(), Value::String(kind.name().to_string()));
 
@@ -157,8 +256,8 @@ impl Config {
             // The path names the key itself, unknown keys included.
             ConfigError::Key { key: e.path().to_string(), message: one_line(&e.inner().to_string()) }
         })?;
-        cfg.validate()?;
-        Ok(cfg)
+        cfg.validate_layers(&|key| layers.iter().find(|(k, _)| k == key).map_or(0, |(_, l)| *l))?;
+        Ok((cfg, notes))
     }
 }
 
