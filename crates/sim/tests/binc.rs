@@ -275,26 +275,29 @@ fn hops_from(pos: &[glam::DVec2], src: usize) -> Vec<Option<u32>> {
     d
 }
 
-/// On random mobile runs (fixed seeds), at every step: an unclustered node
-/// is waiting in a clustering round that began less than MAX_WAITING_TIME
-/// ago (plus the HELLO interval at which it re-evaluates); a node that lost
-/// its cluster is in one again within three rounds, and the initial
-/// clustering is over within four; a member hears its head's CMN at least
-/// every MAX_WAITING_TIME; a member more than 2 hops from its head leaves it
-/// within the same bound.
-#[test]
-fn clustered_or_waiting_and_never_far_from_the_head_for_long() {
-    for seed in [1u64, 2, 3, 5, 8, 13, 7021] {
-        check_mobile_run(seed).unwrap();
+// On random mobile runs (generated seeds and sizes), at every step: an unclustered node
+// is waiting in a clustering round that began less than MAX_WAITING_TIME
+// ago (plus the HELLO interval at which it re-evaluates); a node that lost
+// its cluster is in one again within three rounds, and the initial
+// clustering is over within four; a member hears its head's CMN at least
+// every MAX_WAITING_TIME; a member more than 2 hops from its head leaves it
+// within the same bound.
+proptest::proptest! {
+    // Each case flies a whole swarm for 90 s: few cases, generated seeds
+    // and sizes (the swarm's density stays that of 60 UAVs in 900 m).
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 6, ..Default::default() })]
+    #[test]
+    fn clustered_or_waiting_and_never_far_from_the_head_for_long(seed in 0u64..1_000_000, n in 30u32..=90) {
+        check_mobile_run(seed, n)?;
     }
 }
 
-fn check_mobile_run(seed: u64) -> Result<(), proptest::test_runner::TestCaseError> {
+fn check_mobile_run(seed: u64, n: u32) -> Result<(), proptest::test_runner::TestCaseError> {
     {
         let mut cfg = Config::builtin(ScenarioKind::Straight);
         cfg.seed = seed;
-        cfg.swarm.n = 60;
-        cfg.swarm.area_side_m = 900.0;
+        cfg.swarm.n = n;
+        cfg.swarm.area_side_m = 900.0 * (f64::from(n) / 60.0).sqrt();
         cfg.swarm.initial_velocity = binc_sim::config::InitialVelocity::Random;
         cfg.network.protocol = ProtocolKind::Binc;
         cfg.radio.short.model = LinkModel::Disk;
@@ -305,16 +308,16 @@ fn check_mobile_run(seed: u64) -> Result<(), proptest::test_runner::TestCaseErro
         let mut sim = Simulation::new(cfg, init);
         // MAX_WAITING_TIME + HELLO interval + jitter slack.
         let bound = 10.0 + 2.0 + 0.5;
-        let mut far_since: Vec<Option<f64>> = vec![None; 60];
-        let mut ever_clustered = [false; 60];
-        let mut lost_at: Vec<Option<f64>> = vec![None; 60];
+        let mut far_since: Vec<Option<f64>> = vec![None; n as usize];
+        let mut ever_clustered = vec![false; n as usize];
+        let mut lost_at: Vec<Option<f64>> = vec![None; n as usize];
         let mut clustered_steps = 0u64;
         while !sim.finished() {
             sim.step_once(&mut NullObserver).unwrap();
             let now = sim.now().as_secs_f64();
             let pos = sim.positions().to_vec();
             let mut hop_cache: std::collections::BTreeMap<u32, Vec<Option<u32>>> = Default::default();
-            for i in 0..60u32 {
+            for i in 0..n {
                 let v = view(&sim, i);
                 let since = v.since.as_secs_f64();
                 match v.role {

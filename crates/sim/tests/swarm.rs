@@ -46,18 +46,23 @@ fn straight_sailing_moves_the_swarm_toward_the_destination() {
 
 #[test]
 fn boids_steer_around_a_sensed_obstacle() {
-    let mut cfg = Config::builtin(ScenarioKind::Obstacle);
-    cfg.swarm.n = 60;
-    cfg.swarm.area_side_m = 1500.0;
-    cfg.obstacle.center_m = [4000.0, 0.0];
-    cfg.obstacle.radius_m = 1000.0;
-    cfg.sim.duration_s = 400.0;
-    cfg.output.trajectory_interval_s = 0.0;
-    let sim = run(cfg);
-    let s = sim.summary(0.0);
-    // The swarm reached and passed the obstacle region...
+    let run_with = |obstacle_weight: f64| {
+        let mut cfg = Config::builtin(ScenarioKind::Obstacle);
+        cfg.swarm.n = 60;
+        cfg.swarm.area_side_m = 1500.0;
+        cfg.obstacle.center_m = [4000.0, 0.0];
+        cfg.obstacle.radius_m = 1000.0;
+        cfg.control.boids.obstacle_weight = obstacle_weight;
+        cfg.sim.duration_s = 400.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        run(cfg).summary(0.0)
+    };
+    let s = run_with(1.0);
+    // The swarm passed the obstacle, and no UAV entered its body.
     assert!(s.final_centroid_m[0] > 4000.0, "{:?}", s.final_centroid_m);
-    // ...and the reaction term kept most UAVs out of the body.
-    assert!(s.obstacle_intruders < 30, "{} intruders", s.obstacle_intruders);
-    assert!(s.min_obstacle_distance_m.unwrap() < 2000.0);
+    assert_eq!(s.obstacle_intruders, 0);
+    assert!(s.min_obstacle_distance_m.unwrap() > 1000.0, "{:?}", s.min_obstacle_distance_m);
+    // Without the obstacle term the same swarm flies straight into it.
+    let blind = run_with(0.0);
+    assert!(blind.obstacle_intruders > 30, "{} intruders without avoidance", blind.obstacle_intruders);
 }
