@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::grid::Grid;
 use binc_control::starling::{Group, Pattern, neighbour_groups};
 
-/// The average radial difference (NOTES: the edge-to-edge gap
+/// The average radial difference (the edge-to-edge gap
 /// `|D_mk| - R_m - R_k` between neighbouring formations) from true
 /// positions: each formation's centre is its UAVs' mean position, its
 /// radius the largest distance of one of them from it, its heading their

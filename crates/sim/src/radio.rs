@@ -2,8 +2,8 @@
 //!
 //! `fading` is the paper's model (Section III-A): received power
 //! `P = P0 Gtx Grx (lambda / 4 pi d)^2 |h|^2` with `|h|^2 ~ Gamma(m, 1/m)`
-//! (unit mean), and a link when `P >= tau` (NOTES.md 3: the paper prints
-//! `<=`). Choosing `tau` so that the fading-free range is `range_m` = R
+//! (unit mean), and a link when `P >= tau` (the paper prints `<=`, which
+//! would link the far nodes; docs/model.md, "Link models"). Choosing `tau` so that the fading-free range is `range_m` = R
 //! reduces the condition to `|h|^2 >= (d / R)^2`, so P0, the gains and the
 //! wavelength drop out. One independent draw per packet and receiver.
 

@@ -114,7 +114,8 @@ pub enum InitialVelocity {
 pub struct SwarmConfig {
     /// Number of UAVs N. Default 520.
     pub n: u32,
-    /// Side of the square the UAVs start in, m. Default 6000 (NOTES.md 1).
+    /// Side of the square the UAVs start in, m. Default 6000 (the paper's 60000 leaves no network; docs/model.md,
+    /// "Deployment").
     pub area_side_m: f64,
     /// Centre of that square, m. Default [0, 0].
     pub area_center_m: [f64; 2],
@@ -156,8 +157,9 @@ pub struct ObstacleConfig {
     pub radius_m: f64,
     /// Avoidance radius R_obs around the centre used by BINC's evasion
     /// pattern and its leaders' route around the obstacle, m. Default 6400:
-    /// the body plus the sensing range (NOTES.md 5; with R_obs equal to the
-    /// body, evasion begins only once a formation touches it).
+    /// the body plus the sensing range (with R_obs equal to the body, evasion
+    /// begins only once a formation touches it; docs/model.md, "BINC
+    /// control").
     pub avoid_radius_m: f64,
 }
 
