@@ -16,8 +16,12 @@ const MAX_NODES: u32 = (1 << 24) - 2;
 /// # Panics
 /// If `id` is beyond the 10.0.0.0/8 range (more than 2^24 - 2 nodes).
 pub fn node_to_addr(id: NodeId) -> Ipv4Addr {
-    assert!(id < MAX_NODES, "node id {id} does not fit in 10.0.0.0/8");
-    Ipv4Addr::from(BASE + id + 1)
+    checked_node_to_addr(id).unwrap_or_else(|| panic!("node id {id} does not fit in 10.0.0.0/8"))
+}
+
+/// The IPv4 main address of a node, if its id fits 10.0.0.0/8.
+pub(crate) fn checked_node_to_addr(id: NodeId) -> Option<Ipv4Addr> {
+    (id < MAX_NODES).then(|| Ipv4Addr::from(BASE + id + 1))
 }
 
 /// The node whose main address this is, if it is one.

@@ -1,3 +1,5 @@
+use std::net::Ipv4Addr;
+
 use thiserror::Error;
 
 /// Why a byte buffer is not a valid binc/OLSR packet or message.
@@ -12,6 +14,10 @@ pub enum WireError {
     /// A message body has a size that its type does not allow.
     #[error("message type {msg_type}: body of {len} bytes is malformed")]
     BadBody { msg_type: u8, len: usize },
+    /// An address field that must name a node (or be 0.0.0.0 where the
+    /// field is optional) holds an address outside the nodes' range.
+    #[error("message type {msg_type}: {addr} is not a node address")]
+    NotANode { msg_type: u8, addr: Ipv4Addr },
     /// A value does not fit the field it must be written to.
     #[error("value does not fit its field: {0}")]
     Overflow(&'static str),

@@ -16,7 +16,6 @@ mod addr;
 mod addrs;
 mod beacon;
 mod binc;
-mod cursor;
 mod data;
 mod error;
 mod hello;
@@ -28,8 +27,9 @@ mod vtime;
 pub use addr::{NodeId, addr_to_node, node_to_addr};
 pub use beacon::BeaconRepr;
 pub use binc::{
-    BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, FollowTag, GroupEntry, HelloEntry, HtcRepr,
-    MemberEntry, purpose_split, state_bits,
+    BincHello, BincHelloRepr, CHello, CHelloRepr, Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry,
+    ClusterStateRepr, Cmn, CmnRepr, FollowTag, GroupEntry, HelloEntry, Htc, HtcRepr, MemberEntry, StateBits,
+    purpose_split,
 };
 pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;

@@ -4,7 +4,7 @@
 //! heads compute their group force.
 
 use binc_control::starling::ChangeId;
-use binc_wire::{CHelloRepr, GroupEntry, LinkCode, MessageBody, MessageRepr, addr_to_node, decode_vtime, willingness};
+use binc_wire::{CHelloRepr, GroupEntry, LinkCode, MessageBody, MessageRepr, decode_vtime, willingness};
 use glam::DVec2;
 
 use super::formation::{group_shape, turned};
@@ -45,7 +45,7 @@ impl Binc {
             .map(|&(h, code)| {
                 let g = self.formation.groups.get(&h).copied();
                 GroupEntry {
-                    head: binc_wire::node_to_addr(h),
+                    head: h,
                     code,
                     members: g.map_or(0, |g| g.members),
                     center: g.map_or([0.0; 2], |g| f32x2(g.center)),
@@ -66,7 +66,7 @@ impl Binc {
             center: f32x2(center),
             radius: radius as f32,
             velocity: f32x2(velocity),
-            leader: self.formation.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, binc_wire::node_to_addr),
+            leader: self.formation.leader,
             follow: self.follow_tag(),
             degree: u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX),
             members,
@@ -80,12 +80,8 @@ impl Binc {
             return;
         }
         let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        let links: Vec<(NodeId, LinkCode)> = c
-            .groups
-            .iter()
-            .filter(|g| g.code.is_valid())
-            .filter_map(|g| addr_to_node(g.head).map(|h| (h, g.code)))
-            .collect();
+        let links: Vec<(NodeId, LinkCode)> =
+            c.groups.iter().filter(|g| g.code.is_valid()).map(|g| (g.head, g.code)).collect();
         let hold = self.params.timing.neighb_hold;
         self.routes.dirty |= self.long.process_hello(self.id, now, from, validity, hold, willingness::DEFAULT, &links);
         let groups = &mut self.formation.groups;
@@ -98,7 +94,7 @@ impl Binc {
                 velocity: dv(c.velocity),
                 members: c.members,
                 previous_velocity,
-                change: match addr_to_node(c.follow.followed_group) {
+                change: match c.follow.followed_group {
                     Some(origin) => ChangeId { origin, seq: c.follow.followed_seq },
                     None => ChangeId { origin: from, seq: c.follow.velocity_seq },
                 },

@@ -5,7 +5,7 @@
 
 use std::collections::BTreeMap;
 
-use binc_wire::{HtcRepr, MemberEntry, MessageBody, node_to_addr, state_bits};
+use binc_wire::{HtcRepr, MemberEntry, MessageBody, StateBits};
 
 use super::Binc;
 use super::cluster::{Role, steps_down, switches_to, wins_election};
@@ -27,15 +27,15 @@ impl Binc {
     }
 
     fn is_unclustered_neighbour(&self, n: NodeId, now: SimTime) -> bool {
-        self.info_of(n, now).is_some_and(|i| i.state & state_bits::CLUSTERED == 0)
+        self.info_of(n, now).is_some_and(|i| !i.state.is_clustered())
     }
 
-    /// The [`state_bits`] of the node's role.
-    pub(super) fn state_bits(&self) -> u8 {
+    /// The state bits of the node's role.
+    pub(super) fn state_bits(&self) -> StateBits {
         match self.role {
-            Role::Unclustered { .. } => 0,
-            Role::Member { .. } => state_bits::CLUSTERED,
-            Role::Head { .. } => state_bits::CLUSTERED | state_bits::HEAD,
+            Role::Unclustered { .. } => StateBits::NONE,
+            Role::Member { .. } => StateBits::CLUSTERED,
+            Role::Head { .. } => StateBits::CLUSTERED | StateBits::HEAD,
         }
     }
 
@@ -53,7 +53,7 @@ impl Binc {
                 // Round 1 compares with the whole 2-hop neighbourhood; the
                 // later rounds ignore clustered nodes (IV-B-2).
                 let degree = self.advertised_degree(now);
-                let counts = |flags: u8| round == 1 || flags & state_bits::CLUSTERED == 0;
+                let counts = |flags: StateBits| round == 1 || !flags.is_clustered();
                 let mut candidates: Vec<(NodeId, u16)> = Vec::new();
                 for (n, _) in self.short.sym_neighbours(now) {
                     let Some(i) = self.info_of(n, now) else { continue };
@@ -136,7 +136,7 @@ impl Binc {
             let Some(i) = self.info_of(n, now).filter(|i| i.head == Some(self.id)) else { continue };
             m.insert(n, 1);
             for &(z, flags, _, _) in &i.entries {
-                if flags & state_bits::SAME_CLUSTER != 0 && z != self.id {
+                if flags.same_cluster() && z != self.id {
                     m.entry(z).or_insert(2);
                 }
             }
@@ -156,11 +156,7 @@ impl Binc {
         let Role::Head { round, .. } = self.role else { unreachable!("only heads announce members") };
         let members = members
             .into_iter()
-            .map(|(n, hops)| MemberEntry {
-                member: node_to_addr(n),
-                hops,
-                rank: levels.get(&n).copied().unwrap_or(u8::MAX),
-            })
+            .map(|(n, hops)| MemberEntry { member: n, hops, rank: levels.get(&n).copied() })
             .collect();
         let degree = u16::try_from(self.short.degree(now)).unwrap_or(u16::MAX);
         self.last_cmn_degree = degree;

@@ -33,7 +33,7 @@ fn chello(from: u32, center: [f32; 2], velocity: [f32; 2], follow: FollowTag) ->
         center,
         radius: 50.0,
         velocity,
-        leader: node_to_addr(from),
+        leader: Some(from),
         follow,
         degree: 1,
         members: 1,
@@ -78,7 +78,7 @@ fn a_copied_turn_keeps_its_origin_and_does_not_come_back() {
     let turned = kin(0.0, 0.0, 0.0, 10.0);
     let m_turn = a.c_hello(t(15.0), &turned);
     let tag = tag_of(&m_turn);
-    assert_eq!((tag.velocity_seq, tag.followed_group, tag.followed_seq), (0, node_to_addr(1), 1));
+    assert_eq!((tag.velocity_seq, tag.followed_group, tag.followed_seq), (0, Some(1), 1));
 
     // B hears A before and after the turn: A's turn is B's own change,
     // which B does not follow back.
@@ -101,5 +101,5 @@ fn a_copied_turn_keeps_its_origin_and_does_not_come_back() {
     let _ = a.cmn(t(20.0), &turned);
     assert_eq!(a.formation.pattern, Some(Pattern::Collective), "the same change is not followed twice");
     let tag = tag_of(&a.c_hello(t(21.0), &kin(0.0, 0.0, 10.0, 10.0)));
-    assert_eq!((tag.velocity_seq, tag.followed_group), (1, std::net::Ipv4Addr::UNSPECIFIED));
+    assert_eq!((tag.velocity_seq, tag.followed_group), (1, None));
 }

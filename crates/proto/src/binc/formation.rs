@@ -7,7 +7,7 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use binc_control::starling::{ChangeId, FollowMemory, Pattern};
-use binc_wire::{CmnRepr, FollowTag, MemberEntry, MessageBody, MessageRepr, addr_to_node, node_to_addr, state_bits};
+use binc_wire::{CmnRepr, FollowTag, MemberEntry, MessageBody, MessageRepr};
 use glam::DVec2;
 
 use super::chello::GroupInfo;
@@ -124,7 +124,7 @@ impl Binc {
             return FollowTag::default();
         }
         let f = &self.formation;
-        let (group, seq) = f.followed.map_or((std::net::Ipv4Addr::UNSPECIFIED, 0), |c| (node_to_addr(c.origin), c.seq));
+        let (group, seq) = f.followed.map_or((None, 0), |c| (Some(c.origin), c.seq));
         FollowTag { velocity_seq: f.velocity_seq, followed_group: group, followed_seq: seq }
     }
 
@@ -211,7 +211,7 @@ impl Binc {
             adj.entry(self.id).or_default().push(n);
             adj.entry(n).or_default().push(self.id);
             for &(z, flags, _, _) in self.info_of(n, now).map(|i| i.entries.as_slice()).unwrap_or(&[]) {
-                if flags & state_bits::SAME_CLUSTER != 0 && members.contains_key(&z) {
+                if flags.same_cluster() && members.contains_key(&z) {
                     adj.entry(n).or_default().push(z);
                     adj.entry(z).or_default().push(n);
                 }
@@ -283,9 +283,8 @@ impl Binc {
             self.formation.group_force = dv(f);
         }
         if !ranks.is_empty() {
-            let me = node_to_addr(self.id);
-            self.formation.level = ranks.iter().find(|r| r.member == me).map_or(u8::MAX, |r| r.rank);
-            let leader = ranks.iter().find(|r| r.rank == 0).and_then(|r| addr_to_node(r.member));
+            self.formation.level = ranks.iter().find(|r| r.member == self.id).and_then(|r| r.rank).unwrap_or(u8::MAX);
+            let leader = ranks.iter().find(|r| r.rank == Some(0)).map(|r| r.member);
             self.formation.leader = Some(leader.unwrap_or(head));
         }
     }

@@ -5,7 +5,7 @@
 //! information the election and membership read, and the motion table the
 //! controller reads.
 
-use binc_wire::{BincHelloRepr, HelloEntry, LinkCode, LinkType, MessageBody, MessageRepr, addr_to_node, decode_vtime};
+use binc_wire::{BincHelloRepr, HelloEntry, LinkCode, LinkType, MessageBody, MessageRepr, StateBits, decode_vtime};
 
 use super::cluster::Role;
 use super::{Binc, f32x2};
@@ -17,8 +17,8 @@ use crate::{Channel, Kinematics, NodeId, SimDuration, SimTime};
 pub(super) struct NeighbourInfo {
     /// Its advertised degree.
     pub degree: u16,
-    /// Its [`binc_wire::state_bits`].
-    pub state: u8,
+    /// Its state bits.
+    pub state: StateBits,
     /// Its head, if it is clustered.
     pub head: Option<NodeId>,
     /// Its social level (255: unassigned or not reported).
@@ -26,7 +26,7 @@ pub(super) struct NeighbourInfo {
     /// When this information expires.
     pub expires: SimTime,
     /// Its symmetric neighbours: (id, flags, degree, position).
-    pub entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+    pub entries: Vec<(NodeId, StateBits, u16, [f32; 2])>,
 }
 
 impl Binc {
@@ -48,18 +48,18 @@ impl Binc {
             .iter()
             .map(|&(n, code)| {
                 let (mut flags, degree, head) =
-                    self.info_of(n, now).map_or((0, 0, None), |i| (i.state & 0x03, i.degree, i.head));
+                    self.info_of(n, now).map_or((StateBits::NONE, 0, None), |i| (i.state.role(), i.degree, i.head));
                 if head.is_some() && head == my_head {
-                    flags |= binc_wire::state_bits::SAME_CLUSTER;
+                    flags |= StateBits::SAME_CLUSTER;
                 }
                 let position = self.motion.get(n).map_or([0.0; 2], |r| f32x2(r.position_at(now)));
-                HelloEntry { neighbour: binc_wire::node_to_addr(n), code, flags, degree, position }
+                HelloEntry { neighbour: n, code, flags, degree, position }
             })
             .collect();
         let (round, hops) = match self.role {
-            Role::Unclustered { round, .. } => (round, u8::MAX),
-            Role::Member { hops, .. } => (0, hops),
-            Role::Head { round, .. } => (round, 0),
+            Role::Unclustered { round, .. } => (round, None),
+            Role::Member { hops, .. } => (0, Some(hops)),
+            Role::Head { round, .. } => (round, Some(0)),
         };
         BincHelloRepr {
             degree: self.advertised_degree(now),
@@ -67,9 +67,9 @@ impl Binc {
             round,
             willingness: self.params.timing.willingness,
             hops_to_head: hops,
-            social_level: self.formation.level,
-            head: my_head.map_or(std::net::Ipv4Addr::UNSPECIFIED, binc_wire::node_to_addr),
-            leader: self.formation.leader.map_or(std::net::Ipv4Addr::UNSPECIFIED, binc_wire::node_to_addr),
+            social_level: Some(self.formation.level).filter(|&l| l != u8::MAX),
+            head: my_head,
+            leader: self.formation.leader,
             follow: self.follow_tag(),
             position: f32x2(own.position),
             velocity: f32x2(own.velocity),
@@ -81,7 +81,7 @@ impl Binc {
         let mut links = Vec::with_capacity(h.entries.len());
         let mut entries = Vec::with_capacity(h.entries.len());
         for e in &h.entries {
-            let Some(n) = addr_to_node(e.neighbour) else { continue };
+            let n = e.neighbour;
             if e.code.is_valid() {
                 links.push((n, e.code));
             }
@@ -90,7 +90,7 @@ impl Binc {
             }
         }
         self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
-        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head, h.social_level), entries);
+        self.record_info(now, from, m.vtime, (h.degree, h.state, h.head, h.social_level.unwrap_or(u8::MAX)), entries);
         self.motion.accept_report(now, self.id, m, h.position, h.velocity);
     }
 
@@ -117,11 +117,11 @@ impl Binc {
         now: SimTime,
         from: NodeId,
         vtime: u8,
-        (degree, state, head, level): (u16, u8, std::net::Ipv4Addr, u8),
-        entries: Vec<(NodeId, u8, u16, [f32; 2])>,
+        (degree, state, head, level): (u16, StateBits, Option<NodeId>, u8),
+        entries: Vec<(NodeId, StateBits, u16, [f32; 2])>,
     ) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
-        let head = if state & binc_wire::state_bits::CLUSTERED != 0 { addr_to_node(head) } else { None };
+        let head = head.filter(|_| state.is_clustered());
         let info = NeighbourInfo { degree, state, head, level, expires: now + validity, entries };
         if self.info.insert(from, info).is_none_or(|old| old.head != head) {
             self.routes.dirty = true;

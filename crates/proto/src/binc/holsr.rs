@@ -3,7 +3,10 @@
 //! it, a BEACON for position and velocity, and a CIA (cluster members and
 //! hops, no formation data) instead of the CMN.
 
-use binc_wire::{CiaRepr, ClusterStateRepr, HelloRepr, LinkCode, LinkType, MessageBody, MessageRepr, encode_vtime};
+use binc_wire::{
+    CiaMember, CiaRepr, ClusterStateEntry, ClusterStateRepr, HelloRepr, LinkCode, LinkType, MessageBody, MessageRepr,
+    encode_vtime,
+};
 
 use super::Binc;
 use super::message_set::MessageSet;
@@ -50,8 +53,7 @@ impl Binc {
     /// CLUSTER_STATE, from one computation of the link entries.
     fn plain_hello_and_state(&mut self, now: SimTime, own: &Kinematics) -> [MessageRepr; 2] {
         let h = self.hello_body(now, own);
-        let links: Vec<(NodeId, LinkCode)> =
-            h.entries.iter().filter_map(|e| binc_wire::addr_to_node(e.neighbour).map(|n| (n, e.code))).collect();
+        let links: Vec<(NodeId, LinkCode)> = h.entries.iter().map(|e| (e.neighbour, e.code)).collect();
         let t = self.params.timing;
         let hello = HelloRepr {
             htime: encode_vtime(t.hello_interval.as_secs_f64()),
@@ -68,7 +70,7 @@ impl Binc {
                 .entries
                 .iter()
                 .filter(|e| e.code.link_type() == LinkType::Sym)
-                .map(|e| (e.neighbour, e.flags, e.degree))
+                .map(|e| ClusterStateEntry { neighbour: e.neighbour, flags: e.flags, degree: e.degree })
                 .collect(),
         };
         [
@@ -81,7 +83,11 @@ impl Binc {
     fn cia(&mut self, now: SimTime) -> MessageRepr {
         let members = self.members(now);
         let (degree, round, members) = self.membership_list(now, members, &Default::default());
-        let body = CiaRepr { degree, round, members: members.iter().map(|m| (m.member, m.hops)).collect() };
+        let body = CiaRepr {
+            degree,
+            round,
+            members: members.iter().map(|m| CiaMember { member: m.member, hops: m.hops }).collect(),
+        };
         self.emitter.message(ttl::CLUSTER, self.params.timing.neighb_hold, MessageBody::Cia(body))
     }
 
@@ -91,9 +97,8 @@ impl Binc {
         let entries = c
             .entries
             .iter()
-            .filter_map(|(a, f, d)| {
-                binc_wire::addr_to_node(*a).filter(|n| *n != self.id).map(|n| (n, *f, *d, [0.0; 2]))
-            })
+            .filter(|e| e.neighbour != self.id)
+            .map(|e| (e.neighbour, e.flags, e.degree, [0.0; 2]))
             .collect();
         self.record_info(now, from, m.vtime, (c.degree, c.state, c.head, u8::MAX), entries);
     }

@@ -5,8 +5,6 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use binc_wire::state_bits;
-
 use super::Binc;
 use super::cluster::Role;
 use crate::olsr::routes_from;
@@ -176,7 +174,7 @@ impl Binc {
                 // A head that stepped down says so in its HELLO: while the
                 // member waits out MAX_WAITING_TIME, traffic goes to the
                 // head its old head now names, not back through it.
-                let stepped_down = self.info_of(head, now).filter(|i| i.state & state_bits::HEAD == 0);
+                let stepped_down = self.info_of(head, now).filter(|i| !i.state.is_head());
                 let via = match stepped_down.and_then(|i| i.head) {
                     Some(h) if self.routes.intra.contains_key(&h) => h,
                     _ if stepped_down.is_some() => return None,

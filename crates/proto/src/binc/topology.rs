@@ -63,11 +63,7 @@ impl Binc {
         let empty = links.is_empty() && members.is_empty();
         a.update(now, (links, members), empty, hold);
         let (links, members) = a.content();
-        let body = HtcRepr {
-            ansn: a.ansn(),
-            heads: links.iter().copied().map(node_to_addr).collect(),
-            members: members.iter().copied().map(node_to_addr).collect(),
-        };
+        let body = HtcRepr { ansn: a.ansn(), heads: links.iter().copied().collect(), members: members.to_vec() };
         self.emitter.message(ttl::NETWORK, hold, MessageBody::Htc(body))
     }
 
@@ -83,7 +79,7 @@ impl Binc {
     /// that the sender is a symmetric backbone neighbour).
     pub(super) fn on_htc(&mut self, now: SimTime, origin: NodeId, m: &MessageRepr, h: &HtcRepr) {
         let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
+        let adv = h.heads.iter().copied();
         self.routes.dirty |= self.topology.heads.process_tc(now, origin, h.ansn, adv, v);
         let newer = self
             .topology
@@ -91,7 +87,7 @@ impl Binc {
             .get(&origin)
             .is_none_or(|(ansn, t, _)| *t < now || !crate::seq_newer(*ansn, h.ansn));
         if newer {
-            let members = h.members.iter().filter_map(|a| addr_to_node(*a)).collect();
+            let members = h.members.clone();
             self.topology.htc_members.insert(origin, (h.ansn, now + v, members));
             self.routes.cluster_of_dirty = true;
         }

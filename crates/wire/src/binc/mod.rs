@@ -1,0 +1,185 @@
+//! binc's fused messages (Section IV-B-1 of the paper) and the HOLSR
+//! baseline's cluster messages, in the RFC 3626 private range.
+//!
+//! Each body has, as the rest of the crate, a zero-copy view with
+//! `new_checked` and getters over a private `field` module, and a `*Repr`
+//! with `parse`, `emit` and `buffer_len`. Each `field` module is one table
+//! of byte ranges tagged routing (R) or control (C); the codecs, the
+//! routing/control byte split ([`purpose_split`]) and docs/messages.md are
+//! all read from it.
+//!
+//! The `Repr`s carry typed values where the wire has sentinels: an address
+//! that may be 0.0.0.0 is an `Option<NodeId>`, a byte that may be 255 is an
+//! `Option<u8>`, and the state bits are [`StateBits`]. Every address a
+//! `Repr` carries is a node's: parsing a body with an address that is not
+//! a node's main address (or, in an optional field, 0.0.0.0) fails with
+//! [`WireError::NotANode`](crate::WireError::NotANode), and so does the
+//! whole message, as binc nodes only ever send their own addresses.
+//! Emitting `Some(255)` in an optional byte fails with
+//! [`WireError::Overflow`](crate::WireError::Overflow), as does a node id
+//! beyond 10.0.0.0/8.
+
+mod chello;
+mod cmn;
+mod hello;
+mod holsr;
+mod htc;
+mod layout;
+mod split;
+
+use std::net::Ipv4Addr;
+
+pub use chello::{CHello, CHelloRepr, GroupEntry};
+pub use cmn::{Cmn, CmnRepr, MemberEntry};
+pub use hello::{BincHello, BincHelloRepr, HelloEntry};
+pub use holsr::{Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry, ClusterStateRepr};
+pub use htc::{Htc, HtcRepr};
+pub use split::purpose_split;
+
+use crate::addr::checked_node_to_addr;
+use crate::{NodeId, Result, WireError, addr_to_node};
+
+/// The cluster state bits of a BINC HELLO or CLUSTER_STATE (the sender's)
+/// and of their neighbour entries (the neighbour's, as the sender knows
+/// them). Bits this type does not name are kept as received.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct StateBits(pub u8);
+
+impl StateBits {
+    /// No bit set: unclustered.
+    pub const NONE: StateBits = StateBits(0);
+    /// Bit 0: the node belongs to a cluster.
+    pub const CLUSTERED: StateBits = StateBits(0x01);
+    /// Bit 1: the node is a cluster head.
+    pub const HEAD: StateBits = StateBits(0x02);
+    /// Bit 2 (entries only): the neighbour is in the sender's cluster.
+    pub const SAME_CLUSTER: StateBits = StateBits(0x04);
+
+    /// Whether every bit of `other` is set.
+    pub const fn contains(self, other: StateBits) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// Whether the node belongs to a cluster.
+    pub const fn is_clustered(self) -> bool {
+        self.contains(StateBits::CLUSTERED)
+    }
+
+    /// Whether the node is a cluster head.
+    pub const fn is_head(self) -> bool {
+        self.contains(StateBits::HEAD)
+    }
+
+    /// (Entries) whether the neighbour is in the sender's cluster.
+    pub const fn same_cluster(self) -> bool {
+        self.contains(StateBits::SAME_CLUSTER)
+    }
+
+    /// The node's own role bits ([`Self::CLUSTERED`] and [`Self::HEAD`]),
+    /// the others cleared: what a node repeats of a neighbour's state.
+    pub const fn role(self) -> StateBits {
+        StateBits(self.0 & (StateBits::CLUSTERED.0 | StateBits::HEAD.0))
+    }
+}
+
+impl core::ops::BitOr for StateBits {
+    type Output = StateBits;
+    fn bitor(self, rhs: StateBits) -> StateBits {
+        StateBits(self.0 | rhs.0)
+    }
+}
+
+impl core::ops::BitOrAssign for StateBits {
+    fn bitor_assign(&mut self, rhs: StateBits) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// The velocity-loop-suppression fields (Section IV-D-3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FollowTag {
+    /// Identification sequence number of the sender's own velocity.
+    pub velocity_seq: u16,
+    /// Head of the group whose velocity change is being followed, if any
+    /// (0.0.0.0 on the wire for none).
+    pub followed_group: Option<NodeId>,
+    /// The followed group's identification sequence number.
+    pub followed_seq: u16,
+}
+
+/// The wire value of "none" in an optional byte.
+const NONE_U8: u8 = u8::MAX;
+
+/// An optional byte as received: 255 is none.
+fn opt_u8(v: u8) -> Option<u8> {
+    (v != NONE_U8).then_some(v)
+}
+
+/// An optional byte for the wire: none is 255, which `Some` may not use.
+fn wire_u8(v: Option<u8>, what: &'static str) -> Result<u8> {
+    match v {
+        None => Ok(NONE_U8),
+        Some(NONE_U8) => Err(WireError::Overflow(what)),
+        Some(v) => Ok(v),
+    }
+}
+
+/// A received address that must be a node's.
+fn node(addr: Ipv4Addr, msg_type: u8) -> Result<NodeId> {
+    addr_to_node(addr).ok_or(WireError::NotANode { msg_type, addr })
+}
+
+/// A received optional address: 0.0.0.0 is none, anything else must be a
+/// node's.
+fn opt_node(addr: Ipv4Addr, msg_type: u8) -> Result<Option<NodeId>> {
+    if addr.is_unspecified() { Ok(None) } else { node(addr, msg_type).map(Some) }
+}
+
+/// A node's address for the wire.
+fn node_addr(id: NodeId) -> Result<Ipv4Addr> {
+    checked_node_to_addr(id).ok_or(WireError::Overflow("node id beyond 10.0.0.0/8"))
+}
+
+/// An optional node's address for the wire: none is 0.0.0.0.
+fn opt_node_addr(id: Option<NodeId>) -> Result<Ipv4Addr> {
+    id.map_or(Ok(Ipv4Addr::UNSPECIFIED), node_addr)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The node whose address is 10.0.0.x (the fixtures' notation).
+    pub(super) fn a(x: u8) -> NodeId {
+        addr_to_node(Ipv4Addr::new(10, 0, 0, x)).unwrap()
+    }
+
+    #[test]
+    fn state_bits_and_sentinels() {
+        let s = StateBits::CLUSTERED | StateBits::HEAD;
+        assert!(s.is_clustered() && s.is_head() && !s.same_cluster());
+        assert_eq!((s | StateBits::SAME_CLUSTER).role(), s);
+        assert_eq!(StateBits(0xf0).role(), StateBits::NONE);
+        assert_eq!((opt_u8(255), opt_u8(0)), (None, Some(0)));
+        assert_eq!(wire_u8(None, "x"), Ok(255));
+        assert!(wire_u8(Some(255), "x").is_err());
+        assert_eq!(opt_node(Ipv4Addr::UNSPECIFIED, 129), Ok(None));
+        assert_eq!(opt_node(Ipv4Addr::new(10, 0, 0, 9), 129), Ok(Some(8)));
+        let bad = Ipv4Addr::new(192, 168, 0, 1);
+        assert_eq!(opt_node(bad, 129), Err(WireError::NotANode { msg_type: 129, addr: bad }));
+        assert!(node(Ipv4Addr::UNSPECIFIED, 129).is_err());
+        assert!(node_addr(u32::MAX).is_err());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn bodies_never_panic(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..120)) {
+            let _ = BincHelloRepr::parse(&bytes);
+            let _ = CHelloRepr::parse(&bytes);
+            let _ = CmnRepr::parse(&bytes);
+            let _ = HtcRepr::parse(&bytes);
+            let _ = ClusterStateRepr::parse(&bytes);
+            let _ = CiaRepr::parse(&bytes);
+        }
+    }
+}
