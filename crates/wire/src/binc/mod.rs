@@ -171,15 +171,129 @@ mod tests {
         assert!(node_addr(u32::MAX).is_err());
     }
 
+    /// Parses `body` as `R`; if that succeeds, the Repr re-emits a body of
+    /// the same length that parses and re-emits to the same bytes (compared
+    /// as bytes, so NaN positions count as equal).
+    fn parses_cleanly<R>(body: &[u8], parse: fn(&[u8]) -> Result<R>, emit: fn(&R, &mut Vec<u8>) -> Result<()>) {
+        let Ok(r) = parse(body) else { return };
+        let mut once = Vec::new();
+        emit(&r, &mut once).expect("a parsed body re-emits");
+        assert_eq!(once.len(), body.len());
+        let mut twice = Vec::new();
+        emit(&parse(&once).expect("re-parses"), &mut twice).unwrap();
+        assert_eq!(once, twice);
+    }
+
+    fn parse_every_type(body: &[u8]) {
+        parses_cleanly(body, BincHelloRepr::parse, BincHelloRepr::emit);
+        parses_cleanly(body, CHelloRepr::parse, CHelloRepr::emit);
+        parses_cleanly(body, CmnRepr::parse, CmnRepr::emit);
+        parses_cleanly(body, HtcRepr::parse, HtcRepr::emit);
+        parses_cleanly(body, ClusterStateRepr::parse, ClusterStateRepr::emit);
+        parses_cleanly(body, CiaRepr::parse, CiaRepr::emit);
+    }
+
+    /// One valid body of each type, with two entries each: seeds that
+    /// mutations turn into bodies that pass `check_len` but not always
+    /// the address checks.
+    fn seeds() -> Vec<Vec<u8>> {
+        let follow = FollowTag { velocity_seq: 3, followed_group: Some(a(5)), followed_seq: 4 };
+        let e = HelloEntry {
+            neighbour: a(2),
+            code: crate::LinkCode(0x0a),
+            flags: StateBits::CLUSTERED,
+            degree: 4,
+            position: [1.0, 2.0],
+        };
+        let g = GroupEntry {
+            head: a(3),
+            code: crate::LinkCode(0x06),
+            members: 5,
+            center: [1.0; 2],
+            radius: 9.0,
+            velocity: [2.0; 2],
+        };
+        let m = MemberEntry { member: a(4), hops: 1, rank: Some(2) };
+        let ce = ClusterStateEntry { neighbour: a(2), flags: StateBits::SAME_CLUSTER, degree: 3 };
+        let cm = CiaMember { member: a(6), hops: 2 };
+        let mut out = vec![Vec::new(); 6];
+        BincHelloRepr {
+            degree: 2,
+            state: StateBits::CLUSTERED,
+            round: 1,
+            willingness: 3,
+            hops_to_head: Some(1),
+            social_level: None,
+            head: Some(a(9)),
+            leader: None,
+            follow,
+            position: [0.5; 2],
+            velocity: [1.5; 2],
+            entries: vec![e, e],
+        }
+        .emit(&mut out[0])
+        .unwrap();
+        let c = CHelloRepr {
+            center: [0.0; 2],
+            radius: 1.0,
+            velocity: [3.0; 2],
+            leader: Some(a(7)),
+            follow,
+            degree: 1,
+            members: 2,
+            groups: vec![g, g],
+        };
+        c.emit(&mut out[1]).unwrap();
+        CmnRepr { force: [0.1; 2], degree: 3, round: 1, members: vec![m, m] }.emit(&mut out[2]).unwrap();
+        HtcRepr { ansn: 1, heads: vec![a(3)], members: vec![a(4)] }.emit(&mut out[3]).unwrap();
+        let cs = ClusterStateRepr {
+            degree: 1,
+            state: StateBits::HEAD,
+            round: 2,
+            hops_to_head: Some(0),
+            head: Some(a(1)),
+            entries: vec![ce, ce],
+        };
+        cs.emit(&mut out[4]).unwrap();
+        CiaRepr { degree: 1, round: 1, members: vec![cm, cm] }.emit(&mut out[5]).unwrap();
+        out
+    }
+
     proptest::proptest! {
         #[test]
         fn bodies_never_panic(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..120)) {
-            let _ = BincHelloRepr::parse(&bytes);
-            let _ = CHelloRepr::parse(&bytes);
-            let _ = CmnRepr::parse(&bytes);
-            let _ = HtcRepr::parse(&bytes);
-            let _ = ClusterStateRepr::parse(&bytes);
-            let _ = CiaRepr::parse(&bytes);
+            parse_every_type(&bytes);
+        }
+
+        #[test]
+        fn mutated_bodies_never_panic(
+            which in 0usize..6,
+            edits in proptest::collection::vec((0usize..128, proptest::num::u8::ANY), 1..4),
+            cut in 0usize..160,
+        ) {
+            let mut b = seeds().swap_remove(which);
+            for (at, v) in edits {
+                let i = at % b.len();
+                b[i] = v;
+            }
+            parse_every_type(&b);
+            parse_every_type(&b[..cut.min(b.len())]);
+        }
+    }
+
+    #[test]
+    fn seeds_parse() {
+        for b in seeds() {
+            let ok = [
+                BincHelloRepr::parse(&b).is_ok(),
+                CHelloRepr::parse(&b).is_ok(),
+                CmnRepr::parse(&b).is_ok(),
+                HtcRepr::parse(&b).is_ok(),
+                ClusterStateRepr::parse(&b).is_ok(),
+                CiaRepr::parse(&b).is_ok(),
+            ];
+            assert!(ok.contains(&true));
+            parse_every_type(&b);
         }
     }
 }
