@@ -5,7 +5,8 @@
 use std::net::Ipv4Addr;
 
 use super::layout::{
-    Layout, count16, get_addr, get_f32, get_u8, get_u16, get_vec2, put_addr, put_f32, put_u8, put_u16, put_vec2,
+    Layout, collect_all, count16, get_addr, get_f32, get_u8, get_u16, get_vec2, put_addr, put_f32, put_u8, put_u16,
+    put_vec2,
 };
 use super::{FollowTag, node, node_addr, opt_node, opt_node_addr};
 use crate::{LinkCode, NodeId, Result, msg_type};
@@ -145,7 +146,7 @@ impl<T: AsRef<[u8]>> CHello<T> {
         get_u16(self.b(), field::COUNT)
     }
     /// The group entries, each decoded as it is reached.
-    pub fn groups(&self) -> impl Iterator<Item = Result<GroupEntry>> + '_ {
+    pub fn groups(&self) -> impl ExactSizeIterator<Item = Result<GroupEntry>> + '_ {
         (0..usize::from(self.entry_count())).map(|i| GroupEntry::parse(LAYOUT.entry_bytes(self.b(), i)))
     }
 }
@@ -231,7 +232,7 @@ impl CHelloRepr {
             },
             degree: v.degree(),
             members: v.members(),
-            groups: v.groups().collect::<Result<_>>()?,
+            groups: collect_all(v.groups())?,
         })
     }
 

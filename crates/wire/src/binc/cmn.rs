@@ -3,7 +3,9 @@
 //! nodes within 2 hops. The members with their hops and social ranks, and
 //! the group force F_m.
 
-use super::layout::{Layout, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2};
+use super::layout::{
+    Layout, collect_all, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2,
+};
 use super::{node, node_addr, opt_u8, wire_u8};
 use crate::{NodeId, Result, msg_type};
 
@@ -90,7 +92,7 @@ impl<T: AsRef<[u8]>> Cmn<T> {
         get_u16(self.b(), field::COUNT)
     }
     /// The members, each decoded as it is reached.
-    pub fn members(&self) -> impl Iterator<Item = Result<MemberEntry>> + '_ {
+    pub fn members(&self) -> impl ExactSizeIterator<Item = Result<MemberEntry>> + '_ {
         (0..usize::from(self.member_count())).map(|i| MemberEntry::parse(LAYOUT.entry_bytes(self.b(), i)))
     }
 }
@@ -145,12 +147,7 @@ impl CmnRepr {
     /// not nodes').
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = Cmn::new_checked(body)?;
-        Ok(CmnRepr {
-            force: v.force(),
-            degree: v.degree(),
-            round: v.round(),
-            members: v.members().collect::<Result<_>>()?,
-        })
+        Ok(CmnRepr { force: v.force(), degree: v.degree(), round: v.round(), members: collect_all(v.members())? })
     }
 
     /// Encoded body length.

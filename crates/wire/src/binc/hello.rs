@@ -5,7 +5,9 @@
 
 use std::net::Ipv4Addr;
 
-use super::layout::{Layout, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2};
+use super::layout::{
+    Layout, collect_all, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2,
+};
 use super::{FollowTag, StateBits, node, node_addr, opt_node, opt_node_addr, opt_u8, wire_u8};
 use crate::{LinkCode, NodeId, Result, msg_type};
 
@@ -162,7 +164,7 @@ impl<T: AsRef<[u8]>> BincHello<T> {
         get_u16(self.b(), field::COUNT)
     }
     /// The neighbour entries, each decoded as it is reached.
-    pub fn entries(&self) -> impl Iterator<Item = Result<HelloEntry>> + '_ {
+    pub fn entries(&self) -> impl ExactSizeIterator<Item = Result<HelloEntry>> + '_ {
         (0..usize::from(self.entry_count())).map(|i| HelloEntry::parse(LAYOUT.entry_bytes(self.b(), i)))
     }
 }
@@ -259,7 +261,7 @@ impl BincHelloRepr {
             },
             position: v.position(),
             velocity: v.velocity(),
-            entries: v.entries().collect::<Result<_>>()?,
+            entries: collect_all(v.entries())?,
         })
     }
 

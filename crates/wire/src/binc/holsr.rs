@@ -6,7 +6,7 @@
 
 use std::net::Ipv4Addr;
 
-use super::layout::{count16, get_addr, get_u8, get_u16, put_addr, put_u8, put_u16};
+use super::layout::{collect_all, count16, get_addr, get_u8, get_u16, put_addr, put_u8, put_u16};
 use super::{StateBits, node, node_addr, opt_node, opt_node_addr, opt_u8, wire_u8};
 use crate::{NodeId, Result, msg_type};
 
@@ -129,7 +129,7 @@ impl<T: AsRef<[u8]>> ClusterState<T> {
         get_u16(self.b(), state_field::COUNT)
     }
     /// The entries, each decoded as it is reached.
-    pub fn entries(&self) -> impl Iterator<Item = Result<ClusterStateEntry>> + '_ {
+    pub fn entries(&self) -> impl ExactSizeIterator<Item = Result<ClusterStateEntry>> + '_ {
         (0..usize::from(self.entry_count()))
             .map(|i| ClusterStateEntry::parse(state_field::LAYOUT.entry_bytes(self.b(), i)))
     }
@@ -195,7 +195,7 @@ impl ClusterStateRepr {
             round: v.round(),
             hops_to_head: opt_u8(v.hops_to_head()),
             head: opt_node(v.head(), msg_type::CLUSTER_STATE)?,
-            entries: v.entries().collect::<Result<_>>()?,
+            entries: collect_all(v.entries())?,
         })
     }
 
@@ -270,7 +270,7 @@ impl<T: AsRef<[u8]>> Cia<T> {
         get_u16(self.b(), cia_field::COUNT)
     }
     /// The members, each decoded as it is reached.
-    pub fn members(&self) -> impl Iterator<Item = Result<CiaMember>> + '_ {
+    pub fn members(&self) -> impl ExactSizeIterator<Item = Result<CiaMember>> + '_ {
         (0..usize::from(self.member_count())).map(|i| CiaMember::parse(cia_field::LAYOUT.entry_bytes(self.b(), i)))
     }
 }
@@ -316,7 +316,7 @@ impl CiaRepr {
     /// not nodes').
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = Cia::new_checked(body)?;
-        Ok(CiaRepr { degree: v.degree(), round: v.round(), members: v.members().collect::<Result<_>>()? })
+        Ok(CiaRepr { degree: v.degree(), round: v.round(), members: collect_all(v.members())? })
     }
 
     /// Encoded body length.

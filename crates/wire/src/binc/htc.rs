@@ -2,7 +2,7 @@
 //! every T_HTC, TTL 255, flooded over the head graph through long-channel
 //! MPRs. All routing data.
 
-use super::layout::{Layout, count16, get_addr, get_u16, put_addr, put_u16};
+use super::layout::{Layout, collect_all, count16, get_addr, get_u16, put_addr, put_u16};
 use super::{node, node_addr};
 use crate::{NodeId, Result, msg_type};
 
@@ -83,16 +83,16 @@ impl<T: AsRef<[u8]>> Htc<T> {
         get_u16(self.b(), field::MEMBERS)
     }
 
-    fn nodes(&self, from: usize, n: u16) -> impl Iterator<Item = Result<NodeId>> + '_ {
+    fn nodes(&self, from: usize, n: u16) -> impl ExactSizeIterator<Item = Result<NodeId>> + '_ {
         (from..from + usize::from(n))
             .map(|i| node(get_addr(LAYOUT.entry_bytes(self.b(), i), field::entry::ADDRESS), msg_type::HTC))
     }
     /// The advertised heads, each decoded as it is reached.
-    pub fn heads(&self) -> impl Iterator<Item = Result<NodeId>> + '_ {
+    pub fn heads(&self) -> impl ExactSizeIterator<Item = Result<NodeId>> + '_ {
         self.nodes(0, self.head_count())
     }
     /// The members, each decoded as it is reached.
-    pub fn members(&self) -> impl Iterator<Item = Result<NodeId>> + '_ {
+    pub fn members(&self) -> impl ExactSizeIterator<Item = Result<NodeId>> + '_ {
         self.nodes(usize::from(self.head_count()), self.member_count())
     }
 }
@@ -114,11 +114,7 @@ impl HtcRepr {
     /// not nodes').
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = Htc::new_checked(body)?;
-        Ok(HtcRepr {
-            ansn: v.ansn(),
-            heads: v.heads().collect::<Result<_>>()?,
-            members: v.members().collect::<Result<_>>()?,
-        })
+        Ok(HtcRepr { ansn: v.ansn(), heads: collect_all(v.heads())?, members: collect_all(v.members())? })
     }
 
     /// Encoded body length.

@@ -227,3 +227,13 @@ pub(crate) fn put_addr(b: &mut [u8], f: Field, v: Ipv4Addr) {
 pub(crate) fn count16(n: usize, what: &'static str) -> Result<u16> {
     u16::try_from(n).map_err(|_| WireError::Overflow(what))
 }
+
+/// Collects decoded entries, allocating once (the count is bounded by the
+/// checked body length).
+pub(crate) fn collect_all<T>(entries: impl ExactSizeIterator<Item = Result<T>>) -> Result<Vec<T>> {
+    let mut v = Vec::with_capacity(entries.len());
+    for e in entries {
+        v.push(e?);
+    }
+    Ok(v)
+}
