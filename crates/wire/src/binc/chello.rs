@@ -12,6 +12,8 @@ use super::{FollowTag, node, node_addr, opt_node, opt_node_addr};
 use crate::{LinkCode, NodeId, Result, msg_type};
 
 /// Byte ranges of the body (fixed part) and of one entry.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -40,6 +42,7 @@ pub(crate) mod field {
         pub const VELOCITY: Field = Field::c(20..28, "group velocity");
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::C_HELLO,
         fixed: &[

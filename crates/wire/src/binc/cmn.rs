@@ -10,6 +10,8 @@ use super::{node, node_addr, opt_u8, wire_u8};
 use crate::{NodeId, Result, msg_type};
 
 /// Byte ranges of the body (fixed part) and of one entry.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -30,6 +32,7 @@ pub(crate) mod field {
         pub const RESERVED: Field = Field::r(6..8, "reserved");
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::CMN,
         fixed: &[FORCE, DEGREE, ROUND, RESERVED, COUNT, RESERVED2],

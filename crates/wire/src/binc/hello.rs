@@ -12,6 +12,8 @@ use super::{FollowTag, StateBits, node, node_addr, opt_node, opt_node_addr, opt_
 use crate::{LinkCode, NodeId, Result, msg_type};
 
 /// Byte ranges of the body (fixed part) and of one entry.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -45,6 +47,7 @@ pub(crate) mod field {
         pub const POSITION: Field = Field::c(8..16, "the neighbour's last reported position x, y");
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::BINC_HELLO,
         fixed: &[

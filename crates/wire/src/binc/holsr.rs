@@ -11,6 +11,8 @@ use super::{StateBits, node, node_addr, opt_node, opt_node_addr, opt_u8, wire_u8
 use crate::{NodeId, Result, msg_type};
 
 /// Byte ranges of the CLUSTER_STATE body and of one of its entries.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod state_field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -33,6 +35,7 @@ pub(crate) mod state_field {
         pub const DEGREE: Field = Field::r(6..8, "the neighbour's degree");
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::CLUSTER_STATE,
         fixed: &[DEGREE, STATE, ROUND, HOPS_TO_HEAD, RESERVED, HEAD, COUNT, RESERVED2],
@@ -43,6 +46,8 @@ pub(crate) mod state_field {
 }
 
 /// Byte ranges of the CIA body and of one of its entries.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod cia_field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -61,6 +66,7 @@ pub(crate) mod cia_field {
         pub const RESERVED: Field = Field::r(5..8, "reserved");
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::CIA,
         fixed: &[DEGREE, ROUND, RESERVED, COUNT, RESERVED2],

@@ -7,6 +7,8 @@ use super::{node, node_addr};
 use crate::{NodeId, Result, msg_type};
 
 /// Byte ranges of the body (fixed part) and of one entry.
+/// Each field constant is described by its `doc` string, the text of
+/// docs/messages.md.
 pub(crate) mod field {
     use crate::binc::layout::{Field, Layout};
     use crate::msg_type;
@@ -25,6 +27,7 @@ pub(crate) mod field {
         );
     }
 
+    /// The body: the fixed part, then the entries.
     pub const LAYOUT: Layout = Layout {
         msg_type: msg_type::HTC,
         fixed: &[ANSN, HEADS, MEMBERS, RESERVED],
