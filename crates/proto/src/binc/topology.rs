@@ -129,11 +129,7 @@ impl Binc {
         let empty = links.is_empty() && members.is_empty();
         a.update(now, (links, members), empty, hold);
         let (links, members) = a.content();
-        let body = HtcRepr {
-            ansn: a.ansn(),
-            heads: links.iter().copied().map(node_to_addr).collect(),
-            members: members.iter().copied().map(node_to_addr).collect(),
-        };
+        let body = HtcRepr { ansn: a.ansn(), heads: links.iter().copied().collect(), members: members.to_vec() };
         self.emitter.message(ttl::NETWORK, hold, MessageBody::Htc(body))
     }
 
@@ -149,10 +145,9 @@ impl Binc {
     /// that the sender is a symmetric backbone neighbour).
     pub(super) fn on_htc(&mut self, now: SimTime, origin: NodeId, m: &MessageRepr, h: &HtcRepr) {
         let v = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        let adv = h.heads.iter().filter_map(|a| addr_to_node(*a));
+        let adv = h.heads.iter().copied();
         self.routes.dirty |= self.topology.heads.process_tc(now, origin, h.ansn, adv, v);
-        let members = h.members.iter().filter_map(|a| addr_to_node(*a)).collect();
-        self.topology.clusters.update(now, origin, h.ansn, now + v, members);
+        self.topology.clusters.update(now, origin, h.ansn, now + v, h.members.clone());
     }
 }
 
