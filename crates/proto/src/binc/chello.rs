@@ -14,7 +14,7 @@ use crate::{Kinematics, NodeId, SimDuration, SimTime};
 
 /// A neighbouring group as its head's C-HELLO describes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GroupInfo {
+pub(super) struct GroupInfo {
     /// Group centre, m.
     pub center: DVec2,
     /// Equivalent radius, m.

@@ -13,8 +13,6 @@ pub enum Role {
         round: u8,
         /// When the round started.
         since: SimTime,
-        /// When the node last lost its cluster (or the first round began).
-        lost_at: SimTime,
     },
     /// Member of `head`'s cluster, `hops` away from it.
     Member {
@@ -47,11 +45,6 @@ impl Role {
     /// Whether the node is a head.
     pub fn is_head(&self) -> bool {
         matches!(self, Role::Head { .. })
-    }
-
-    /// Whether the node is in a cluster.
-    pub fn is_clustered(&self) -> bool {
-        !matches!(self, Role::Unclustered { .. })
     }
 }
 

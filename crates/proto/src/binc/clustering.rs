@@ -46,10 +46,10 @@ impl Binc {
             Role::Member { last_cmn, .. } if now > last_cmn + self.params.max_waiting_time => {
                 // Splitting: no CMN for MAX_WAITING_TIME starts a new
                 // head-selection round that ignores clustered neighbours.
-                self.role = Role::Unclustered { round: 2, since: now, lost_at: now };
+                self.role = Role::Unclustered { round: 2, since: now };
                 self.routes.dirty = true;
             }
-            Role::Unclustered { round, since, lost_at } if now >= since => {
+            Role::Unclustered { round, since } if now >= since => {
                 // Round 1 compares with the whole 2-hop neighbourhood; the
                 // later rounds ignore clustered nodes (IV-B-2).
                 let degree = self.advertised_degree(now);
@@ -72,7 +72,7 @@ impl Binc {
                     self.timers.c_hello = now;
                     self.routes.dirty = true;
                 } else if now >= since + self.params.max_waiting_time {
-                    self.role = Role::Unclustered { round: round.saturating_add(1), since: now, lost_at };
+                    self.role = Role::Unclustered { round: round.saturating_add(1), since: now };
                 }
             }
             _ => {}

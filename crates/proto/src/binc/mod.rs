@@ -50,7 +50,6 @@ use binc_wire::MessageRepr;
 use glam::DVec2;
 use rand_pcg::Pcg64Mcg;
 
-pub use self::chello::GroupInfo;
 use self::cluster::Role;
 use self::formation::Formation;
 use self::hello::NeighbourInfo;
@@ -146,7 +145,7 @@ impl Binc {
             long: Neighbourhood::default(),
             info: BTreeMap::new(),
             motion: NeighbourTable::new(),
-            role: Role::Unclustered { round: 1, since: start, lost_at: start },
+            role: Role::Unclustered { round: 1, since: start },
             last_cmn_degree: 0,
             formation: Formation::new(),
             topology: Topology::default(),
@@ -161,11 +160,6 @@ impl Binc {
     /// The node's role.
     pub fn role(&self) -> Role {
         self.role
-    }
-
-    /// Neighbouring groups heard on the long channel (heads only).
-    pub fn groups(&self) -> &BTreeMap<NodeId, GroupInfo> {
-        &self.formation.groups
     }
 
     fn my_head(&self) -> Option<NodeId> {
