@@ -4,7 +4,7 @@
 //! the group force F_m.
 
 use super::layout::{
-    Layout, collect_all, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2,
+    Layout, body_view, collect_all, count16, get_addr, get_u8, get_u16, get_vec2, put_addr, put_u8, put_u16, put_vec2,
 };
 use super::{node, node_addr, opt_u8, wire_u8};
 use crate::{NodeId, Result, msg_type};
@@ -44,40 +44,14 @@ pub(crate) mod field {
 
 const LAYOUT: Layout = field::LAYOUT;
 
-/// A zero-copy view of a CMN body.
-#[derive(Debug, Clone)]
-pub struct Cmn<T: AsRef<[u8]>> {
-    buffer: T,
-}
+body_view!(
+    /// A zero-copy view of a CMN body.
+    Cmn,
+    LAYOUT,
+    |b| usize::from(get_u16(b, field::COUNT))
+);
 
 impl<T: AsRef<[u8]>> Cmn<T> {
-    /// Wraps a buffer without checking it; getters may panic on short input.
-    pub const fn new_unchecked(buffer: T) -> Self {
-        Cmn { buffer }
-    }
-
-    /// Wraps a buffer and checks that every getter is safe.
-    pub fn new_checked(buffer: T) -> Result<Self> {
-        let v = Self::new_unchecked(buffer);
-        v.check_len()?;
-        Ok(v)
-    }
-
-    /// Checks that the body is the fixed part and exactly the entries it
-    /// counts.
-    pub fn check_len(&self) -> Result<()> {
-        LAYOUT.check(self.b(), |b| usize::from(get_u16(b, field::COUNT)))
-    }
-
-    /// Consumes the view and returns the buffer.
-    pub fn into_inner(self) -> T {
-        self.buffer
-    }
-
-    fn b(&self) -> &[u8] {
-        self.buffer.as_ref()
-    }
-
     /// Group force F_m, m/s^2.
     pub fn force(&self) -> [f32; 2] {
         get_vec2(self.b(), field::FORCE)

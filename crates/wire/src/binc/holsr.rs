@@ -6,7 +6,7 @@
 
 use std::net::Ipv4Addr;
 
-use super::layout::{collect_all, count16, get_addr, get_u8, get_u16, put_addr, put_u8, put_u16};
+use super::layout::{body_view, collect_all, count16, get_addr, get_u8, get_u16, put_addr, put_u8, put_u16};
 use super::{StateBits, node, node_addr, opt_node, opt_node_addr, opt_u8, wire_u8};
 use crate::{NodeId, Result, msg_type};
 
@@ -76,40 +76,14 @@ pub(crate) mod cia_field {
     const _: () = assert!(LAYOUT.is_contiguous());
 }
 
-/// A zero-copy view of a CLUSTER_STATE body.
-#[derive(Debug, Clone)]
-pub struct ClusterState<T: AsRef<[u8]>> {
-    buffer: T,
-}
+body_view!(
+    /// A zero-copy view of a CLUSTER_STATE body.
+    ClusterState,
+    state_field::LAYOUT,
+    |b| usize::from(get_u16(b, state_field::COUNT))
+);
 
 impl<T: AsRef<[u8]>> ClusterState<T> {
-    /// Wraps a buffer without checking it; getters may panic on short input.
-    pub const fn new_unchecked(buffer: T) -> Self {
-        ClusterState { buffer }
-    }
-
-    /// Wraps a buffer and checks that every getter is safe.
-    pub fn new_checked(buffer: T) -> Result<Self> {
-        let v = Self::new_unchecked(buffer);
-        v.check_len()?;
-        Ok(v)
-    }
-
-    /// Checks that the body is the fixed part and exactly the entries it
-    /// counts.
-    pub fn check_len(&self) -> Result<()> {
-        state_field::LAYOUT.check(self.b(), |b| usize::from(get_u16(b, state_field::COUNT)))
-    }
-
-    /// Consumes the view and returns the buffer.
-    pub fn into_inner(self) -> T {
-        self.buffer
-    }
-
-    fn b(&self) -> &[u8] {
-        self.buffer.as_ref()
-    }
-
     /// Connectivity degree.
     pub fn degree(&self) -> u16 {
         get_u16(self.b(), state_field::DEGREE)
@@ -229,40 +203,14 @@ impl ClusterStateRepr {
     }
 }
 
-/// A zero-copy view of a CIA body.
-#[derive(Debug, Clone)]
-pub struct Cia<T: AsRef<[u8]>> {
-    buffer: T,
-}
+body_view!(
+    /// A zero-copy view of a CIA body.
+    Cia,
+    cia_field::LAYOUT,
+    |b| usize::from(get_u16(b, cia_field::COUNT))
+);
 
 impl<T: AsRef<[u8]>> Cia<T> {
-    /// Wraps a buffer without checking it; getters may panic on short input.
-    pub const fn new_unchecked(buffer: T) -> Self {
-        Cia { buffer }
-    }
-
-    /// Wraps a buffer and checks that every getter is safe.
-    pub fn new_checked(buffer: T) -> Result<Self> {
-        let v = Self::new_unchecked(buffer);
-        v.check_len()?;
-        Ok(v)
-    }
-
-    /// Checks that the body is the fixed part and exactly the entries it
-    /// counts.
-    pub fn check_len(&self) -> Result<()> {
-        cia_field::LAYOUT.check(self.b(), |b| usize::from(get_u16(b, cia_field::COUNT)))
-    }
-
-    /// Consumes the view and returns the buffer.
-    pub fn into_inner(self) -> T {
-        self.buffer
-    }
-
-    fn b(&self) -> &[u8] {
-        self.buffer.as_ref()
-    }
-
     /// The head's connectivity degree.
     pub fn degree(&self) -> u16 {
         get_u16(self.b(), cia_field::DEGREE)

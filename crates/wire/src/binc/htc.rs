@@ -2,7 +2,7 @@
 //! every T_HTC, TTL 255, flooded over the head graph through long-channel
 //! MPRs. All routing data.
 
-use super::layout::{Layout, collect_all, count16, get_addr, get_u16, put_addr, put_u16};
+use super::layout::{Layout, body_view, collect_all, count16, get_addr, get_u16, put_addr, put_u16};
 use super::{node, node_addr};
 use crate::{NodeId, Result, msg_type};
 
@@ -39,40 +39,14 @@ pub(crate) mod field {
 
 const LAYOUT: Layout = field::LAYOUT;
 
-/// A zero-copy view of an HTC body.
-#[derive(Debug, Clone)]
-pub struct Htc<T: AsRef<[u8]>> {
-    buffer: T,
-}
+body_view!(
+    /// A zero-copy view of an HTC body.
+    Htc,
+    LAYOUT,
+    |b| usize::from(get_u16(b, field::HEADS)) + usize::from(get_u16(b, field::MEMBERS))
+);
 
 impl<T: AsRef<[u8]>> Htc<T> {
-    /// Wraps a buffer without checking it; getters may panic on short input.
-    pub const fn new_unchecked(buffer: T) -> Self {
-        Htc { buffer }
-    }
-
-    /// Wraps a buffer and checks that every getter is safe.
-    pub fn new_checked(buffer: T) -> Result<Self> {
-        let v = Self::new_unchecked(buffer);
-        v.check_len()?;
-        Ok(v)
-    }
-
-    /// Checks that the body is the fixed part and exactly the addresses it
-    /// counts.
-    pub fn check_len(&self) -> Result<()> {
-        LAYOUT.check(self.b(), |b| usize::from(get_u16(b, field::HEADS)) + usize::from(get_u16(b, field::MEMBERS)))
-    }
-
-    /// Consumes the view and returns the buffer.
-    pub fn into_inner(self) -> T {
-        self.buffer
-    }
-
-    fn b(&self) -> &[u8] {
-        self.buffer.as_ref()
-    }
-
     /// Advertised neighbour sequence number.
     pub fn ansn(&self) -> u16 {
         get_u16(self.b(), field::ANSN)

@@ -237,3 +237,48 @@ pub(crate) fn collect_all<T>(entries: impl ExactSizeIterator<Item = Result<T>>) 
     }
     Ok(v)
 }
+
+/// Defines a zero-copy view `$name<T>` of a body laid out as `$layout`,
+/// whose entry count `$count` reads from the fixed part: the struct, and
+/// `new_unchecked`, `new_checked`, `check_len`, `into_inner` (the same for
+/// every body; the getters are each body's own).
+macro_rules! body_view {
+    ($(#[$doc:meta])* $name:ident, $layout:expr, $count:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone)]
+        pub struct $name<T: AsRef<[u8]>> {
+            buffer: T,
+        }
+
+        impl<T: AsRef<[u8]>> $name<T> {
+            /// Wraps a buffer without checking it; getters may panic on
+            /// short input.
+            pub const fn new_unchecked(buffer: T) -> Self {
+                $name { buffer }
+            }
+
+            /// Wraps a buffer and checks that every getter is safe.
+            pub fn new_checked(buffer: T) -> $crate::Result<Self> {
+                let v = Self::new_unchecked(buffer);
+                v.check_len()?;
+                Ok(v)
+            }
+
+            /// Checks that the body is the fixed part and exactly the
+            /// entries it counts.
+            pub fn check_len(&self) -> $crate::Result<()> {
+                $layout.check(self.b(), $count)
+            }
+
+            /// Consumes the view and returns the buffer.
+            pub fn into_inner(self) -> T {
+                self.buffer
+            }
+
+            fn b(&self) -> &[u8] {
+                self.buffer.as_ref()
+            }
+        }
+    };
+}
+pub(crate) use body_view;
