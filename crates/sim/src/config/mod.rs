@@ -14,6 +14,7 @@ pub use load::{ConfigError, Overrides};
 use binc_control::pigeon::PigeonParams;
 use binc_control::starling::StarlingParams;
 use binc_control::{BoidsParams, FormationParams};
+use binc_proto::{BincParams, OlsrTiming};
 use serde::{Deserialize, Serialize};
 
 /// A complete, resolved configuration.
@@ -369,19 +370,24 @@ impl Config {
             },
             sensing: SensingConfig { obstacle_range_m: 1000.0 },
             radio: RadioConfig { collisions: true, half_duplex: true, short: channel(200.0), long: channel(1000.0) },
-            network: NetworkConfig {
-                protocol: ProtocolKind::Beacon,
-                hello_interval_s: 2.0,
-                c_hello_interval_s: 2.0,
-                tc_interval_s: 5.0,
-                htc_interval_s: 5.0,
-                cmn_interval_s: 2.0,
-                max_waiting_time_s: 10.0,
-                neighbour_hold_s: 6.0,
-                max_jitter_fraction: 0.25,
-                topology_hold_s: 15.0,
-                duplicate_hold_s: 30.0,
-                willingness: 3,
+            network: {
+                // The protocol crate's defaults, in seconds: defined once.
+                let t = OlsrTiming::default();
+                let b = BincParams::default();
+                NetworkConfig {
+                    protocol: ProtocolKind::Beacon,
+                    hello_interval_s: t.hello_interval.as_secs_f64(),
+                    c_hello_interval_s: b.c_hello_interval.as_secs_f64(),
+                    tc_interval_s: t.tc_interval.as_secs_f64(),
+                    htc_interval_s: b.htc_interval.as_secs_f64(),
+                    cmn_interval_s: b.cmn_interval.as_secs_f64(),
+                    max_waiting_time_s: b.max_waiting_time.as_secs_f64(),
+                    neighbour_hold_s: t.neighb_hold.as_secs_f64(),
+                    max_jitter_fraction: t.max_jitter.as_secs_f64() / t.hello_interval.as_secs_f64(),
+                    topology_hold_s: t.top_hold.as_secs_f64(),
+                    duplicate_hold_s: t.dup_hold.as_secs_f64(),
+                    willingness: t.willingness,
+                }
             },
             traffic: TrafficConfig {
                 flows: 0,
