@@ -187,7 +187,7 @@ impl Binc {
         changed |= self.long.purge(now);
         changed |= self.topology.intra.purge(now);
         changed |= self.topology.heads.purge(now);
-        self.duplicates.purge(now);
+        self.duplicates.purge(now, self.params.timing.dup_hold);
         self.info.retain(|_, i| i.expires >= now);
         self.topology.clusters.purge(now);
         self.formation.groups.retain(|_, g| g.expires >= now);

@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use super::Binc;
 use super::cluster::Role;
-use crate::olsr::routes_from;
+use crate::olsr::{RouteTable, routes_from};
 use crate::{Channel, NextHop, NodeId, Route, RoutingSnapshot, SimTime};
 
 /// How clusters are linked.
@@ -77,9 +77,9 @@ impl Backbone {
 #[derive(Debug, Clone)]
 pub(super) struct Routes {
     /// Routes over the short channel and the intra-cluster topology.
-    pub intra: BTreeMap<NodeId, Route>,
+    pub intra: RouteTable,
     /// Routes to backbone nodes over the backbone channel.
-    pub heads: BTreeMap<NodeId, Route>,
+    pub heads: RouteTable,
     /// An input of the tables changed since they were computed.
     pub dirty: bool,
     /// The tables are valid until the first tuple they used expires.
@@ -88,7 +88,7 @@ pub(super) struct Routes {
 
 impl Default for Routes {
     fn default() -> Self {
-        Routes { intra: BTreeMap::new(), heads: BTreeMap::new(), dirty: false, valid_until: SimTime::NEVER }
+        Routes { intra: RouteTable::default(), heads: RouteTable::default(), dirty: false, valid_until: SimTime::NEVER }
     }
 }
 
@@ -107,15 +107,12 @@ impl Binc {
         if !self.routes.dirty && now <= self.routes.valid_until {
             return;
         }
-        let (intra, a) = routes_from(self.id, now, &self.short, self.topology.intra.edges(now));
+        let (intra, a) = routes_from(self.id, now, &self.short, &self.topology.intra, false);
         let (heads, b) = if self.knows_backbone(now) {
-            let both = self.backbone.links_both_ways();
-            let graph = &self.topology.heads;
-            let reversed = graph.edges(now).filter(move |_| both).map(|((a, b), t)| ((b, a), t));
             let upper = self.neighbourhood(self.backbone.channel());
-            routes_from(self.id, now, upper, graph.edges(now).chain(reversed))
+            routes_from(self.id, now, upper, &self.topology.heads, self.backbone.links_both_ways())
         } else {
-            (BTreeMap::new(), SimTime::NEVER)
+            (RouteTable::default(), SimTime::NEVER)
         };
         self.routes.intra = intra;
         self.routes.heads = heads;
@@ -129,7 +126,7 @@ impl Binc {
     /// and routes to its head over the backbone.
     pub(super) fn route(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
         self.refresh_routes(now);
-        if let Some(r) = self.routes.intra.get(&dest) {
+        if let Some(r) = self.routes.intra.get(dest) {
             return Some(NextHop { node: r.next_hop, channel: Channel::Short });
         }
         if self.knows_backbone(now) {
@@ -138,7 +135,7 @@ impl Binc {
                 .topology
                 .clusters
                 .cluster_of(dest, now)
-                .and_then(|t| self.routes.heads.get(&t))
+                .and_then(|t| self.routes.heads.get(t))
                 .map(|r| NextHop { node: r.next_hop, channel: upper });
             if hop.is_some() || self.role.is_head() {
                 return hop;
@@ -152,11 +149,11 @@ impl Binc {
                 // head its old head now names, not back through it.
                 let stepped_down = self.info_of(head, now).filter(|i| !i.state.is_head());
                 let via = match stepped_down.and_then(|i| i.head) {
-                    Some(h) if self.routes.intra.contains_key(&h) => h,
+                    Some(h) if self.routes.intra.contains(h) => h,
                     _ if stepped_down.is_some() => return None,
                     _ => head,
                 };
-                self.routes.intra.get(&via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+                self.routes.intra.get(via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
             }
         }
     }
@@ -164,13 +161,13 @@ impl Binc {
     /// The MPR set and every route, inter-cluster ones included.
     pub(super) fn snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
         self.refresh_routes(now);
-        let mut routes: BTreeMap<NodeId, Route> = self.routes.intra.clone();
+        let mut routes: BTreeMap<NodeId, Route> = self.routes.intra.iter().map(|r| (r.destination, *r)).collect();
         if self.knows_backbone(now) {
             for (dest, head) in self.topology.clusters.entries(now) {
                 if routes.contains_key(&dest) || dest == self.id {
                     continue;
                 }
-                if let Some(r) = self.routes.heads.get(&head) {
+                if let Some(r) = self.routes.heads.get(head) {
                     let hops = if dest == head { r.hops } else { r.hops + 1 };
                     routes.insert(dest, Route { destination: dest, next_hop: r.next_hop, hops });
                 }

@@ -19,7 +19,7 @@ mod timing;
 pub use advertised::AdvertisedSet;
 pub use emitter::{Emitter, ttl};
 pub use mpr::select_mprs;
-pub use routing::{compute_routes, routes_from};
+pub use routing::{RouteTable, routes_from};
 pub use state::{DuplicateSet, Neighbourhood, TopologySet};
 pub use timing::OlsrTiming;
 
@@ -34,8 +34,8 @@ use rand_pcg::Pcg64Mcg;
 use self::state::Repositories;
 use crate::motion::{BeaconOutcome, beacon_body};
 use crate::{
-    Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, Route,
-    RoutingSnapshot, SimDuration, SimTime,
+    Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, RoutingSnapshot,
+    SimDuration, SimTime,
 };
 
 /// Flat OLSR's parameters.
@@ -95,7 +95,7 @@ pub struct Olsr {
     next_tc: SimTime,
     /// The MPR selectors last advertised in a TC (section 9.3).
     advertised: AdvertisedSet<BTreeSet<NodeId>>,
-    routes: BTreeMap<NodeId, Route>,
+    routes: RouteTable,
     routes_dirty: bool,
     /// The routing table is valid until the first tuple it used expires.
     routes_valid_until: SimTime,
@@ -119,7 +119,7 @@ impl Olsr {
             next_hello,
             next_tc,
             advertised: AdvertisedSet::default(),
-            routes: BTreeMap::new(),
+            routes: RouteTable::default(),
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
             stats: ProtocolStats::default(),
@@ -210,7 +210,7 @@ impl Olsr {
         if !self.routes_dirty && now <= self.routes_valid_until {
             return;
         }
-        let (routes, valid_until) = routes_from(self.id, now, &self.repo.nb, self.repo.topology.edges(now));
+        let (routes, valid_until) = routes_from(self.id, now, &self.repo.nb, &self.repo.topology, false);
         self.routes = routes;
         self.routes_dirty = false;
         self.routes_valid_until = valid_until;
@@ -223,7 +223,7 @@ impl Protocol for Olsr {
         if now >= self.next_hello {
             // Expired tuples are ignored by every query; dropping them once
             // per HELLO interval bounds the memory they hold.
-            if self.repo.purge(now) {
+            if self.repo.purge(now, self.params.timing.dup_hold) {
                 self.routes_dirty = true;
             }
             messages.push(self.hello_message(now));
@@ -278,15 +278,12 @@ impl Protocol for Olsr {
 
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
         self.refresh(now);
-        self.routes.get(&dest).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+        self.routes.get(dest).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
         self.refresh(now);
-        RoutingSnapshot {
-            mprs: self.mpr_set(now).into_iter().collect(),
-            routes: self.routes.values().copied().collect(),
-        }
+        RoutingSnapshot { mprs: self.mpr_set(now).into_iter().collect(), routes: self.routes.iter().copied().collect() }
     }
 
     fn stats(&self) -> ProtocolStats {

@@ -1,49 +1,178 @@
-//! Routing table calculation of RFC 3626 section 10, as a pure function.
+//! Routing table calculation of RFC 3626 section 10. The RFC gives the
+//! result (shortest-hop routes found in rounds of increasing hop count);
+//! the data structures are binc's: a breadth-first search over the
+//! neighbourhood and the per-originator topology set, with visited marks in
+//! a per-thread array indexed by node id (ids are dense), and the table as
+//! a vector sorted by destination.
 
+use std::cell::RefCell;
+#[cfg(test)]
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::willingness;
 
-use super::state::Neighbourhood;
+use super::state::{Neighbourhood, TopologySet};
 use crate::{NodeId, Route, SimTime};
 
-/// The routing table of `me` from a neighbourhood and topology edges valid
-/// at `now`, and the time at which the first tuple it used expires (when
-/// the table must be recomputed even if no message changes anything).
+/// A routing table: one route per reachable destination, by increasing
+/// destination.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RouteTable {
+    routes: Vec<Route>,
+}
+
+impl RouteTable {
+    /// The route to `dest`, if any.
+    pub fn get(&self, dest: NodeId) -> Option<&Route> {
+        self.routes.binary_search_by_key(&dest, |r| r.destination).ok().map(|k| &self.routes[k])
+    }
+
+    /// Whether there is a route to `dest`.
+    pub fn contains(&self, dest: NodeId) -> bool {
+        self.get(dest).is_some()
+    }
+
+    /// Every route, by increasing destination.
+    pub fn iter(&self) -> impl Iterator<Item = &Route> + '_ {
+        self.routes.iter()
+    }
+
+    /// Number of routes.
+    pub fn len(&self) -> usize {
+        self.routes.len()
+    }
+
+    /// True if there is no route.
+    pub fn is_empty(&self) -> bool {
+        self.routes.is_empty()
+    }
+}
+
+/// Visited marks for one search: `marks[id] == epoch` once `id` is reached.
+/// One array per thread, reused by every node's search, so memory is one
+/// word per node id however many nodes search.
+#[derive(Default)]
+struct Marks {
+    epoch: u32,
+    marks: Vec<u32>,
+}
+
+impl Marks {
+    fn start(&mut self) {
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.marks.iter_mut().for_each(|m| *m = 0);
+            self.epoch = 1;
+        }
+    }
+
+    /// Marks `id`; returns whether it was not marked yet.
+    fn visit(&mut self, id: NodeId) -> bool {
+        let i = id as usize;
+        if i >= self.marks.len() {
+            self.marks.resize(i + 1, 0);
+        }
+        let fresh = self.marks[i] != self.epoch;
+        self.marks[i] = self.epoch;
+        fresh
+    }
+}
+
+thread_local! {
+    static MARKS: RefCell<Marks> = RefCell::new(Marks::default());
+}
+
+/// The routing table of `me` from a neighbourhood and a topology set valid
+/// at `now` (its edges used both ways with `both_ways`), and the time at
+/// which the first tuple it used expires (when the table must be
+/// recomputed even if no message changes anything).
+///
+/// Entries are found in rounds of increasing hop count (section 10): the
+/// symmetric neighbours; the 2-hop neighbours through symmetric neighbours
+/// that are not WILL_NEVER (the lowest-id neighbour wins); then, from h = 2
+/// on, the topology set's destinations of each h-hop route's last hop, the
+/// lowest-id last hop first, so the table is a function of its inputs and
+/// every route has the minimal hop count over the known links.
 pub fn routes_from(
     me: NodeId,
     now: SimTime,
     nb: &Neighbourhood,
-    topology: impl Iterator<Item = ((NodeId, NodeId), SimTime)>,
-) -> (BTreeMap<NodeId, Route>, SimTime) {
-    let mut valid_until = SimTime::NEVER;
-    let mut sym = BTreeSet::new();
-    for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
-        valid_until = valid_until.min(l.sym_time);
-        sym.insert(*n);
-    }
-    let mut two_hop = BTreeSet::new();
-    for (&(via, z), &t) in &nb.two_hop {
-        if t >= now && sym.contains(&via) && nb.neighbours.get(&via) != Some(&willingness::NEVER) {
-            valid_until = valid_until.min(t);
-            two_hop.insert((via, z));
+    topology: &TopologySet,
+    both_ways: bool,
+) -> (RouteTable, SimTime) {
+    let mut valid_until = topology.first_expiry(now);
+    // With both_ways, the edges of each node in either direction, sorted.
+    let mut undirected: Vec<(NodeId, NodeId)> = Vec::new();
+    if both_ways {
+        for ((a, b), _) in topology.edges(now) {
+            undirected.push((a, b));
+            undirected.push((b, a));
         }
+        undirected.sort_unstable();
+        undirected.dedup();
     }
-    let mut edges = BTreeSet::new();
-    for (k, t) in topology {
-        valid_until = valid_until.min(t);
-        edges.insert(k);
-    }
-    (compute_routes(me, &sym, &two_hop, &edges), valid_until)
+    MARKS.with_borrow_mut(|marks| {
+        marks.start();
+        marks.visit(me);
+        let mut routes: Vec<Route> = Vec::new();
+        for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
+            valid_until = valid_until.min(l.sym_time);
+            if marks.visit(*n) {
+                routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
+            }
+        }
+        let mut frontier: Vec<Route> = Vec::new();
+        for (&(via, z), &t) in &nb.two_hop {
+            let usable = t >= now
+                && nb.links.get(&via).is_some_and(|l| l.sym_time >= now)
+                && nb.neighbours.get(&via) != Some(&willingness::NEVER);
+            if !usable {
+                continue;
+            }
+            valid_until = valid_until.min(t);
+            if via != me && marks.visit(z) {
+                frontier.push(Route { destination: z, next_hop: via, hops: 2 });
+            }
+        }
+        routes.extend_from_slice(&frontier);
+        let mut next: Vec<Route> = Vec::new();
+        while !frontier.is_empty() {
+            frontier.sort_unstable_by_key(|r| r.destination);
+            for r in &frontier {
+                let mut reach = |dest: NodeId| {
+                    if marks.visit(dest) {
+                        next.push(Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                    }
+                };
+                if both_ways {
+                    let lo = undirected.partition_point(|e| e.0 < r.destination);
+                    for &(_, dest) in undirected[lo..].iter().take_while(|e| e.0 == r.destination) {
+                        reach(dest);
+                    }
+                } else {
+                    for t in topology.from_last(r.destination).iter().filter(|t| t.time >= now) {
+                        reach(t.dest);
+                    }
+                }
+            }
+            routes.extend_from_slice(&next);
+            std::mem::swap(&mut frontier, &mut next);
+            next.clear();
+        }
+        routes.sort_unstable_by_key(|r| r.destination);
+        (RouteTable { routes }, valid_until)
+    })
 }
 
-/// Computes the routing table of `me` from its symmetric neighbours, its
+/// The reference the search must agree with: the table of `me` from its
+/// symmetric neighbours, its
 /// 2-hop pairs (via, two_hop) with `via` symmetric and not WILL_NEVER, and
 /// its topology set (last, dest). Entries are found in rounds of increasing
 /// hop count (section 10, steps 2-3, topology edges used from 2-hop
 /// destinations on); within a round, the lowest-id
 /// predecessor wins, so the table is a function of its inputs. Every route
 /// has the minimal hop count over the known links.
+#[cfg(test)]
 pub fn compute_routes(
     me: NodeId,
     sym_neighbours: &BTreeSet<NodeId>,
@@ -132,5 +261,54 @@ mod tests {
     fn unreachable_and_self_are_absent() {
         let t = compute_routes(0, &s(&[1]), &s(&[(1, 0)]), &s(&[(7, 8), (1, 0)]));
         assert_eq!(t.keys().copied().collect::<Vec<_>>(), vec![1]);
+    }
+
+    proptest::proptest! {
+        /// The search agrees with the reference on random neighbourhoods
+        /// and topologies, one way and both ways, including the expiry.
+        #[test]
+        fn the_search_is_the_reference(
+            links in proptest::collection::vec((1u32..30, 0u64..30, proptest::bool::weighted(0.1)), 0..10),
+            two_hop in proptest::collection::vec((1u32..30, 0u32..30, 0u64..30), 0..40),
+            tcs in proptest::collection::vec((0u32..30, proptest::collection::vec(0u32..30, 0..8), 1u64..30), 0..60),
+            now in 0u64..8,
+            both_ways in proptest::bool::ANY,
+        ) {
+            use crate::SimDuration;
+            use crate::olsr::state::LinkTuple;
+            let t = |s: u64| SimTime(s * 1_000_000);
+            let mut nb = Neighbourhood::default();
+            for &(n, sym, never) in &links {
+                nb.links.insert(n, LinkTuple { sym_time: t(sym), asym_time: t(sym), time: t(sym + 6) });
+                nb.neighbours.insert(n, if never { willingness::NEVER } else { willingness::DEFAULT });
+            }
+            for &(via, z, until) in &two_hop {
+                nb.two_hop.insert((via, z), t(until));
+            }
+            let mut topo = TopologySet::default();
+            for (k, (origin, adv, v)) in tcs.iter().enumerate() {
+                topo.process_tc(t(0), *origin, k as u16, adv.iter().copied(), SimDuration(*v * 1_000_000));
+            }
+            let now = t(now);
+            let (table, until) = routes_from(0, now, &nb, &topo, both_ways);
+            // The reference, as the table used to be computed.
+            let sym: BTreeSet<NodeId> = nb.links.iter().filter(|(_, l)| l.sym_time >= now).map(|(n, _)| *n).collect();
+            let pairs: BTreeSet<(NodeId, NodeId)> = nb.two_hop.iter()
+                .filter(|((via, _), tt)| **tt >= now && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER))
+                .map(|(k, _)| *k).collect();
+            let mut edges: BTreeSet<(NodeId, NodeId)> = topo.edges(now).map(|(e, _)| e).collect();
+            if both_ways {
+                let rev: Vec<_> = edges.iter().map(|&(a, b)| (b, a)).collect();
+                edges.extend(rev);
+            }
+            let want = compute_routes(0, &sym, &pairs, &edges);
+            let got: Vec<Route> = table.iter().copied().collect();
+            proptest::prop_assert_eq!(got, want.values().copied().collect::<Vec<_>>());
+            let want_until = nb.links.values().map(|l| l.sym_time).filter(|x| *x >= now)
+                .chain(nb.two_hop.iter().filter(|((via, _), tt)| **tt >= now && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER)).map(|(_, tt)| *tt))
+                .chain(topo.edges(now).map(|(_, tt)| tt))
+                .min().unwrap_or(SimTime::NEVER);
+            proptest::prop_assert_eq!(until, want_until);
+        }
     }
 }

@@ -9,6 +9,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{LinkCode, LinkType, NeighborType};
+use rustc_hash::FxHashMap;
 
 use super::select_mprs;
 use crate::{NodeId, SimDuration, SimTime, seq_newer};
@@ -195,20 +196,25 @@ impl Neighbourhood {
     }
 }
 
-/// One tuple of the topology set.
+/// One tuple of the topology set, stored under its T_last_addr.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopologyTuple {
+    /// T_dest_addr.
+    pub dest: NodeId,
     /// T_seq: the ANSN of the TC that carried it.
     pub seq: u16,
     /// T_time.
     pub time: SimTime,
 }
 
-/// Topology set (section 4.4): (T_last_addr, T_dest_addr) -> tuple.
+/// Topology set (section 4.4), stored the way TC processing and the
+/// route calculation use it: per originator (T_last_addr), its tuples
+/// sorted by T_dest_addr. A TC touches only its originator's tuples; the
+/// route calculation reads a last hop's destinations in one lookup.
 #[derive(Debug, Clone, Default)]
 pub struct TopologySet {
-    /// The tuples.
-    pub tuples: BTreeMap<(NodeId, NodeId), TopologyTuple>,
+    by_last: FxHashMap<NodeId, Vec<TopologyTuple>>,
+    len: usize,
 }
 
 impl TopologySet {
@@ -223,33 +229,73 @@ impl TopologySet {
         advertised: impl Iterator<Item = NodeId>,
         validity: SimDuration,
     ) -> bool {
-        let last = (origin, NodeId::MIN)..=(origin, NodeId::MAX);
-        if self.tuples.range(last.clone()).any(|(_, t)| t.time >= now && seq_newer(t.seq, ansn)) {
+        let tuples = self.by_last.entry(origin).or_default();
+        if tuples.iter().any(|t| t.time >= now && seq_newer(t.seq, ansn)) {
             return false; // out of order
         }
-        let stale: Vec<_> = self.tuples.range(last).filter(|(_, t)| seq_newer(ansn, t.seq)).map(|(k, _)| *k).collect();
-        let mut changed = !stale.is_empty();
-        for k in stale {
-            self.tuples.remove(&k);
-        }
+        let before = tuples.len();
+        tuples.retain(|t| !seq_newer(ansn, t.seq));
+        let mut changed = tuples.len() != before;
         let time = now + validity;
         for dest in advertised {
-            let old = self.tuples.insert((origin, dest), TopologyTuple { seq: ansn, time });
-            changed |= old.is_none_or(|t| t.time < now);
+            match tuples.binary_search_by_key(&dest, |t| t.dest) {
+                Ok(k) => {
+                    changed |= tuples[k].time < now;
+                    tuples[k] = TopologyTuple { dest, seq: ansn, time };
+                }
+                Err(k) => {
+                    tuples.insert(k, TopologyTuple { dest, seq: ansn, time });
+                    changed = true;
+                }
+            }
         }
+        let after = tuples.len();
+        if after == 0 {
+            self.by_last.remove(&origin);
+        }
+        self.len = self.len + after - before;
         changed
     }
 
-    /// Valid (last, dest) edges with their expiry.
+    /// The tuples whose T_last_addr is `last`, valid or not, by
+    /// destination.
+    pub fn from_last(&self, last: NodeId) -> &[TopologyTuple] {
+        self.by_last.get(&last).map_or(&[], Vec::as_slice)
+    }
+
+    /// Valid (last, dest) edges with their expiry, in no particular order.
     pub fn edges(&self, now: SimTime) -> impl Iterator<Item = ((NodeId, NodeId), SimTime)> + '_ {
-        self.tuples.iter().filter(move |(_, t)| t.time >= now).map(|(k, t)| (*k, t.time))
+        self.by_last.iter().flat_map(move |(&last, ts)| {
+            ts.iter().filter(move |t| t.time >= now).map(move |t| ((last, t.dest), t.time))
+        })
+    }
+
+    /// The earliest expiry of a valid tuple (`SimTime::NEVER` if none).
+    pub fn first_expiry(&self, now: SimTime) -> SimTime {
+        self.by_last.values().flatten().map(|t| t.time).filter(|t| *t >= now).min().unwrap_or(SimTime::NEVER)
+    }
+
+    /// Number of tuples held, valid or not.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if no tuple is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
     }
 
     /// Removes expired tuples; returns whether any went.
     pub fn purge(&mut self, now: SimTime) -> bool {
-        let n = self.tuples.len();
-        self.tuples.retain(|_, t| t.time >= now);
-        n != self.tuples.len()
+        let before = self.len;
+        let mut len = 0;
+        self.by_last.retain(|_, ts| {
+            ts.retain(|t| t.time >= now);
+            len += ts.len();
+            !ts.is_empty()
+        });
+        self.len = len;
+        before != len
     }
 }
 
@@ -266,14 +312,16 @@ pub struct DuplicateTuple {
     pub time: SimTime,
 }
 
-/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple. A tuple is
-/// made when a message is processed (step 3) or considered for forwarding
-/// (section 3.4.1), whichever comes first, so that a message is processed
-/// once whoever relays it, and relayed at most once per interface.
+/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple, hashed (it is
+/// only ever looked up by key). A tuple is made when a message is
+/// processed (step 3) or considered for forwarding (section 3.4.1),
+/// whichever comes first, so that a message is processed once whoever
+/// relays it, and relayed at most once per interface. Expired tuples count
+/// as absent; `purge` drops them at most once per DUP_HOLD_TIME.
 #[derive(Debug, Clone, Default)]
 pub struct DuplicateSet {
-    /// The tuples.
-    pub tuples: BTreeMap<(NodeId, u16), DuplicateTuple>,
+    tuples: FxHashMap<(NodeId, u16), DuplicateTuple>,
+    next_purge: SimTime,
 }
 
 impl DuplicateSet {
@@ -289,13 +337,10 @@ impl DuplicateSet {
     /// recorded, so a copy relayed by a symmetric neighbour is still
     /// processed.
     pub fn record_processed(&mut self, now: SimTime, origin: NodeId, seq: u16, hold: SimDuration) {
-        let d = self.tuples.entry((origin, seq)).or_insert(DuplicateTuple {
-            retransmitted: false,
-            ifaces: 0,
-            time: now + hold,
-        });
+        let fresh = DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold };
+        let d = self.tuples.entry((origin, seq)).or_insert(fresh);
         if d.time < now {
-            *d = DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold };
+            *d = fresh;
         }
     }
 
@@ -316,28 +361,36 @@ impl DuplicateSet {
         hold: SimDuration,
     ) -> bool {
         let bit = 1u8 << channel.index();
-        let tuple = self.tuples.get_mut(&(origin, seq)).filter(|d| d.time >= now);
-        if tuple.as_ref().is_some_and(|d| d.retransmitted || d.ifaces & bit != 0) {
+        let d =
+            self.tuples.entry((origin, seq)).or_insert(DuplicateTuple { retransmitted: false, ifaces: 0, time: now });
+        let live = d.time >= now;
+        if live && (d.retransmitted || d.ifaces & bit != 0) {
             return false;
         }
         let retransmit = from_selector && ttl > 1;
-        let updated = DuplicateTuple {
-            retransmitted: retransmit,
-            ifaces: tuple.as_ref().map_or(0, |d| d.ifaces) | bit,
-            time: now + hold,
-        };
-        match tuple {
-            Some(d) => *d = updated,
-            None => {
-                self.tuples.insert((origin, seq), updated);
-            }
-        }
+        let ifaces = if live { d.ifaces } else { 0 } | bit;
+        *d = DuplicateTuple { retransmitted: retransmit, ifaces, time: now + hold };
         retransmit
     }
 
-    /// Removes expired tuples.
-    pub fn purge(&mut self, now: SimTime) {
+    /// Number of tuples held, valid or not.
+    pub fn len(&self) -> usize {
+        self.tuples.len()
+    }
+
+    /// True if no tuple is held.
+    pub fn is_empty(&self) -> bool {
+        self.tuples.is_empty()
+    }
+
+    /// Removes expired tuples, at most once per `hold`: expired tuples
+    /// already count as absent, so this only bounds memory.
+    pub fn purge(&mut self, now: SimTime, hold: SimDuration) {
+        if now < self.next_purge {
+            return;
+        }
         self.tuples.retain(|_, d| d.time >= now);
+        self.next_purge = now + hold;
     }
 }
 
@@ -353,9 +406,10 @@ pub struct Repositories {
 }
 
 impl Repositories {
-    /// Removes every expired tuple; returns whether routing inputs changed.
-    pub fn purge(&mut self, now: SimTime) -> bool {
-        self.duplicates.purge(now);
+    /// Removes every expired tuple (the duplicate set at most once per
+    /// `dup_hold`); returns whether routing inputs changed.
+    pub fn purge(&mut self, now: SimTime, dup_hold: SimDuration) -> bool {
+        self.duplicates.purge(now, dup_hold);
         let a = self.nb.purge(now);
         let b = self.topology.purge(now);
         a || b

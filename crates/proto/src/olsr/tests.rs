@@ -10,6 +10,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 use super::*;
+use crate::Route;
 use crate::testnet::{Links, TestNet, secs};
 
 type Net = TestNet<Olsr>;
@@ -227,11 +228,11 @@ fn a_tc_from_a_non_symmetric_relay_is_discarded_unrecorded_and_a_symmetric_copy_
         a.on_receive(secs(1.0), rx, &Kinematics::default(), &mut Vec::new());
     };
     send(&mut a, 4, &tc);
-    assert!(a.repositories().topology.tuples.is_empty() && a.repositories().duplicates.tuples.is_empty());
+    assert!(a.repositories().topology.is_empty() && a.repositories().duplicates.is_empty());
     send(&mut a, 5, &hello);
     assert!(a.repositories().nb.is_sym_neighbour(5, secs(1.0)));
     send(&mut a, 5, &tc);
-    assert_eq!(a.repositories().topology.tuples.len(), 1, "processed from the symmetric relay");
+    assert_eq!(a.repositories().topology.len(), 1, "processed from the symmetric relay");
     send(&mut a, 4, &tc);
     send(&mut a, 5, &tc);
     assert_eq!(a.stats().rx_stale, 2, "then every copy is a duplicate");
