@@ -233,10 +233,41 @@ impl TopologySet {
         if tuples.iter().any(|t| t.time >= now && seq_newer(t.seq, ansn)) {
             return false; // out of order
         }
+        let time = now + validity;
+        // The common case, a periodic TC repeating the last one: same ANSN,
+        // same destinations in the same (increasing) order; only the times
+        // move.
+        let mut advertised = advertised.peekable();
+        if tuples.first().is_some_and(|t| t.seq == ansn) {
+            let mut k = 0;
+            let mut changed = false;
+            while k < tuples.len() && tuples[k].seq == ansn && advertised.next_if_eq(&tuples[k].dest).is_some() {
+                changed |= tuples[k].time < now;
+                tuples[k].time = time;
+                k += 1;
+            }
+            if k == tuples.len() && advertised.peek().is_none() {
+                return changed;
+            }
+            // Not a plain repeat: the general procedure below, from the
+            // tuples refreshed so far (their refresh is what it would do).
+            return changed | self.process_tc_general(now, origin, ansn, advertised, time);
+        }
+        self.process_tc_general(now, origin, ansn, advertised, time)
+    }
+
+    fn process_tc_general(
+        &mut self,
+        now: SimTime,
+        origin: NodeId,
+        ansn: u16,
+        advertised: impl Iterator<Item = NodeId>,
+        time: SimTime,
+    ) -> bool {
+        let tuples = self.by_last.entry(origin).or_default();
         let before = tuples.len();
         tuples.retain(|t| !seq_newer(ansn, t.seq));
         let mut changed = tuples.len() != before;
-        let time = now + validity;
         for dest in advertised {
             match tuples.binary_search_by_key(&dest, |t| t.dest) {
                 Ok(k) => {
@@ -413,5 +444,62 @@ impl Repositories {
         let a = self.nb.purge(now);
         let b = self.topology.purge(now);
         a || b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Section 9.5 steps 2-4 as the topology set used to do them: one
+    /// ordered map of (last, dest) -> (seq, time).
+    fn reference_tc(
+        map: &mut BTreeMap<(NodeId, NodeId), (u16, SimTime)>,
+        now: SimTime,
+        origin: NodeId,
+        ansn: u16,
+        advertised: &[NodeId],
+        validity: SimDuration,
+    ) -> bool {
+        let mine = (origin, NodeId::MIN)..=(origin, NodeId::MAX);
+        if map.range(mine.clone()).any(|(_, t)| t.1 >= now && seq_newer(t.0, ansn)) {
+            return false;
+        }
+        let stale: Vec<_> = map.range(mine).filter(|(_, t)| seq_newer(ansn, t.0)).map(|(k, _)| *k).collect();
+        let mut changed = !stale.is_empty();
+        for k in stale {
+            map.remove(&k);
+        }
+        for &d in advertised {
+            changed |= map.insert((origin, d), (ansn, now + validity)).is_none_or(|t| t.1 < now);
+        }
+        changed
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn tc_processing_is_the_reference(
+            tcs in proptest::collection::vec(
+                (0u32..6, 0u16..6, proptest::collection::btree_set(0u32..10, 0..5), 1u64..8, 0u64..4),
+                0..80,
+            ),
+        ) {
+            let mut set = TopologySet::default();
+            let mut map = BTreeMap::new();
+            let mut now = SimTime::ZERO;
+            for (origin, ansn, adv, v, dt) in tcs {
+                now = now + SimDuration(dt * 1_000_000);
+                let adv: Vec<NodeId> = adv.into_iter().collect();
+                let validity = SimDuration(v * 1_000_000);
+                let a = set.process_tc(now, origin, ansn, adv.iter().copied(), validity);
+                let b = reference_tc(&mut map, now, origin, ansn, &adv, validity);
+                proptest::prop_assert_eq!(a, b);
+                let mut got: Vec<_> = set.edges(now).collect();
+                got.sort();
+                let want: Vec<_> = map.iter().filter(|(_, t)| t.1 >= now).map(|(k, t)| (*k, t.1)).collect();
+                proptest::prop_assert_eq!(got, want);
+                proptest::prop_assert_eq!(set.len(), map.len());
+            }
+        }
     }
 }
