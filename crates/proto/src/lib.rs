@@ -28,7 +28,7 @@ pub use binc::{Binc, BincParams};
 pub use motion::{BeaconOutcome, beacon_body};
 pub use neighbours::{NeighbourReport, NeighbourTable};
 pub use olsr::{Olsr, OlsrParams, OlsrTiming};
-pub use received::{ReceivedMessages, received_messages};
+pub use received::{Incoming, IncomingBody, IncomingMessages, ReceivedMessages, incoming_messages, received_messages};
 pub use seq::seq_newer;
 pub use time::{SimDuration, SimTime};
 

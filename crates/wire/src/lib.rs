@@ -37,7 +37,7 @@ pub use error::WireError;
 pub use hello::{HelloRepr, LinkBlock, LinkCode, LinkType, NeighborType, willingness};
 pub use message::{HEADER_LEN as MESSAGE_HEADER_LEN, Message, MessageBody, MessageRepr};
 pub use packet::{HEADER_LEN as PACKET_HEADER_LEN, MessageIter, Packet, PacketRepr};
-pub use tc::{HnaRepr, MidRepr, TcRepr};
+pub use tc::{HnaRepr, MidRepr, Tc, TcRepr};
 pub use vtime::{VTIME_C_S, decode_vtime, encode_vtime};
 
 /// Result type of this crate.

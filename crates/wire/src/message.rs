@@ -107,9 +107,22 @@ impl<T: AsRef<[u8]>> Message<T> {
         let b = &self.b()[field::SEQUENCE];
         u16::from_be_bytes([b[0], b[1]])
     }
+    /// The whole message, header and body, up to Message Size.
+    pub fn as_bytes(&self) -> &[u8] {
+        &self.b()[..usize::from(self.message_size())]
+    }
+
     /// The body after the header, up to Message Size.
     pub fn body(&self) -> &[u8] {
         &self.b()[field::HEADER_LEN..usize::from(self.message_size())]
+    }
+}
+
+impl<'a> Message<&'a [u8]> {
+    /// The body, borrowed for as long as the buffer (not only the view).
+    pub fn body_in_buffer(&self) -> &'a [u8] {
+        let buffer: &'a [u8] = self.buffer;
+        &buffer[field::HEADER_LEN..usize::from(self.message_size())]
     }
 }
 

@@ -20,6 +20,36 @@ mod field {
     pub const HEADER_LEN: usize = 4;
 }
 
+/// A zero-copy view of a TC body: what a receiver reads of a TC without
+/// copying its address list.
+#[derive(Debug, Clone, Copy)]
+pub struct Tc<T: AsRef<[u8]>> {
+    buffer: T,
+}
+
+impl<T: AsRef<[u8]>> Tc<T> {
+    /// Wraps a body and checks it: the header and whole addresses, as
+    /// [`TcRepr::parse`] requires.
+    pub fn new_checked(buffer: T) -> Result<Self> {
+        let len = buffer.as_ref().len();
+        if len < field::HEADER_LEN || (len - field::HEADER_LEN) % 4 != 0 {
+            return Err(WireError::BadBody { msg_type: msg_type::TC, len });
+        }
+        Ok(Tc { buffer })
+    }
+
+    /// Advertised Neighbor Sequence Number.
+    pub fn ansn(&self) -> u16 {
+        let b = &self.buffer.as_ref()[field::ANSN];
+        u16::from_be_bytes([b[0], b[1]])
+    }
+
+    /// The advertised neighbour main addresses, in order.
+    pub fn advertised(&self) -> impl ExactSizeIterator<Item = Ipv4Addr> + '_ {
+        self.buffer.as_ref()[field::HEADER_LEN..].chunks_exact(4).map(|c| Ipv4Addr::new(c[0], c[1], c[2], c[3]))
+    }
+}
+
 /// Decoded TC body.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TcRepr {
@@ -32,12 +62,8 @@ pub struct TcRepr {
 impl TcRepr {
     /// Parses a TC body.
     pub fn parse(body: &[u8]) -> Result<TcRepr> {
-        let bad = || WireError::BadBody { msg_type: msg_type::TC, len: body.len() };
-        if body.len() < field::HEADER_LEN {
-            return Err(bad());
-        }
-        let advertised = parse_addrs(&body[field::HEADER_LEN..]).ok_or_else(bad)?;
-        Ok(TcRepr { ansn: u16::from_be_bytes([body[field::ANSN.start], body[field::ANSN.start + 1]]), advertised })
+        let tc = Tc::new_checked(body)?;
+        Ok(TcRepr { ansn: tc.ansn(), advertised: tc.advertised().collect() })
     }
 
     /// Encoded body length.

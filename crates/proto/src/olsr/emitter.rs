@@ -4,7 +4,7 @@
 //! buffer of pending forwards, and packing messages into packets (section
 //! 3.3) of at most the MTU.
 
-use binc_wire::{MessageBody, MessageRepr, PACKET_HEADER_LEN, PacketRepr, encode_vtime, node_to_addr};
+use binc_wire::{Message, MessageBody, MessageRepr, PACKET_HEADER_LEN, Packet, encode_vtime, node_to_addr};
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
@@ -34,7 +34,9 @@ pub struct Emitter {
     message_seq: u16,
     packet_seq: [u16; 2],
     forward_at: SimTime,
-    forward_queue: [Vec<MessageRepr>; 2],
+    /// Received messages to relay, per channel, as their bytes (TTL and hop
+    /// count already patched).
+    forward_queue: [Vec<Vec<u8>>; 2],
 }
 
 impl Emitter {
@@ -94,9 +96,20 @@ impl Emitter {
     /// jitter, with its TTL decremented and its hop count incremented
     /// (section 3.4.1, step 4).
     pub fn forward(&mut self, now: SimTime, channel: Channel, m: &MessageRepr) {
-        let mut copy = m.clone();
-        copy.ttl -= 1;
-        copy.hop_count = copy.hop_count.saturating_add(1);
+        let mut bytes = Vec::with_capacity(m.buffer_len());
+        m.emit(&mut bytes).expect("a parsed message re-encodes");
+        self.forward_raw(now, channel, &bytes);
+    }
+
+    /// [`Emitter::forward`] for a message as it was received: its bytes are
+    /// copied, not decoded and encoded again.
+    pub fn forward_raw(&mut self, now: SimTime, channel: Channel, message: &[u8]) {
+        let mut copy = message.to_vec();
+        {
+            let mut m = Message::new_unchecked(&mut copy[..]);
+            m.set_ttl(m.ttl() - 1);
+            m.set_hop_count(m.hop_count().saturating_add(1));
+        }
         if self.forward_queue.iter().all(Vec::is_empty) {
             self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
         }
@@ -110,45 +123,53 @@ impl Emitter {
 
     /// Sends `own[c]` on each channel c, with the pending forwards if they
     /// are due or if something goes out on their channel anyway.
-    pub fn flush(&mut self, now: SimTime, mut own: [Vec<MessageRepr>; 2], out: &mut Vec<Outgoing>) {
+    pub fn flush(&mut self, now: SimTime, own: [Vec<MessageRepr>; 2], out: &mut Vec<Outgoing>) {
         let due = now >= self.forward_at;
-        for ch in Channel::ALL {
+        for (ch, own) in Channel::ALL.into_iter().zip(own) {
             let c = ch.index();
-            if due || !own[c].is_empty() {
-                own[c].append(&mut self.forward_queue[c]);
-            }
+            let forwards = if due || !own.is_empty() { std::mem::take(&mut self.forward_queue[c]) } else { Vec::new() };
+            self.packets(ch, &own, &forwards, out);
         }
         if self.forward_queue.iter().all(Vec::is_empty) {
             self.forward_at = SimTime::NEVER;
         }
-        for ch in Channel::ALL {
-            let messages = std::mem::take(&mut own[ch.index()]);
-            self.packets(ch, messages, out);
-        }
     }
 
-    /// Packs messages into packets of at most `max_packet_bytes`.
-    fn packets(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
-        let mut current: Vec<MessageRepr> = Vec::new();
-        let mut size = PACKET_HEADER_LEN;
-        for m in messages {
-            let len = m.buffer_len();
-            if !current.is_empty() && size + len > self.max_packet_bytes {
-                self.emit_packet(ch, std::mem::take(&mut current), out);
-                size = PACKET_HEADER_LEN;
+    /// Packs the node's own messages, then the forwards, into packets of at
+    /// most `max_packet_bytes` (section 3.3).
+    fn packets(&mut self, ch: Channel, own: &[MessageRepr], forwards: &[Vec<u8>], out: &mut Vec<Outgoing>) {
+        let mut bytes: Vec<u8> = Vec::new();
+        let mut count = 0;
+        let mut add = |e: &mut Emitter, len: usize, write: &dyn Fn(&mut Vec<u8>)| {
+            if count > 0 && bytes.len() + len > e.max_packet_bytes {
+                e.finish_packet(ch, std::mem::take(&mut bytes), out);
+                count = 0;
             }
-            size += len;
-            current.push(m);
+            if count == 0 {
+                bytes.resize(PACKET_HEADER_LEN, 0);
+            }
+            write(&mut bytes);
+            count += 1;
+        };
+        for m in own {
+            add(self, m.buffer_len(), &|b| m.emit(b).expect("own messages encode"));
         }
-        if !current.is_empty() {
-            self.emit_packet(ch, current, out);
+        for f in forwards {
+            add(self, f.len(), &|b| b.extend_from_slice(f));
+        }
+        if count > 0 {
+            self.finish_packet(ch, bytes, out);
         }
     }
 
-    fn emit_packet(&mut self, ch: Channel, messages: Vec<MessageRepr>, out: &mut Vec<Outgoing>) {
+    /// Writes the packet header (section 3.3) in front of the messages.
+    fn finish_packet(&mut self, ch: Channel, mut bytes: Vec<u8>, out: &mut Vec<Outgoing>) {
         let seq = &mut self.packet_seq[ch.index()];
         *seq = seq.wrapping_add(1);
-        let bytes = PacketRepr { sequence: *seq, messages }.to_bytes().expect("packets fit 64 KiB");
+        let len = u16::try_from(bytes.len()).expect("packets fit 64 KiB");
+        let mut p = Packet::new_unchecked(&mut bytes[..]);
+        p.set_packet_length(len);
+        p.set_packet_sequence(*seq);
         out.push(Outgoing { channel: ch, bytes });
     }
 }

@@ -26,13 +26,14 @@ pub use timing::OlsrTiming;
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{
-    HelloRepr, LinkBlock, LinkCode, MessageBody, MessageRepr, TcRepr, addr_to_node, decode_vtime, encode_vtime,
-    node_to_addr,
+    HelloRepr, LinkBlock, LinkCode, Message, MessageBody, MessageRepr, Tc, TcRepr, addr_to_node, decode_vtime,
+    encode_vtime, node_to_addr,
 };
 use rand_pcg::Pcg64Mcg;
 
 use self::state::Repositories;
 use crate::motion::{BeaconOutcome, beacon_body};
+use crate::received::{Incoming, IncomingBody};
 use crate::{
     Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, RoutingSnapshot,
     SimDuration, SimTime,
@@ -179,28 +180,29 @@ impl Olsr {
         self.routes_dirty |= changed;
     }
 
-    fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &MessageRepr, tc: &TcRepr) {
+    fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &Message<&[u8]>, tc: &Tc<&[u8]>) {
         // Section 9.5 step 1: only from a symmetric neighbour; otherwise
         // discarded unprocessed.
         if !self.repo.nb.is_sym_neighbour(sender, now) {
             return;
         }
-        self.repo.duplicates.record_processed(now, origin, m.sequence, self.params.timing.dup_hold);
-        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
-        let advertised = tc.advertised.iter().filter_map(|a| addr_to_node(*a));
-        self.routes_dirty |= self.repo.topology.process_tc(now, origin, tc.ansn, advertised, validity);
+        self.repo.duplicates.record_processed(now, origin, m.sequence(), self.params.timing.dup_hold);
+        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime()));
+        let advertised = tc.advertised().filter_map(addr_to_node);
+        self.routes_dirty |= self.repo.topology.process_tc(now, origin, tc.ansn(), advertised, validity);
     }
 
     // ---- section 3.4.1: default forwarding --------------------------------
 
-    fn consider_forwarding(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &MessageRepr) {
+    fn consider_forwarding(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &Message<&[u8]>) {
         if !self.repo.nb.is_sym_neighbour(sender, now) {
             return;
         }
         let from_selector = self.repo.nb.is_selector(sender, now);
         let hold = self.params.timing.dup_hold;
-        if self.repo.duplicates.consider(now, origin, m.sequence, Channel::Short, from_selector, m.ttl, hold) {
-            self.emitter.forward(now, Channel::Short, m);
+        let (seq, ttl) = (m.sequence(), m.ttl());
+        if self.repo.duplicates.consider(now, origin, seq, Channel::Short, from_selector, ttl, hold) {
+            self.emitter.forward_raw(now, Channel::Short, m.as_bytes());
         }
     }
 
@@ -241,30 +243,38 @@ impl Protocol for Olsr {
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        for m in crate::received_messages(self.id, rx.bytes) {
-            let Ok((origin, m)) = m else {
+        for m in crate::incoming_messages(self.id, rx.bytes) {
+            let Ok(Incoming { origin, message, body }) = m else {
                 self.stats.rx_malformed += 1;
                 return;
             };
-            match &m.body {
-                // One-hop messages: never forwarded, no duplicate record.
-                // A HELLO comes from its originator, or it is not one.
-                MessageBody::Hello(h) if origin == rx.source => self.process_hello(now, origin, m.vtime, h),
-                MessageBody::Hello(_) => {}
-                MessageBody::Beacon(b) => {
-                    if self.motion.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale {
-                        self.stats.rx_stale += 1;
+            let tc = match body {
+                IncomingBody::Tc(tc) => Some(tc),
+                IncomingBody::Decoded(m) => match &m.body {
+                    // One-hop messages: never forwarded, no duplicate
+                    // record. A HELLO comes from its originator, or it is
+                    // not one.
+                    MessageBody::Hello(h) if origin == rx.source => {
+                        self.process_hello(now, origin, m.vtime, h);
+                        continue;
                     }
-                }
-                body => {
-                    if self.repo.duplicates.processed(now, origin, m.sequence) {
-                        self.stats.rx_stale += 1;
-                    } else if let MessageBody::Tc(tc) = body {
-                        self.process_tc(now, rx.source, origin, &m, tc);
+                    MessageBody::Hello(_) => continue,
+                    MessageBody::Beacon(b) => {
+                        if self.motion.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale {
+                            self.stats.rx_stale += 1;
+                        }
+                        continue;
                     }
-                    self.consider_forwarding(now, rx.source, origin, &m);
-                }
+                    _ => None,
+                },
+            };
+            // Flooded messages: processed once (TCs), forwarded as received.
+            if self.repo.duplicates.processed(now, origin, message.sequence()) {
+                self.stats.rx_stale += 1;
+            } else if let Some(tc) = tc {
+                self.process_tc(now, rx.source, origin, &message, &tc);
             }
+            self.consider_forwarding(now, rx.source, origin, &message);
         }
     }
 

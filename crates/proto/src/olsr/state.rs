@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{LinkCode, LinkType, NeighborType};
 use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
 
 use super::select_mprs;
 use crate::{NodeId, SimDuration, SimTime, seq_newer};
@@ -213,7 +214,9 @@ pub struct TopologyTuple {
 /// route calculation reads a last hop's destinations in one lookup.
 #[derive(Debug, Clone, Default)]
 pub struct TopologySet {
-    by_last: FxHashMap<NodeId, Vec<TopologyTuple>>,
+    /// Up to four tuples of an originator live in its map slot, so that a
+    /// TC costs one cache miss, not two.
+    by_last: FxHashMap<NodeId, SmallVec<[TopologyTuple; 4]>>,
     len: usize,
 }
 
@@ -291,7 +294,7 @@ impl TopologySet {
     /// The tuples whose T_last_addr is `last`, valid or not, by
     /// destination.
     pub fn from_last(&self, last: NodeId) -> &[TopologyTuple] {
-        self.by_last.get(&last).map_or(&[], Vec::as_slice)
+        self.by_last.get(&last).map_or(&[], |v| v.as_slice())
     }
 
     /// Valid (last, dest) edges with their expiry, in no particular order.
