@@ -185,8 +185,9 @@ impl Binc {
     fn purge(&mut self, now: SimTime) {
         let mut changed = self.short.purge(now);
         changed |= self.long.purge(now);
-        changed |= self.topology.intra.purge(now);
-        changed |= self.topology.heads.purge(now);
+        let top_hold = self.params.timing.top_hold;
+        changed |= self.topology.intra.purge(now, top_hold);
+        changed |= self.topology.heads.purge(now, top_hold);
         self.duplicates.purge(now, self.params.timing.dup_hold);
         self.info.retain(|_, i| i.expires >= now);
         self.topology.clusters.purge(now);

@@ -84,8 +84,9 @@ thread_local! {
 
 /// The routing table of `me` from a neighbourhood and a topology set valid
 /// at `now` (its edges used both ways with `both_ways`), and the time at
-/// which the first tuple it used expires (when the table must be
-/// recomputed even if no message changes anything).
+/// which the first tuple it read expires (when the table must be
+/// recomputed even if no message changes anything; a tuple the search
+/// never reads cannot change the table).
 ///
 /// Entries are found in rounds of increasing hop count (section 10): the
 /// symmetric neighbours; the 2-hop neighbours through symmetric neighbours
@@ -100,10 +101,11 @@ pub fn routes_from(
     topology: &TopologySet,
     both_ways: bool,
 ) -> (RouteTable, SimTime) {
-    let mut valid_until = topology.first_expiry(now);
+    let mut valid_until = SimTime::NEVER;
     // With both_ways, the edges of each node in either direction, sorted.
     let mut undirected: Vec<(NodeId, NodeId)> = Vec::new();
     if both_ways {
+        valid_until = topology.first_expiry(now);
         for ((a, b), _) in topology.edges(now) {
             undirected.push((a, b));
             undirected.push((b, a));
@@ -151,6 +153,7 @@ pub fn routes_from(
                     }
                 } else {
                     for t in topology.from_last(r.destination).iter().filter(|t| t.time >= now) {
+                        valid_until = valid_until.min(t.time);
                         reach(t.dest);
                     }
                 }
@@ -291,24 +294,32 @@ mod tests {
             }
             let now = t(now);
             let (table, until) = routes_from(0, now, &nb, &topo, both_ways);
-            // The reference, as the table used to be computed.
-            let sym: BTreeSet<NodeId> = nb.links.iter().filter(|(_, l)| l.sym_time >= now).map(|(n, _)| *n).collect();
-            let pairs: BTreeSet<(NodeId, NodeId)> = nb.two_hop.iter()
-                .filter(|((via, _), tt)| **tt >= now && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER))
-                .map(|(k, _)| *k).collect();
-            let mut edges: BTreeSet<(NodeId, NodeId)> = topo.edges(now).map(|(e, _)| e).collect();
-            if both_ways {
-                let rev: Vec<_> = edges.iter().map(|&(a, b)| (b, a)).collect();
-                edges.extend(rev);
-            }
-            let want = compute_routes(0, &sym, &pairs, &edges);
+            // The reference, as the table used to be computed, at `at`.
+            let reference = |at: SimTime| {
+                let sym: BTreeSet<NodeId> =
+                    nb.links.iter().filter(|(_, l)| l.sym_time >= at).map(|(n, _)| *n).collect();
+                let pairs: BTreeSet<(NodeId, NodeId)> = nb
+                    .two_hop
+                    .iter()
+                    .filter(|((via, _), tt)| {
+                        **tt >= at && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER)
+                    })
+                    .map(|(k, _)| *k)
+                    .collect();
+                let mut edges: BTreeSet<(NodeId, NodeId)> = topo.edges(at).map(|(e, _)| e).collect();
+                if both_ways {
+                    let rev: Vec<_> = edges.iter().map(|&(a, b)| (b, a)).collect();
+                    edges.extend(rev);
+                }
+                compute_routes(0, &sym, &pairs, &edges).into_values().collect::<Vec<Route>>()
+            };
             let got: Vec<Route> = table.iter().copied().collect();
-            proptest::prop_assert_eq!(got, want.values().copied().collect::<Vec<_>>());
-            let want_until = nb.links.values().map(|l| l.sym_time).filter(|x| *x >= now)
-                .chain(nb.two_hop.iter().filter(|((via, _), tt)| **tt >= now && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER)).map(|(_, tt)| *tt))
-                .chain(topo.edges(now).map(|(_, tt)| tt))
-                .min().unwrap_or(SimTime::NEVER);
-            proptest::prop_assert_eq!(until, want_until);
+            proptest::prop_assert_eq!(&got, &reference(now));
+            // The table stays right until the expiry it names, and that
+            // expiry is a real one (not later than every input's).
+            let last = if until == SimTime::NEVER { t(100) } else { until };
+            proptest::prop_assert!(last >= now);
+            proptest::prop_assert_eq!(&got, &reference(last));
         }
     }
 }

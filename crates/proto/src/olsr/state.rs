@@ -218,6 +218,7 @@ pub struct TopologySet {
     /// TC costs one cache miss, not two.
     by_last: FxHashMap<NodeId, SmallVec<[TopologyTuple; 4]>>,
     len: usize,
+    next_purge: SimTime,
 }
 
 impl TopologySet {
@@ -319,8 +320,14 @@ impl TopologySet {
         self.len == 0
     }
 
-    /// Removes expired tuples; returns whether any went.
-    pub fn purge(&mut self, now: SimTime) -> bool {
+    /// Removes expired tuples, at most once per `hold` (expired tuples
+    /// already count as absent: this only bounds memory); returns whether
+    /// any went.
+    pub fn purge(&mut self, now: SimTime, hold: SimDuration) -> bool {
+        if now < self.next_purge {
+            return false;
+        }
+        self.next_purge = now + hold;
         let before = self.len;
         let mut len = 0;
         self.by_last.retain(|_, ts| {
@@ -440,12 +447,13 @@ pub struct Repositories {
 }
 
 impl Repositories {
-    /// Removes every expired tuple (the duplicate set at most once per
-    /// `dup_hold`); returns whether routing inputs changed.
-    pub fn purge(&mut self, now: SimTime, dup_hold: SimDuration) -> bool {
+    /// Removes expired tuples (the duplicate set at most once per
+    /// `dup_hold`, the topology set once per `top_hold`); returns whether
+    /// routing inputs changed.
+    pub fn purge(&mut self, now: SimTime, dup_hold: SimDuration, top_hold: SimDuration) -> bool {
         self.duplicates.purge(now, dup_hold);
         let a = self.nb.purge(now);
-        let b = self.topology.purge(now);
+        let b = self.topology.purge(now, top_hold);
         a || b
     }
 }
@@ -491,7 +499,7 @@ mod tests {
             let mut map = BTreeMap::new();
             let mut now = SimTime::ZERO;
             for (origin, ansn, adv, v, dt) in tcs {
-                now = now + SimDuration(dt * 1_000_000);
+                now += SimDuration(dt * 1_000_000);
                 let adv: Vec<NodeId> = adv.into_iter().collect();
                 let validity = SimDuration(v * 1_000_000);
                 let a = set.process_tc(now, origin, ansn, adv.iter().copied(), validity);
