@@ -19,7 +19,7 @@ mod timing;
 pub use advertised::AdvertisedSet;
 pub use emitter::{Emitter, ttl};
 pub use mpr::select_mprs;
-pub use routing::{RouteTable, routes_from};
+pub use routing::{RouteTable, route_to, routes_from};
 pub use state::{DuplicateSet, Neighbourhood, TopologySet};
 pub use timing::OlsrTiming;
 
@@ -100,6 +100,9 @@ pub struct Olsr {
     routes_dirty: bool,
     /// The routing table is valid until the first tuple it used expires.
     routes_valid_until: SimTime,
+    /// A route was looked up since the table went stale (the next lookup
+    /// rebuilds the whole table rather than searching again).
+    probed_stale: bool,
     stats: ProtocolStats,
 }
 
@@ -123,6 +126,7 @@ impl Olsr {
             routes: RouteTable::default(),
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
+            probed_stale: false,
             stats: ProtocolStats::default(),
         }
     }
@@ -216,6 +220,11 @@ impl Olsr {
         self.routes = routes;
         self.routes_dirty = false;
         self.routes_valid_until = valid_until;
+        self.probed_stale = false;
+    }
+
+    fn routes_fresh(&self, now: SimTime) -> bool {
+        !self.routes_dirty && now <= self.routes_valid_until
     }
 }
 
@@ -288,8 +297,17 @@ impl Protocol for Olsr {
     }
 
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
-        self.refresh(now);
-        self.routes.get(dest).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+        let route = if self.routes_fresh(now) || self.probed_stale {
+            self.refresh(now);
+            self.routes.get(dest).copied()
+        } else {
+            // The first lookup on a stale table searches only as far as
+            // `dest`: a node asked once between changes (the reachability
+            // metric, a passing flow) never pays for a whole table.
+            self.probed_stale = true;
+            route_to(self.id, now, &self.repo.nb, &self.repo.topology, false, dest)
+        };
+        route.map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

@@ -101,6 +101,35 @@ pub fn routes_from(
     topology: &TopologySet,
     both_ways: bool,
 ) -> (RouteTable, SimTime) {
+    let (mut routes, valid_until, _) = search(me, now, nb, topology, both_ways, None);
+    routes.sort_unstable_by_key(|r| r.destination);
+    (RouteTable { routes }, valid_until)
+}
+
+/// The route [`routes_from`] would give to `dest`, found by the same
+/// search stopped where it reaches `dest` (about half the work of a whole
+/// table on average).
+pub fn route_to(
+    me: NodeId,
+    now: SimTime,
+    nb: &Neighbourhood,
+    topology: &TopologySet,
+    both_ways: bool,
+    dest: NodeId,
+) -> Option<Route> {
+    search(me, now, nb, topology, both_ways, Some(dest)).2
+}
+
+/// The search of [`routes_from`]: the routes in the order found, the
+/// expiry of what it read, and the route to `stop` if it stopped there.
+fn search(
+    me: NodeId,
+    now: SimTime,
+    nb: &Neighbourhood,
+    topology: &TopologySet,
+    both_ways: bool,
+    stop: Option<NodeId>,
+) -> (Vec<Route>, SimTime, Option<Route>) {
     let mut valid_until = SimTime::NEVER;
     // With both_ways, the edges of each node in either direction, sorted.
     let mut undirected: Vec<(NodeId, NodeId)> = Vec::new();
@@ -120,7 +149,11 @@ pub fn routes_from(
         for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
             valid_until = valid_until.min(l.sym_time);
             if marks.visit(*n) {
-                routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
+                let r = Route { destination: *n, next_hop: *n, hops: 1 };
+                if stop == Some(*n) {
+                    return (routes, valid_until, Some(r));
+                }
+                routes.push(r);
             }
         }
         let mut frontier: Vec<Route> = Vec::new();
@@ -133,7 +166,11 @@ pub fn routes_from(
             }
             valid_until = valid_until.min(t);
             if via != me && marks.visit(z) {
-                frontier.push(Route { destination: z, next_hop: via, hops: 2 });
+                let r = Route { destination: z, next_hop: via, hops: 2 };
+                if stop == Some(z) {
+                    return (routes, valid_until, Some(r));
+                }
+                frontier.push(r);
             }
         }
         routes.extend_from_slice(&frontier);
@@ -141,9 +178,14 @@ pub fn routes_from(
         while !frontier.is_empty() {
             frontier.sort_unstable_by_key(|r| r.destination);
             for r in &frontier {
+                let mut found = None;
                 let mut reach = |dest: NodeId| {
                     if marks.visit(dest) {
-                        next.push(Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                        let route = Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 };
+                        if stop == Some(dest) {
+                            found = Some(route);
+                        }
+                        next.push(route);
                     }
                 };
                 if both_ways {
@@ -157,13 +199,15 @@ pub fn routes_from(
                         reach(t.dest);
                     }
                 }
+                if found.is_some() {
+                    return (routes, valid_until, found);
+                }
             }
             routes.extend_from_slice(&next);
             std::mem::swap(&mut frontier, &mut next);
             next.clear();
         }
-        routes.sort_unstable_by_key(|r| r.destination);
-        (RouteTable { routes }, valid_until)
+        (routes, valid_until, None)
     })
 }
 
@@ -315,6 +359,10 @@ mod tests {
             };
             let got: Vec<Route> = table.iter().copied().collect();
             proptest::prop_assert_eq!(&got, &reference(now));
+            // The stopped search finds each route of the table, and no other.
+            for d in 0..32 {
+                proptest::prop_assert_eq!(route_to(0, now, &nb, &topo, both_ways, d), table.get(d).copied());
+            }
             // The table stays right until the expiry it names, and that
             // expiry is a real one (not later than every input's).
             let last = if until == SimTime::NEVER { t(100) } else { until };
