@@ -31,7 +31,8 @@ enum Command {
         #[command(subcommand)]
         action: ScenarioAction,
     },
-    /// Time straight sailing (beacons + Boids) at several swarm sizes.
+    /// Time straight sailing at several swarm sizes, or run the benchmark
+    /// suite (--suite).
     Bench(BenchArgs),
     /// Regenerate the paper's evaluation figures (Section V).
     Reproduce(ReproduceArgs),
@@ -116,6 +117,30 @@ struct BenchArgs {
     /// Extra configuration overrides.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Run the benchmark suite instead: its named cases, each in a child
+    /// process of its own (so each peak memory is that case's), with a
+    /// table on stdout. --n, --duration, --scale-area and --set do not
+    /// apply to it.
+    #[arg(long, conflicts_with_all = ["sizes", "duration", "scale_area", "set"])]
+    suite: bool,
+    /// Suite cases to run, comma separated (default: all): olsr-static-1000,
+    /// binc-1000, binc-10000, binc-100000.
+    #[arg(long, value_name = "NAME,...", value_delimiter = ',', requires = "suite")]
+    cases: Vec<String>,
+    /// Multiply every suite case's simulated time by F (e.g. 0.02 for a
+    /// smoke test).
+    #[arg(long, value_name = "F", conflicts_with = "quick")]
+    duration_scale: Option<String>,
+    /// Short suite runs: --duration-scale 0.02.
+    #[arg(long)]
+    quick: bool,
+    /// Also write the suite's results to FILE as JSON (docs/outputs.md).
+    #[arg(long, value_name = "FILE", requires = "suite")]
+    json: Option<PathBuf>,
+    /// Run one suite case in this process and print its result as one JSON
+    /// line (what --suite runs in each child process).
+    #[arg(long, value_name = "NAME", hide = true, conflicts_with_all = ["suite", "sizes", "duration", "scale_area", "set"])]
+    case: Option<String>,
 }
 
 /// The progress bar on screen, cleared by an interrupt.
@@ -186,7 +211,7 @@ pub fn main() -> Result<()> {
             print!("{}", cfg.to_toml());
             Ok(())
         }
-        Command::Bench(b) => bench(b),
+        Command::Bench(b) => bench(b, cli.threads),
         Command::Reproduce(r) => reproduce(r),
     }
 }
@@ -328,9 +353,14 @@ fn default_run_name(cfg: &Config) -> String {
 
 /// The pcap file must be a file name in an existing directory.
 fn check_pcap_path(p: &Path) -> Result<(), ConfigError> {
-    let fail = |message: String| ConfigError::File { file: format!("--pcap {}", p.display()), message };
+    check_file_path("--pcap", "capture.pcap", p)
+}
+
+/// The file of `flag` must be a file name in an existing directory.
+fn check_file_path(flag: &str, example: &str, p: &Path) -> Result<(), ConfigError> {
+    let fail = |message: String| ConfigError::File { file: format!("{flag} {}", p.display()), message };
     if p.file_name().is_none() || p.is_dir() {
-        return Err(fail("is a directory; --pcap takes a file name, such as capture.pcap".into()));
+        return Err(fail(format!("is a directory; {flag} takes a file name, such as {example}")));
     }
     let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     match std::fs::metadata(parent) {
@@ -473,7 +503,13 @@ fn print_summary(s: &Summary) {
     }
 }
 
-fn bench(b: BenchArgs) -> Result<()> {
+fn bench(b: BenchArgs, threads: Option<usize>) -> Result<()> {
+    if b.suite || b.case.is_some() {
+        return bench_suite(b, threads);
+    }
+    if b.quick || b.duration_scale.is_some() {
+        return Err(BadArgument("--duration-scale and --quick go with --suite".into()).into());
+    }
     println!(
         "{:>8} {:>10} {:>10} {:>12} {:>14} {:>12}",
         "n", "sim_s", "wall_s", "events", "events_per_s", "steps_per_s"
@@ -508,6 +544,69 @@ fn bench(b: BenchArgs) -> Result<()> {
             ev as f64 / wall,
             sim.steps_done() as f64 / wall
         );
+    }
+    Ok(())
+}
+
+/// `bench --suite` (each case in a child process) and its child, `bench
+/// --case NAME`.
+fn bench_suite(b: BenchArgs, threads: Option<usize>) -> Result<()> {
+    use binc_sim::bench;
+    let unknown =
+        |flag: &str, name: &str| BadArgument(format!("{flag} {name}: unknown case; allowed: {}", bench::case_names()));
+    let cases: Vec<&bench::Case> = match (&b.case, b.cases.is_empty()) {
+        (Some(name), _) => vec![bench::case(name).ok_or_else(|| unknown("--case", name))?],
+        (None, true) => bench::CASES.iter().collect(),
+        (None, false) => b
+            .cases
+            .iter()
+            .map(|name| bench::case(name.trim()).ok_or_else(|| unknown("--cases", name)))
+            .collect::<Result<_, _>>()?,
+    };
+    let (scale, shown) = match &b.duration_scale {
+        Some(text) => (text.trim().parse::<f64>().unwrap_or(f64::NAN), text.clone()),
+        None if b.quick => (bench::QUICK_SCALE, format!("{} (--quick)", bench::QUICK_SCALE)),
+        None => (1.0, "1".into()),
+    };
+    bench::check_scale(scale, &cases).map_err(|e| BadArgument(format!("--duration-scale {shown}: {e}")))?;
+    if b.case.is_some() {
+        let r = bench::run_case(cases[0], scale).with_context(|| format!("bench case {}", cases[0].name))?;
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    if let Some(p) = &b.json {
+        check_file_path("--json", "bench.json", p)?;
+    }
+    let exe = std::env::current_exe().context("finding the binc executable")?;
+    println!("{}", bench::table_header());
+    let mut results = Vec::new();
+    for c in cases {
+        let mut cmd = std::process::Command::new(&exe);
+        if let Some(t) = threads {
+            cmd.arg("--threads").arg(t.to_string());
+        }
+        cmd.args(["bench", "--case", c.name, "--duration-scale", &scale.to_string()]);
+        let out = cmd
+            .stderr(std::process::Stdio::inherit())
+            .output()
+            .with_context(|| format!("starting bench case {}", c.name))?;
+        if !out.status.success() {
+            anyhow::bail!("bench case {} failed ({})", c.name, out.status);
+        }
+        let r: bench::CaseResult = serde_json::from_slice(&out.stdout)
+            .with_context(|| format!("reading the result of bench case {}", c.name))?;
+        println!("{}", bench::table_row(&r));
+        results.push(r);
+    }
+    if let Some(p) = &b.json {
+        let report = bench::SuiteReport {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            duration_scale: scale,
+            threads: rayon::current_num_threads(),
+            cases: results,
+        };
+        let text = serde_json::to_string_pretty(&report)? + "\n";
+        std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! driven by a deterministic event engine. Nodes know each other only
 //! through the bytes their protocols exchange.
 
+pub mod bench;
 pub mod clusters;
 pub mod config;
 pub mod engine;

@@ -51,6 +51,9 @@ pub struct NetStats {
     pub bytes_sent: [u64; 2],
     /// Packets received intact.
     pub receptions: u64,
+    /// Messages inside the packets received intact (each well-formed
+    /// message of a packet counts once per receiver).
+    pub message_receptions: u64,
     /// Receptions lost, by cause.
     pub lost: Losses,
     /// Transmitted packets that did not parse (a protocol bug if non-zero).
@@ -67,14 +70,16 @@ pub struct NetStats {
 }
 
 impl NetStats {
-    /// Accounts one transmitted packet by its header and message types.
-    pub fn count_tx(&mut self, channel: Channel, bytes: &[u8]) {
+    /// Accounts one transmitted packet by its header and message types, and
+    /// returns how many well-formed messages it carries.
+    pub fn count_tx(&mut self, channel: Channel, bytes: &[u8]) -> u32 {
         self.packets_sent[channel.index()] += 1;
         self.bytes_sent[channel.index()] += bytes.len() as u64;
         let Ok(p) = Packet::new_checked(bytes) else {
             self.malformed_tx += 1;
-            return;
+            return 0;
         };
+        let mut messages = 0;
         self.packet_header_bytes += PACKET_HEADER_LEN as u64;
         let ch = channel.index();
         self.routing_bytes[ch] += PACKET_HEADER_LEN as u64;
@@ -87,10 +92,12 @@ impl NetStats {
                     let (routing, control) = purpose_split(m.message_type(), usize::from(m.message_size()));
                     self.routing_bytes[ch] += routing as u64;
                     self.control_bytes[ch] += control as u64;
+                    messages += 1;
                 }
                 Err(_) => self.malformed_tx += 1,
             }
         }
+        messages
     }
 
     /// Messages transmitted per type name (originated and forwarded).
@@ -318,7 +325,7 @@ mod tests {
         other.body = MessageBody::Unknown { msg_type: 200, bytes: vec![1, 2, 3, 4] };
         let bytes = PacketRepr { sequence: 1, messages: vec![beacon, other] }.to_bytes().unwrap();
         let mut s = NetStats::default();
-        s.count_tx(Channel::Short, &bytes);
+        assert_eq!(s.count_tx(Channel::Short, &bytes), 2);
         assert_eq!(s.packet_header_bytes, 4);
         assert_eq!(s.by_type[&msg_type::BEACON], TypeCount { messages: 1, bytes: 28 });
         assert_eq!(s.by_type[&200], TypeCount { messages: 1, bytes: 16 });

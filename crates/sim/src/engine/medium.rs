@@ -63,6 +63,8 @@ pub(super) struct Transmission {
     sender: u32,
     channel: Channel,
     frame: Frame,
+    /// Well-formed messages in a protocol frame (0 for data frames).
+    messages: u32,
     receivers: Vec<Rx>,
 }
 
@@ -226,13 +228,14 @@ impl Simulation {
             }
             return;
         }
-        match frame.kind {
+        let messages = match frame.kind {
             FrameKind::Protocol => self.recorder.net.count_tx(channel, &frame.bytes),
             FrameKind::Data => {
                 self.traffic.data.frames += 1;
                 self.traffic.data.bytes += frame.bytes.len() as u64;
+                0
             }
-        }
+        };
         if let Some(tap) = self.medium.tap.as_mut() {
             let rec =
                 TxRecord { time: t, sender: i, channel, kind: frame.kind, target: frame.target, bytes: &frame.bytes };
@@ -307,7 +310,7 @@ impl Simulation {
             receivers.push(Rx { node: j, fate });
         }
         self.medium.cand_buf = cands;
-        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, receivers });
+        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, messages, receivers });
         self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
     }
 
@@ -343,6 +346,7 @@ impl Simulation {
                 Fate::Ok => {
                     let j = rx.node;
                     self.recorder.net.receptions += 1;
+                    self.recorder.net.message_receptions += u64::from(tx.messages);
                     let k = self.kinematics(j, t);
                     let r = Received { channel: tx.channel, source: tx.sender, bytes: &tx.frame.bytes };
                     self.protocols[j as usize].on_receive(t, r, &k, &mut out);
