@@ -166,6 +166,9 @@ fn routing(c: &mut Criterion) {
     let sym: BTreeSet<NodeId> = nb.sym_neighbours(NOW).map(|(n, _)| n).collect();
     let two_hop: BTreeSet<(NodeId, NodeId)> = nb.two_hop_pairs(NOW).collect();
     let edges: BTreeSet<(NodeId, NodeId)> = topo.edges(NOW).map(|(k, _)| k).collect();
+    // A realistic rebuild: the table reaches most of the 1,000 nodes.
+    let reached = compute_routes(me, &sym, &two_hop, &edges).len();
+    assert!(reached > N as usize / 2, "the synthetic topology is too sparse: {reached} routes");
     let mut g = c.benchmark_group("routing_1000_nodes");
     g.bench_function("routes_from", |b| b.iter(|| routes_from(me, NOW, &nb, topo.edges(NOW))));
     g.bench_function("compute_routes", |b| b.iter(|| compute_routes(me, &sym, &two_hop, &edges)));
