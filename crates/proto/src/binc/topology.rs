@@ -40,6 +40,14 @@ impl ClusterDirectory {
     /// Takes `head`'s list from an HTC with `ansn` valid until `expires`,
     /// unless a newer list of that head is held. Returns whether it did.
     pub fn update(&mut self, now: SimTime, head: NodeId, ansn: u16, expires: SimTime, members: Vec<NodeId>) -> bool {
+        if let Some((a, t, old)) = self.lists.get_mut(&head)
+            && *a == ansn
+            && *old == members
+        {
+            // A periodic repeat: the same list lives on.
+            *t = expires;
+            return true;
+        }
         let newer = self.lists.get(&head).is_none_or(|(a, t, _)| *t < now || !crate::seq_newer(*a, ansn));
         if newer {
             self.withdraw(head);

@@ -47,6 +47,13 @@ pub struct Neighbourhood {
     pub mprs: BTreeSet<NodeId>,
     /// MPR selector set: MS_main_addr -> MS_time.
     pub mpr_selectors: BTreeMap<NodeId, SimTime>,
+    /// Counts the changes HELLO processing and purging made to the inputs
+    /// of MPR selection (symmetric neighbours, willingness, 2-hop pairs).
+    generation: u64,
+    /// The `mprs` were computed at this generation, with this redundancy
+    /// option, and stay right until this time (the first expiry among
+    /// their inputs).
+    mprs_for: Option<(u64, bool, SimTime)>,
 }
 
 impl Neighbourhood {
@@ -150,6 +157,9 @@ impl Neighbourhood {
         if entries.iter().any(|(n, c)| *n == me && c.neighbor_type() == NeighborType::MprNeigh) {
             self.mpr_selectors.insert(from, now + validity);
         }
+        if changed {
+            self.generation += 1;
+        }
         changed
     }
 
@@ -157,7 +167,22 @@ impl Neighbourhood {
     /// after recomputing the MPR set. Neighbours whose link tuple expired
     /// are left out.
     pub fn hello_entries(&mut self, me: NodeId, now: SimTime, remove_redundant: bool) -> Vec<(NodeId, LinkCode)> {
-        self.mprs = self.compute_mprs(me, now, remove_redundant);
+        // Section 8.3: the MPR set is recomputed when the neighbourhood
+        // changes; between changes (and before an input expires) it is the
+        // same set, so it is kept.
+        let fresh =
+            self.mprs_for.is_some_and(|(g, r, until)| g == self.generation && r == remove_redundant && now <= until);
+        if !fresh {
+            self.mprs = self.compute_mprs(me, now, remove_redundant);
+            let sym_until = self.links.values().map(|l| l.sym_time).filter(|t| *t >= now);
+            let two_hop_until = self
+                .two_hop
+                .iter()
+                .filter(|((via, _), t)| **t >= now && self.is_sym_neighbour(*via, now))
+                .map(|(_, t)| *t);
+            let until = sym_until.chain(two_hop_until).min().unwrap_or(SimTime::NEVER);
+            self.mprs_for = Some((self.generation, remove_redundant, until));
+        }
         self.links
             .iter()
             .filter(|(_, l)| l.time >= now)
@@ -193,7 +218,11 @@ impl Neighbourhood {
         self.neighbours.retain(|n, _| links.contains_key(n));
         self.two_hop.retain(|(via, _), t| *t >= now && sym(via));
         self.mpr_selectors.retain(|n, t| *t >= now && sym(n));
-        before != (self.links.len(), self.two_hop.len())
+        let changed = before != (self.links.len(), self.two_hop.len());
+        if changed {
+            self.generation += 1;
+        }
+        changed
     }
 }
 
@@ -510,6 +539,34 @@ mod tests {
                 let want: Vec<_> = map.iter().filter(|(_, t)| t.1 >= now).map(|(k, t)| (*k, t.1)).collect();
                 proptest::prop_assert_eq!(got, want);
                 proptest::prop_assert_eq!(set.len(), map.len());
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The MPR set kept between HELLOs is always the one a fresh
+        /// selection would give, whatever HELLOs came in and whatever
+        /// expired.
+        #[test]
+        fn kept_mprs_are_fresh_mprs(
+            hellos in proptest::collection::vec(
+                (1u32..8, proptest::collection::vec((0u32..12, 0u8..16), 0..6), 1u64..10, 0u64..3, proptest::bool::weighted(0.2)),
+                0..60,
+            ),
+        ) {
+            let mut nb = Neighbourhood::default();
+            let mut now = SimTime::ZERO;
+            for (from, entries, v, dt, purge) in hellos {
+                now += SimDuration(dt * 1_000_000);
+                let entries: Vec<(NodeId, LinkCode)> =
+                    entries.into_iter().map(|(n, c)| (n, LinkCode(c))).filter(|(_, c)| c.is_valid()).collect();
+                let hold = SimDuration(6_000_000);
+                nb.process_hello(0, now, from, SimDuration(v * 1_000_000), hold, 3, &entries);
+                if purge {
+                    nb.purge(now);
+                }
+                nb.hello_entries(0, now, true);
+                proptest::prop_assert_eq!(&nb.mprs, &nb.compute_mprs(0, now, true));
             }
         }
     }
