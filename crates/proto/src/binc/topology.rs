@@ -50,24 +50,40 @@ impl ClusterDirectory {
         }
         let newer = self.lists.get(&head).is_none_or(|(a, t, _)| *t < now || !crate::seq_newer(*a, ansn));
         if newer {
-            self.withdraw(head);
-            for &m in members.iter().chain(std::iter::once(&head)) {
-                self.claims.entry(m).or_default().insert(head);
+            // Only the members that came or went change their claims.
+            let mut new: Vec<NodeId> = members.iter().copied().chain(std::iter::once(head)).collect();
+            new.sort_unstable();
+            new.dedup();
+            let mut old: Vec<NodeId> = match self.lists.get(&head) {
+                Some((_, _, o)) => o.iter().copied().chain(std::iter::once(head)).collect(),
+                None => Vec::new(),
+            };
+            old.sort_unstable();
+            old.dedup();
+            for m in old.iter().filter(|m| new.binary_search(m).is_err()) {
+                self.unclaim(*m, head);
+            }
+            for m in new.iter().filter(|m| old.binary_search(m).is_err()) {
+                self.claims.entry(*m).or_default().insert(head);
             }
             self.lists.insert(head, (ansn, expires, members));
         }
         newer
     }
 
+    fn unclaim(&mut self, m: NodeId, head: NodeId) {
+        if let Some(c) = self.claims.get_mut(&m) {
+            c.remove(&head);
+            if c.is_empty() {
+                self.claims.remove(&m);
+            }
+        }
+    }
+
     fn withdraw(&mut self, head: NodeId) {
         let Some((_, _, old)) = self.lists.remove(&head) else { return };
-        for m in old.iter().chain(std::iter::once(&head)) {
-            if let Some(c) = self.claims.get_mut(m) {
-                c.remove(&head);
-                if c.is_empty() {
-                    self.claims.remove(m);
-                }
-            }
+        for &m in old.iter().chain(std::iter::once(&head)) {
+            self.unclaim(m, head);
         }
     }
 

@@ -137,7 +137,11 @@ impl Neighbourhood {
         changed |= self.neighbours.insert(from, willingness) != Some(willingness);
         changed |= was_sym != self.is_sym_neighbour(from, now);
         if was_sym && !self.is_sym_neighbour(from, now) {
-            self.two_hop.retain(|(via, _), _| *via != from);
+            let gone: Vec<(NodeId, NodeId)> =
+                self.two_hop.range((from, NodeId::MIN)..=(from, NodeId::MAX)).map(|(k, _)| *k).collect();
+            for k in gone {
+                self.two_hop.remove(&k);
+            }
             self.mpr_selectors.remove(&from);
         }
         // 8.2.1 2-hop set, only from a symmetric neighbour.
