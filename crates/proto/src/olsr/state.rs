@@ -126,6 +126,9 @@ impl Neighbourhood {
                 // tuples (section 8.5), below.
                 LinkType::Lost => l.sym_time = before(now),
                 LinkType::Sym | LinkType::Asym => {
+                    // A shorter validity than before moves an expiry the
+                    // caches (MPR set, routes) rely on: a change.
+                    changed |= now + validity < l.sym_time;
                     l.sym_time = now + validity;
                     l.time = l.sym_time + neighb_hold;
                 }
@@ -150,7 +153,7 @@ impl Neighbourhood {
                 match code.neighbor_type() {
                     NeighborType::SymNeigh | NeighborType::MprNeigh if z != me => {
                         let old = self.two_hop.insert((from, z), now + validity);
-                        changed |= old.is_none_or(|t| t < now);
+                        changed |= old.is_none_or(|t| t < now || now + validity < t);
                     }
                     NeighborType::NotNeigh => changed |= self.two_hop.remove(&(from, z)).is_some(),
                     _ => {}
@@ -279,7 +282,7 @@ impl TopologySet {
             let mut k = 0;
             let mut changed = false;
             while k < tuples.len() && tuples[k].seq == ansn && advertised.next_if_eq(&tuples[k].dest).is_some() {
-                changed |= tuples[k].time < now;
+                changed |= tuples[k].time < now || time < tuples[k].time;
                 tuples[k].time = time;
                 k += 1;
             }
@@ -308,7 +311,7 @@ impl TopologySet {
         for dest in advertised {
             match tuples.binary_search_by_key(&dest, |t| t.dest) {
                 Ok(k) => {
-                    changed |= tuples[k].time < now;
+                    changed |= tuples[k].time < now || time < tuples[k].time;
                     tuples[k] = TopologyTuple { dest, seq: ansn, time };
                 }
                 Err(k) => {
@@ -515,7 +518,8 @@ mod tests {
             map.remove(&k);
         }
         for &d in advertised {
-            changed |= map.insert((origin, d), (ansn, now + validity)).is_none_or(|t| t.1 < now);
+            changed |=
+                map.insert((origin, d), (ansn, now + validity)).is_none_or(|t| t.1 < now || now + validity < t.1);
         }
         changed
     }
