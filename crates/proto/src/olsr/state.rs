@@ -389,15 +389,45 @@ pub struct DuplicateTuple {
     pub time: SimTime,
 }
 
+/// A duplicate tuple packed into one word: D_time in the low 60 bits
+/// (microseconds: 36,000 years), D_iface_list in bits 60-61,
+/// D_retransmitted in bit 62. A node holds thousands of tuples in a
+/// connected network, so their size is most of its memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Packed(u64);
+
+impl Packed {
+    const TIME: u64 = (1 << 60) - 1;
+
+    fn new(t: DuplicateTuple) -> Packed {
+        debug_assert!(t.time.0 <= Self::TIME && t.ifaces < 4);
+        Packed(t.time.0.min(Self::TIME) | u64::from(t.ifaces & 3) << 60 | u64::from(t.retransmitted) << 62)
+    }
+
+    fn get(self) -> DuplicateTuple {
+        DuplicateTuple {
+            retransmitted: self.0 >> 62 & 1 == 1,
+            ifaces: (self.0 >> 60 & 3) as u8,
+            time: SimTime(self.0 & Self::TIME),
+        }
+    }
+}
+
+/// The key (D_addr, D_seq_num) in one word.
+fn dup_key(origin: NodeId, seq: u16) -> u64 {
+    u64::from(origin) << 16 | u64::from(seq)
+}
+
 /// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple, hashed (it is
-/// only ever looked up by key). A tuple is made when a message is
-/// processed (step 3) or considered for forwarding (section 3.4.1),
-/// whichever comes first, so that a message is processed once whoever
-/// relays it, and relayed at most once per interface. Expired tuples count
-/// as absent; `purge` drops them at most once per DUP_HOLD_TIME.
+/// only ever looked up by key) and packed into two words a tuple. A tuple
+/// is made when a message is processed (step 3) or considered for
+/// forwarding (section 3.4.1), whichever comes first, so that a message is
+/// processed once whoever relays it, and relayed at most once per
+/// interface. Expired tuples count as absent; `purge` drops them at most
+/// once per DUP_HOLD_TIME.
 #[derive(Debug, Clone, Default)]
 pub struct DuplicateSet {
-    tuples: FxHashMap<(NodeId, u16), DuplicateTuple>,
+    tuples: FxHashMap<u64, Packed>,
     next_purge: SimTime,
 }
 
@@ -405,7 +435,7 @@ impl DuplicateSet {
     /// Section 3.4 step 3.1: whether (origin, seq) has been processed and
     /// is still remembered.
     pub fn processed(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
-        self.tuples.get(&(origin, seq)).is_some_and(|d| d.time >= now)
+        self.tuples.get(&dup_key(origin, seq)).is_some_and(|d| d.get().time >= now)
     }
 
     /// Section 3.4 step 3.2: records that (origin, seq) was processed, for
@@ -414,9 +444,9 @@ impl DuplicateSet {
     /// recorded, so a copy relayed by a symmetric neighbour is still
     /// processed.
     pub fn record_processed(&mut self, now: SimTime, origin: NodeId, seq: u16, hold: SimDuration) {
-        let fresh = DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold };
-        let d = self.tuples.entry((origin, seq)).or_insert(fresh);
-        if d.time < now {
+        let fresh = Packed::new(DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold });
+        let d = self.tuples.entry(dup_key(origin, seq)).or_insert(fresh);
+        if d.get().time < now {
             *d = fresh;
         }
     }
@@ -438,15 +468,16 @@ impl DuplicateSet {
         hold: SimDuration,
     ) -> bool {
         let bit = 1u8 << channel.index();
-        let d =
-            self.tuples.entry((origin, seq)).or_insert(DuplicateTuple { retransmitted: false, ifaces: 0, time: now });
+        let unseen = Packed::new(DuplicateTuple { retransmitted: false, ifaces: 0, time: now });
+        let slot = self.tuples.entry(dup_key(origin, seq)).or_insert(unseen);
+        let d = slot.get();
         let live = d.time >= now;
         if live && (d.retransmitted || d.ifaces & bit != 0) {
             return false;
         }
         let retransmit = from_selector && ttl > 1;
         let ifaces = if live { d.ifaces } else { 0 } | bit;
-        *d = DuplicateTuple { retransmitted: retransmit, ifaces, time: now + hold };
+        *slot = Packed::new(DuplicateTuple { retransmitted: retransmit, ifaces, time: now + hold });
         retransmit
     }
 
@@ -466,7 +497,7 @@ impl DuplicateSet {
         if now < self.next_purge {
             return;
         }
-        self.tuples.retain(|_, d| d.time >= now);
+        self.tuples.retain(|_, d| d.get().time >= now);
         self.next_purge = now + hold;
     }
 }
@@ -522,6 +553,18 @@ mod tests {
                 map.insert((origin, d), (ansn, now + validity)).is_none_or(|t| t.1 < now || now + validity < t.1);
         }
         changed
+    }
+
+    #[test]
+    fn a_packed_duplicate_tuple_keeps_every_field() {
+        for (retransmitted, ifaces, time) in
+            [(false, 0, 0), (true, 3, (1 << 60) - 1), (true, 1, 30_000_000), (false, 2, 7)]
+        {
+            let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(time) };
+            assert_eq!(Packed::new(t).get(), t);
+        }
+        assert_ne!(dup_key(1, 2), dup_key(2, 1));
+        assert_eq!(dup_key(u32::MAX, u16::MAX) >> 16, u64::from(u32::MAX));
     }
 
     proptest::proptest! {
