@@ -250,9 +250,9 @@ pub struct TopologyTuple {
 /// route calculation reads a last hop's destinations in one lookup.
 #[derive(Debug, Clone, Default)]
 pub struct TopologySet {
-    /// Up to four tuples of an originator live in its map slot, so that a
-    /// TC costs one cache miss, not two.
-    by_last: FxHashMap<NodeId, SmallVec<[TopologyTuple; 4]>>,
+    /// Up to three tuples of an originator live in its map slot (64 bytes,
+    /// one cache line), so that a TC costs one cache miss, not two.
+    by_last: FxHashMap<NodeId, SmallVec<[TopologyTuple; 3]>>,
     len: usize,
     next_purge: SimTime,
 }
@@ -424,7 +424,7 @@ fn dup_key(origin: NodeId, seq: u16) -> u64 {
 /// forwarding (section 3.4.1), whichever comes first, so that a message is
 /// processed once whoever relays it, and relayed at most once per
 /// interface. Expired tuples count as absent; `purge` drops them at most
-/// once per DUP_HOLD_TIME.
+/// four times per DUP_HOLD_TIME.
 #[derive(Debug, Clone, Default)]
 pub struct DuplicateSet {
     tuples: FxHashMap<u64, Packed>,
@@ -491,14 +491,15 @@ impl DuplicateSet {
         self.tuples.is_empty()
     }
 
-    /// Removes expired tuples, at most once per `hold`: expired tuples
-    /// already count as absent, so this only bounds memory.
+    /// Removes expired tuples, at most four times per `hold`: expired
+    /// tuples already count as absent, so this only bounds memory (to 1.25
+    /// hold times' worth of tuples).
     pub fn purge(&mut self, now: SimTime, hold: SimDuration) {
         if now < self.next_purge {
             return;
         }
         self.tuples.retain(|_, d| d.get().time >= now);
-        self.next_purge = now + hold;
+        self.next_purge = now + SimDuration(hold.0 / 4);
     }
 }
 
