@@ -1,5 +1,8 @@
 //! A uniform spatial grid, rebuilt every step, for neighbour queries in
 //! O(N log N) build and O(neighbours) query, whatever the extent of the swarm.
+//! A rebuild from positions ([`Grid::rebuild_positions`]) starts from the
+//! previous order, which the nodes have barely left in one step, so its
+//! sort costs about O(N).
 //!
 //! Nodes are sorted by (cell row, cell column, node id). The cells of one
 //! row are contiguous in that order, so a disc query does one binary search
@@ -20,6 +23,8 @@ struct Entry {
 pub struct Grid {
     cell: f64,
     entries: Vec<Entry>,
+    /// Scratch of [`Grid::rebuild_positions`]: which nodes are indexed.
+    present: Vec<bool>,
 }
 
 fn cell_coord(x: f64, cell: f64) -> i32 {
@@ -35,7 +40,7 @@ impl Grid {
     /// An empty grid with square cells of side `cell` m.
     pub fn new(cell: f64) -> Self {
         assert!(cell > 0.0 && cell.is_finite(), "grid cell must be positive");
-        Grid { cell, entries: Vec::new() }
+        Grid { cell, entries: Vec::new(), present: Vec::new() }
     }
 
     /// Cell side, m.
@@ -53,6 +58,39 @@ impl Grid {
             pos,
         }));
         self.entries.sort_unstable_by_key(|e| (e.key, e.node));
+    }
+
+    /// Replaces the contents with the nodes `i` of `pos` for which
+    /// `include(i)` holds, at `pos[i]`: the same grid as [`Grid::rebuild`]
+    /// of those nodes, sorted from the previous order (a run-adaptive sort
+    /// of nearly sorted keys). The (cell, node) keys are distinct, so the
+    /// order is the same whatever the sort.
+    pub fn rebuild_positions(&mut self, pos: &[DVec2], include: impl Fn(usize) -> bool) {
+        let cell = self.cell;
+        let present = &mut self.present;
+        present.clear();
+        present.resize(pos.len(), false);
+        self.entries.retain_mut(|e| {
+            let i = e.node as usize;
+            if i < pos.len() && include(i) {
+                present[i] = true;
+                e.pos = pos[i];
+                e.key = key(cell_coord(e.pos.x, cell), cell_coord(e.pos.y, cell));
+                true
+            } else {
+                false
+            }
+        });
+        for (i, p) in pos.iter().enumerate() {
+            if !present[i] && include(i) {
+                self.entries.push(Entry {
+                    key: key(cell_coord(p.x, cell), cell_coord(p.y, cell)),
+                    node: i as u32,
+                    pos: *p,
+                });
+            }
+        }
+        self.entries.sort_by_key(|e| (e.key, e.node));
     }
 
     /// Number of indexed nodes.
@@ -88,14 +126,73 @@ impl Grid {
     }
 
     /// Calls `f(a, b, distance)` once for every unordered pair of indexed
-    /// nodes within `radius` of each other, with `a < b`.
+    /// nodes within `radius` of each other, with `a < b`, in a deterministic
+    /// order: by the first node's place in the grid, then as
+    /// [`Grid::for_each_within`] visits the second.
     pub fn for_each_pair_within(&self, radius: f64, mut f: impl FnMut(u32, u32, f64)) {
+        if !(radius <= self.cell) {
+            // Queries may span more than the three rows and columns around
+            // a node's cell: one binary search per row.
+            for e in &self.entries {
+                self.for_each_within(e.pos, radius, |other, _, d| {
+                    if other > e.node {
+                        f(e.node, other, d);
+                    }
+                });
+            }
+            return;
+        }
+        let r2 = radius * radius;
+        // cursor[k]: the first entry at or after cell (cx - 1, cy + k - 1) of
+        // the current entry's cell (cx, cy). Those cells only grow as the
+        // entries are walked in order, so each cursor only moves forward.
+        let mut cursor = [0usize; 3];
+        let mut cell_key = None;
         for e in &self.entries {
-            self.for_each_within(e.pos, radius, |other, _, d| {
-                if other > e.node {
-                    f(e.node, other, d);
+            let c = e.pos;
+            let (cx, cy) = (cell_coord(c.x, self.cell), cell_coord(c.y, self.cell));
+            let (x0, x1) = (cell_coord(c.x - radius, self.cell), cell_coord(c.x + radius, self.cell));
+            let (y0, y1) = (cell_coord(c.y - radius, self.cell), cell_coord(c.y + radius, self.cell));
+            let near = cx > i32::MIN + 1
+                && cy > i32::MIN + 1
+                && cy < i32::MAX - 1
+                && x0 >= cx - 1
+                && y0 >= cy - 1
+                && y1 <= cy + 1;
+            if !near {
+                self.for_each_within(c, radius, |other, _, d| {
+                    if other > e.node {
+                        f(e.node, other, d);
+                    }
+                });
+                continue;
+            }
+            if cell_key != Some(e.key) {
+                cell_key = Some(e.key);
+                for (k, cur) in cursor.iter_mut().enumerate() {
+                    let lo = key(cx - 1, cy + k as i32 - 1);
+                    while *cur < self.entries.len() && self.entries[*cur].key < lo {
+                        *cur += 1;
+                    }
                 }
-            });
+            }
+            for cy2 in y0..=y1 {
+                let lo = key(x0, cy2);
+                let hi = key(x1, cy2);
+                let mut start = cursor[(cy2 - cy + 1) as usize];
+                while start < self.entries.len() && self.entries[start].key < lo {
+                    start += 1;
+                }
+                for o in &self.entries[start..] {
+                    if o.key > hi {
+                        break;
+                    }
+                    let d2 = o.pos.distance_squared(c);
+                    if d2 <= r2 && o.node > e.node {
+                        f(e.node, o.node, d2.sqrt());
+                    }
+                }
+            }
         }
     }
 }
@@ -136,6 +233,55 @@ mod tests {
                 }
             }
             prop_assert_eq!(pairs, want);
+        }
+
+        /// A rebuild from positions, after any earlier contents, is the
+        /// grid a fresh rebuild makes: the same visiting order of queries
+        /// and pairs.
+        #[test]
+        fn rebuild_from_previous_order_is_a_fresh_rebuild(
+            a in proptest::collection::vec((-900.0f64..900.0, -900.0f64..900.0), 0..80),
+            b in proptest::collection::vec((-900.0f64..900.0, -900.0f64..900.0), 0..80),
+            keep in proptest::collection::vec(proptest::bool::ANY, 80),
+            radius in 0.0f64..400.0, cell in 10.0f64..300.0,
+        ) {
+            let pa: Vec<DVec2> = a.iter().map(|&p| DVec2::from(p)).collect();
+            let pb: Vec<DVec2> = b.iter().map(|&p| DVec2::from(p)).collect();
+            let mut g = Grid::new(cell);
+            g.rebuild_positions(&pa, |_| true);
+            g.rebuild_positions(&pb, |i| keep[i]);
+            let mut fresh = Grid::new(cell);
+            fresh.rebuild(pb.iter().enumerate().filter(|(i, _)| keep[*i]).map(|(i, p)| (i as u32, *p)));
+            let pairs = |g: &Grid| {
+                let mut v = Vec::new();
+                g.for_each_pair_within(radius, |x, y, d| v.push((x, y, d.to_bits())));
+                v
+            };
+            prop_assert_eq!(pairs(&g), pairs(&fresh));
+            for c in pb.iter().take(5) {
+                let (mut x, mut y) = (Vec::new(), Vec::new());
+                g.for_each_within(*c, radius, |n, _, d| x.push((n, d.to_bits())));
+                fresh.for_each_within(*c, radius, |n, _, d| y.push((n, d.to_bits())));
+                prop_assert_eq!(x, y);
+            }
+        }
+
+        /// The pair walk visits pairs in the order of one disc query per
+        /// node, whatever the radius relative to the cell.
+        #[test]
+        fn pair_walk_order_matches_disc_queries(
+            pts in proptest::collection::vec((-600.0f64..600.0, -600.0f64..600.0), 0..100),
+            radius in 0.0f64..300.0, cell in 10.0f64..300.0,
+        ) {
+            let mut g = Grid::new(cell);
+            g.rebuild(pts.iter().enumerate().map(|(i, &p)| (i as u32, DVec2::from(p))));
+            let mut got = Vec::new();
+            g.for_each_pair_within(radius, |a, b, d| got.push((a, b, d.to_bits())));
+            let mut want = Vec::new();
+            for e in &g.entries {
+                g.for_each_within(e.pos, radius, |o, _, d| if o > e.node { want.push((e.node, o, d.to_bits())) });
+            }
+            prop_assert_eq!(got, want);
         }
     }
 

@@ -128,6 +128,8 @@ pub(super) struct Medium {
     out_buf: Vec<Outgoing>,
     /// Scratch: the candidate receivers of a transmission and distances.
     cand_buf: Vec<(u32, f64)>,
+    /// Receiver lists of ended transmissions, for reuse.
+    rx_pool: Vec<Vec<Rx>>,
     /// Sees every frame put on air.
     pub tap: Option<Box<dyn PacketTap>>,
     /// The first error of the tap, reported at the end of the step.
@@ -146,6 +148,7 @@ impl Medium {
             free_txs: Vec::new(),
             out_buf: Vec::new(),
             cand_buf: Vec::new(),
+            rx_pool: Vec::new(),
             tap: None,
             tap_error: None,
         }
@@ -260,20 +263,21 @@ impl Simulation {
         }
         self.medium.ifaces[i as usize][c].sending = Some(id);
 
-        let here = self.kinematics(i, t).position;
+        // Positions at t, as `kinematics` computes them.
+        let age = t.saturating_since(self.now).as_secs_f64();
+        let here = self.world.position_at(i, age);
         let mut cands = std::mem::take(&mut self.medium.cand_buf);
         cands.clear();
         let reach = self.medium.channels[c].reach();
-        self.world.grids[c].for_each_within(here, reach + self.world.margin, |j, _, _| {
+        let world = &self.world;
+        world.grids[c].for_each_within(here, reach + world.margin, |j, _, _| {
             if j != i {
-                cands.push((j, 0.0));
+                cands.push((j, world.position_at(j, age).distance(here)));
             }
         });
-        for cand in &mut cands {
-            cand.1 = self.kinematics(cand.0, t).position.distance(here);
-        }
         let count_losses = frame.kind == FrameKind::Protocol;
-        let mut receivers = Vec::with_capacity(cands.len());
+        let mut receivers = self.medium.rx_pool.pop().unwrap_or_default();
+        receivers.clear();
         for &(j, d) in &cands {
             if channel == Channel::Long && !self.medium.long_on[j as usize] {
                 continue;
@@ -323,14 +327,23 @@ impl Simulation {
             }
         }
         self.medium.ifaces[tx.sender as usize][c].sending = None;
-        match tx.frame.kind {
-            FrameKind::Protocol => self.deliver_broadcast(&tx, t),
-            FrameKind::Data => self.deliver_unicast(tx.sender, tx.channel, tx.frame, &tx.receivers, t),
-        }
+        let (sender, channel) = (tx.sender, tx.channel);
+        let receivers = match tx.frame.kind {
+            FrameKind::Protocol => {
+                self.deliver_broadcast(&tx, t);
+                tx.receivers
+            }
+            FrameKind::Data => {
+                let Transmission { frame, receivers, .. } = tx;
+                self.deliver_unicast(sender, channel, frame, &receivers, t);
+                receivers
+            }
+        };
+        self.medium.rx_pool.push(receivers);
         // The sender's next queued frame goes on air (a retry goes first).
-        let sender = &self.medium.ifaces[tx.sender as usize][c];
-        if sender.sending.is_none() && !sender.queue.is_empty() {
-            self.start_tx(tx.sender, tx.channel, t);
+        let iface = &self.medium.ifaces[sender as usize][c];
+        if iface.sending.is_none() && !iface.queue.is_empty() {
+            self.start_tx(sender, channel, t);
         }
     }
 

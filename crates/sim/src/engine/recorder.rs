@@ -78,7 +78,7 @@ impl Simulation {
         let safety = cfg.swarm.safety_distance_m;
         if safety > 0.0 {
             let g = &mut self.world.safety_grid;
-            g.rebuild(self.world.pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
+            g.rebuild_positions(&self.world.pos, |_| true);
             let pairs = &mut rec.close_pairs;
             g.for_each_pair_within(safety, |a, b, d| {
                 if d < safety {

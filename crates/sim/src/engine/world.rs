@@ -73,8 +73,8 @@ impl World {
     /// the nodes whose long radio is on).
     pub fn index(&mut self, long_on: &[bool]) {
         let pos = &self.pos;
-        self.grids[0].rebuild(pos.iter().enumerate().map(|(i, p)| (i as u32, *p)));
-        self.grids[1].rebuild(pos.iter().enumerate().filter(|(i, _)| long_on[*i]).map(|(i, p)| (i as u32, *p)));
+        self.grids[0].rebuild_positions(pos, |_| true);
+        self.grids[1].rebuild_positions(pos, |i| long_on[i]);
     }
 
     /// The obstacle a UAV at `position` senses: its edge within the
