@@ -39,11 +39,24 @@ impl NeighbourReport {
     }
 }
 
-/// Neighbour motion reports, kept sorted by node id (a small contiguous
-/// vector: iteration order is deterministic and cache-friendly).
+/// Ids a table keeps inside itself before moving them to the heap.
+const INLINE_IDS: usize = 12;
+
+/// Neighbour motion reports, kept sorted by node id (small contiguous
+/// vectors: iteration order is deterministic and cache-friendly). The ids
+/// of a table of up to [`INLINE_IDS`] reports live in the table itself, so
+/// a look-up reads no memory of its own before the report it finds; a
+/// table that once grew past that keeps its ids on the heap.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourTable {
-    ids: Vec<NodeId>,
+    /// The ids while they fit and the table never spilled: the first
+    /// `reports.len()`.
+    inline: [NodeId; INLINE_IDS],
+    /// Whether the ids are in `spill` rather than `inline`.
+    spilled: bool,
+    /// The ids of a table that spilled.
+    spill: Vec<NodeId>,
+    /// The reports, in the order of the ids.
     reports: Vec<NeighbourReport>,
 }
 
@@ -51,6 +64,29 @@ impl NeighbourTable {
     /// An empty table.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The ids, by increasing value.
+    fn ids(&self) -> &[NodeId] {
+        if self.spilled { &self.spill } else { &self.inline[..self.reports.len()] }
+    }
+
+    /// Inserts `id` at place `k` of the ids (its report follows).
+    fn insert_id(&mut self, k: usize, id: NodeId) {
+        let len = self.reports.len();
+        if self.spilled {
+            self.spill.insert(k, id);
+        } else if len < INLINE_IDS {
+            self.inline.copy_within(k..len, k + 1);
+            self.inline[k] = id;
+        } else {
+            let mut spill = Vec::with_capacity(2 * INLINE_IDS);
+            spill.extend_from_slice(&self.inline[..k]);
+            spill.push(id);
+            spill.extend_from_slice(&self.inline[k..len]);
+            self.spill = spill;
+            self.spilled = true;
+        }
     }
 
     /// Stores a report, replacing any older one from the same node.
@@ -66,7 +102,7 @@ impl NeighbourTable {
         id: NodeId,
         decide: impl FnOnce(Option<&NeighbourReport>) -> Option<NeighbourReport>,
     ) -> bool {
-        match self.ids.binary_search(&id) {
+        match self.ids().binary_search(&id) {
             Ok(k) => match decide(Some(&self.reports[k])) {
                 Some(r) => {
                     self.reports[k] = r;
@@ -76,7 +112,7 @@ impl NeighbourTable {
             },
             Err(k) => match decide(None) {
                 Some(r) => {
-                    self.ids.insert(k, id);
+                    self.insert_id(k, id);
                     self.reports.insert(k, r);
                     true
                 }
@@ -87,36 +123,38 @@ impl NeighbourTable {
 
     /// The stored report of `id`, valid or not.
     pub fn get(&self, id: NodeId) -> Option<&NeighbourReport> {
-        self.ids.binary_search(&id).ok().map(|k| &self.reports[k])
+        self.ids().binary_search(&id).ok().map(|k| &self.reports[k])
     }
 
     /// Drops every report no longer valid at `now`.
     pub fn expire(&mut self, now: SimTime) {
+        let len = self.reports.len();
+        let ids = if self.spilled { &mut self.spill[..] } else { &mut self.inline[..len] };
         let mut keep = 0;
-        for k in 0..self.ids.len() {
+        for k in 0..len {
             if self.reports[k].is_valid(now) {
-                self.ids[keep] = self.ids[k];
+                ids[keep] = ids[k];
                 self.reports[keep] = self.reports[k];
                 keep += 1;
             }
         }
-        self.ids.truncate(keep);
+        self.spill.truncate(keep);
         self.reports.truncate(keep);
     }
 
     /// Reports still valid at `now`, by increasing node id.
     pub fn valid_at(&self, now: SimTime) -> impl Iterator<Item = (NodeId, &NeighbourReport)> + '_ {
-        self.ids.iter().zip(&self.reports).filter(move |(_, r)| r.is_valid(now)).map(|(id, r)| (*id, r))
+        self.ids().iter().zip(&self.reports).filter(move |(_, r)| r.is_valid(now)).map(|(id, r)| (*id, r))
     }
 
     /// Number of stored reports, valid or not.
     pub fn len(&self) -> usize {
-        self.ids.len()
+        self.reports.len()
     }
 
     /// True if no report is stored.
     pub fn is_empty(&self) -> bool {
-        self.ids.is_empty()
+        self.reports.is_empty()
     }
 }
 
@@ -149,5 +187,37 @@ mod tests {
         assert_eq!(t.len(), 1);
         t.expire(SimTime(7_000_001));
         assert!(t.is_empty());
+    }
+
+    /// Past the inline ids and back: the table is a map sorted by id, and
+    /// expiry keeps the valid reports in order.
+    #[test]
+    fn many_reports_in_id_order_through_the_spill() {
+        let mut t = NeighbourTable::new();
+        let mut want = std::collections::BTreeMap::new();
+        for step in 0..200u32 {
+            let id = (step * 37) % 53;
+            let r = report(u64::from(step), u64::from(1000 + (id % 7) * 10));
+            t.insert(id, r);
+            want.insert(id, r);
+            let got: Vec<_> = t.valid_at(SimTime(0)).map(|(id, r)| (id, *r)).collect();
+            let exp: Vec<_> = want.iter().map(|(id, r)| (*id, *r)).collect();
+            assert_eq!(got, exp);
+            assert_eq!(t.get(id), Some(&r));
+        }
+        t.expire(SimTime(1035));
+        want.retain(|_, r| r.is_valid(SimTime(1035)));
+        let got: Vec<_> = t.valid_at(SimTime(0)).map(|(id, _)| id).collect();
+        assert_eq!(got, want.keys().copied().collect::<Vec<_>>());
+        assert_eq!(t.len(), want.len());
+        let mut small = NeighbourTable::new();
+        for id in [9, 3, 7, 1, 5] {
+            small.insert(id, report(0, 10));
+        }
+        small.insert(4, report(0, 20));
+        small.expire(SimTime(15));
+        assert_eq!(small.valid_at(SimTime(0)).map(|(id, _)| id).collect::<Vec<_>>(), vec![4]);
+        small.insert(2, report(0, 20));
+        assert_eq!(small.valid_at(SimTime(0)).map(|(id, _)| id).collect::<Vec<_>>(), vec![2, 4]);
     }
 }
