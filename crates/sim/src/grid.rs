@@ -27,13 +27,39 @@ pub struct Grid {
     present: Vec<bool>,
 }
 
+/// `floor(x / cell)` clamped to the i32 range (NaN: 0), without a call to
+/// the library's `floor`: the saturating truncation, one lower when it
+/// rounded a negative quotient up.
 fn cell_coord(x: f64, cell: f64) -> i32 {
-    (x / cell).floor().clamp(i32::MIN as f64, i32::MAX as f64) as i32
+    let q = x / cell;
+    let t = q as i32;
+    if t != i32::MIN && f64::from(t) > q { t - 1 } else { t }
 }
 
 fn key(cx: i32, cy: i32) -> u64 {
     // Flip the sign bit so that unsigned order equals signed order.
     (u64::from(cy as u32 ^ 0x8000_0000) << 32) | u64::from(cx as u32 ^ 0x8000_0000)
+}
+
+/// Sorts nearly sorted entries by (key, node) with at most `budget` moves
+/// (the order of a step ago, which few nodes have left); false, leaving
+/// them some permutation, when they needed more.
+fn insertion_sort(entries: &mut [Entry], mut budget: usize) -> bool {
+    for i in 1..entries.len() {
+        let e = entries[i];
+        let mut j = i;
+        while j > 0 && (entries[j - 1].key, entries[j - 1].node) > (e.key, e.node) {
+            if budget == 0 {
+                entries[j] = e;
+                return false;
+            }
+            budget -= 1;
+            entries[j] = entries[j - 1];
+            j -= 1;
+        }
+        entries[j] = e;
+    }
+    true
 }
 
 impl Grid {
@@ -90,7 +116,9 @@ impl Grid {
                 });
             }
         }
-        self.entries.sort_by_key(|e| (e.key, e.node));
+        if !insertion_sort(&mut self.entries, 4 * pos.len() + 64) {
+            self.entries.sort_unstable_by_key(|e| (e.key, e.node));
+        }
     }
 
     /// Number of indexed nodes.
@@ -282,6 +310,50 @@ mod tests {
                 g.for_each_within(e.pos, radius, |o, _, d| if o > e.node { want.push((e.node, o, d.to_bits())) });
             }
             prop_assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn cell_coordinates_are_the_clamped_floor() {
+        let floor = |x: f64, c: f64| (x / c).floor().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+        let xs = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            199.999,
+            -199.999,
+            200.0,
+            -200.0,
+            1e12,
+            -1e12,
+            4.3e11,
+            -4.3e11,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            -2147483648.5,
+            -2147483647.5,
+            2147483647.5,
+        ];
+        for x in xs {
+            for c in [1.0, 0.1, 200.0, 607.3] {
+                assert_eq!(cell_coord(x, c), floor(x, c), "x {x} cell {c}");
+            }
+        }
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..100_000 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let x = f64::from_bits(rng);
+            assert_eq!(cell_coord(x, 1.0), floor(x, 1.0), "x {x}");
+            let y = (rng as i64 % 10_000_000) as f64 / 1000.0;
+            assert_eq!(cell_coord(y, 0.7), floor(y, 0.7), "y {y}");
         }
     }
 
