@@ -158,7 +158,7 @@ impl Grid {
     /// order: by the first node's place in the grid, then as
     /// [`Grid::for_each_within`] visits the second.
     pub fn for_each_pair_within(&self, radius: f64, mut f: impl FnMut(u32, u32, f64)) {
-        if !(radius <= self.cell) {
+        if radius.is_nan() || radius > self.cell {
             // Queries may span more than the three rows and columns around
             // a node's cell: one binary search per row.
             for e in &self.entries {
