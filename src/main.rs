@@ -1,5 +1,6 @@
 //! `binc`: the command-line front end. A thin layer over the library crates.
 
+mod bench;
 mod cli;
 
 use std::process::ExitCode;
