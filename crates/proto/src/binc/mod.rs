@@ -183,8 +183,9 @@ impl Binc {
 
     /// Drops expired state, once per HELLO interval.
     fn purge(&mut self, now: SimTime) {
-        let mut changed = self.short.purge(now);
-        changed |= self.long.purge(now);
+        let hold = self.params.timing.neighb_hold;
+        let mut changed = self.short.purge(now, hold);
+        changed |= self.long.purge(now, hold);
         let top_hold = self.params.timing.top_hold;
         changed |= self.topology.intra.purge(now, top_hold);
         changed |= self.topology.heads.purge(now, top_hold);

@@ -234,8 +234,7 @@ impl Protocol for Olsr {
         if now >= self.next_hello {
             // Expired tuples are ignored by every query; dropping them once
             // per HELLO interval bounds the memory they hold.
-            let t = self.params.timing;
-            if self.repo.purge(now, t.dup_hold, t.top_hold) {
+            if self.repo.purge(now, &self.params.timing) {
                 self.routes_dirty = true;
             }
             messages.push(self.hello_message(now));

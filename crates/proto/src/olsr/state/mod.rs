@@ -54,6 +54,8 @@ pub struct Neighbourhood {
     /// option, and stay right until this time (the first expiry among
     /// their inputs).
     mprs_for: Option<(u64, bool, SimTime)>,
+    /// When `purge` next runs.
+    next_purge: SimTime,
 }
 
 impl Neighbourhood {
@@ -213,11 +215,16 @@ impl Neighbourhood {
             .collect()
     }
 
-    /// Removes expired tuples. A neighbour whose link is no longer
-    /// symmetric is lost: its 2-hop and MPR selector tuples go (section
-    /// 8.5); its neighbour tuple goes with its link tuple. Returns whether
-    /// links or 2-hop tuples went.
-    pub fn purge(&mut self, now: SimTime) -> bool {
+    /// Removes expired tuples, at most once per `hold` (every query
+    /// treats an expired tuple as absent, so this only bounds memory). A
+    /// neighbour whose link is no longer symmetric is lost: its 2-hop and
+    /// MPR selector tuples go (section 8.5); its neighbour tuple goes with
+    /// its link tuple. Returns whether links or 2-hop tuples went.
+    pub fn purge(&mut self, now: SimTime, hold: SimDuration) -> bool {
+        if now < self.next_purge {
+            return false;
+        }
+        self.next_purge = now + hold;
         let before = (self.links.len(), self.two_hop.len());
         self.links.retain(|_, l| l.time >= now);
         let links = &self.links;
@@ -515,13 +522,14 @@ pub struct Repositories {
 }
 
 impl Repositories {
-    /// Removes expired tuples (the duplicate set at most once per
-    /// `dup_hold`, the topology set once per `top_hold`); returns whether
-    /// routing inputs changed.
-    pub fn purge(&mut self, now: SimTime, dup_hold: SimDuration, top_hold: SimDuration) -> bool {
-        self.duplicates.purge(now, dup_hold);
-        let a = self.nb.purge(now);
-        let b = self.topology.purge(now, top_hold);
+    /// Removes expired tuples (only to bound memory: the neighbourhood once
+    /// per NEIGHB_HOLD_TIME, the duplicate set four times per
+    /// DUP_HOLD_TIME, the topology set once per TOP_HOLD_TIME); returns
+    /// whether routing inputs changed.
+    pub fn purge(&mut self, now: SimTime, t: &super::OlsrTiming) -> bool {
+        self.duplicates.purge(now, t.dup_hold);
+        let a = self.nb.purge(now, t.neighb_hold);
+        let b = self.topology.purge(now, t.top_hold);
         a || b
     }
 }

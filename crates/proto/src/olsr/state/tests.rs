@@ -85,7 +85,7 @@ proptest::proptest! {
             let hold = SimDuration(6_000_000);
             nb.process_hello(0, now, from, SimDuration(v * 1_000_000), hold, 3, &entries);
             if purge {
-                nb.purge(now);
+                nb.purge(now, SimDuration(0));
             }
             nb.hello_entries(0, now, true);
             proptest::prop_assert_eq!(&nb.mprs, &nb.compute_mprs(0, now, true));
