@@ -4,11 +4,14 @@
 //! A head stepping down sends one empty HTC (see
 //! [`Binc::become_member`]).
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 
 use binc_wire::{HtcRepr, MessageBody, MessageRepr, TcRepr, addr_to_node, decode_vtime, node_to_addr};
 
 use super::Binc;
+use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
+
 use crate::olsr::{AdvertisedSet, TopologySet, ttl};
 use crate::{NodeId, SimDuration, SimTime};
 
@@ -31,9 +34,9 @@ pub(super) struct Topology {
 pub(super) struct ClusterDirectory {
     /// Member lists by originating head: (ANSN, expiry, members). A newer
     /// HTC replaces its head's list.
-    lists: BTreeMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
-    /// Node -> the heads claiming it.
-    claims: BTreeMap<NodeId, BTreeSet<NodeId>>,
+    lists: FxHashMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
+    /// Node -> the heads claiming it (one or two, nearly always).
+    claims: FxHashMap<NodeId, SmallVec<[NodeId; 2]>>,
 }
 
 impl ClusterDirectory {
@@ -64,7 +67,10 @@ impl ClusterDirectory {
                 self.unclaim(*m, head);
             }
             for m in new.iter().filter(|m| old.binary_search(m).is_err()) {
-                self.claims.entry(*m).or_default().insert(head);
+                let c = self.claims.entry(*m).or_default();
+                if !c.contains(&head) {
+                    c.push(head);
+                }
             }
             self.lists.insert(head, (ansn, expires, members));
         }
@@ -73,7 +79,7 @@ impl ClusterDirectory {
 
     fn unclaim(&mut self, m: NodeId, head: NodeId) {
         if let Some(c) = self.claims.get_mut(&m) {
-            c.remove(&head);
+            c.retain(|h| *h != head);
             if c.is_empty() {
                 self.claims.remove(&m);
             }
@@ -90,13 +96,15 @@ impl ClusterDirectory {
     /// The cluster head of `node`: of the heads whose valid lists claim
     /// it, the highest id.
     pub fn cluster_of(&self, node: NodeId, now: SimTime) -> Option<NodeId> {
-        let valid = |h: &NodeId| self.lists.get(h).is_some_and(|(_, t, _)| *t >= now);
-        self.claims.get(&node)?.iter().rev().copied().find(valid)
+        let valid = |h: &&NodeId| self.lists.get(*h).is_some_and(|(_, t, _)| *t >= now);
+        self.claims.get(&node)?.iter().filter(valid).max().copied()
     }
 
     /// Every node some valid list claims, with its cluster head, by id.
     pub fn entries(&self, now: SimTime) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
-        self.claims.keys().filter_map(move |&n| self.cluster_of(n, now).map(|h| (n, h)))
+        let mut nodes: Vec<NodeId> = self.claims.keys().copied().collect();
+        nodes.sort_unstable();
+        nodes.into_iter().filter_map(move |n| self.cluster_of(n, now).map(|h| (n, h)))
     }
 
     /// Drops expired lists.
