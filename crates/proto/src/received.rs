@@ -7,45 +7,30 @@ use binc_wire::{Message, MessageIter, MessageRepr, Packet, Tc, WireError, addr_t
 
 use crate::NodeId;
 
-/// The messages of one received packet worth processing, with their
-/// originator; yields one `Err` and stops at the first malformed part.
+/// The messages of one received packet worth processing, decoded, with
+/// their originator; yields one `Err` and stops at the first malformed
+/// part. The same walk as [`incoming_messages`], every body decoded.
 pub struct ReceivedMessages<'a> {
-    me: NodeId,
-    inner: Option<MessageIter<'a>>,
-    failed: Option<WireError>,
+    inner: IncomingMessages<'a>,
 }
 
 /// Starts walking `bytes` as received by node `me`.
 pub fn received_messages(me: NodeId, bytes: &[u8]) -> ReceivedMessages<'_> {
-    match Packet::new_checked(bytes) {
-        Ok(p) => ReceivedMessages { me, inner: Some(p.into_messages()), failed: None },
-        Err(e) => ReceivedMessages { me, inner: None, failed: Some(e) },
-    }
+    ReceivedMessages { inner: incoming_messages(me, bytes) }
 }
 
 impl Iterator for ReceivedMessages<'_> {
     type Item = Result<(NodeId, MessageRepr), WireError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if let Some(e) = self.failed.take() {
-            return Some(Err(e));
-        }
-        loop {
-            let m = self.inner.as_mut()?.next()?;
-            match m.and_then(|m| MessageRepr::parse(&m)) {
-                Err(e) => {
-                    self.inner = None;
-                    return Some(Err(e));
-                }
-                Ok(m) => {
-                    let Some(origin) = addr_to_node(m.originator) else { continue };
-                    if m.ttl == 0 || origin == self.me {
-                        continue;
-                    }
-                    return Some(Ok((origin, m)));
-                }
-            }
-        }
+        Some(self.inner.next()?.and_then(|m| {
+            let repr = match m.body {
+                IncomingBody::Decoded(repr) => repr,
+                // Checked already: decoding it cannot fail.
+                IncomingBody::Tc(_) => MessageRepr::parse(&m.message)?,
+            };
+            Ok((m.origin, repr))
+        }))
     }
 }
 

@@ -1,8 +1,8 @@
 //! Receiving and forwarding (RFC 3626 section 3.4): every message of a
 //! received packet is processed by its type unless the duplicate set says
-//! it was processed already, and considered for forwarding through the MPRs of the channel it
-//! arrived on. One-hop messages (HELLO, C-HELLO, CLUSTER_STATE, BEACON) are
-//! neither recorded nor forwarded.
+//! it was processed already, and considered for forwarding through the
+//! MPRs of the channel it arrived on. One-hop messages (HELLO, C-HELLO,
+//! CLUSTER_STATE, BEACON) are neither recorded nor forwarded.
 
 use binc_wire::{MessageBody, MessageRepr};
 

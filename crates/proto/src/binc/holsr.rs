@@ -4,14 +4,13 @@
 //! hops, no formation data) instead of the CMN.
 
 use binc_wire::{
-    CiaMember, CiaRepr, ClusterStateEntry, ClusterStateRepr, HelloRepr, LinkCode, LinkType, MessageBody, MessageRepr,
-    encode_vtime,
+    CiaMember, CiaRepr, ClusterStateEntry, ClusterStateRepr, LinkCode, LinkType, MessageBody, MessageRepr,
 };
 
 use super::Binc;
 use super::message_set::MessageSet;
 use crate::motion::beacon_body;
-use crate::olsr::{link_blocks, ttl};
+use crate::olsr::{plain_hello_body, ttl};
 use crate::{Channel, Kinematics, NodeId, SimTime};
 
 /// The HOLSR-style message set.
@@ -41,12 +40,7 @@ impl Binc {
         let me = self.id;
         let entries = self.neighbourhood_mut(ch).hello_entries(me, now, true);
         let t = self.params.timing;
-        let body = HelloRepr {
-            htime: encode_vtime(t.hello_interval.as_secs_f64()),
-            willingness: t.willingness,
-            blocks: link_blocks(&entries),
-        };
-        self.emitter.message(ttl::ONE_HOP, t.neighb_hold, MessageBody::Hello(body))
+        self.emitter.message(ttl::ONE_HOP, t.neighb_hold, plain_hello_body(&t, &entries))
     }
 
     /// The pair for one HELLO interval: a plain HELLO and the
@@ -55,11 +49,7 @@ impl Binc {
         let h = self.hello_body(now, own);
         let links: Vec<(NodeId, LinkCode)> = h.entries.iter().map(|e| (e.neighbour, e.code)).collect();
         let t = self.params.timing;
-        let hello = HelloRepr {
-            htime: encode_vtime(t.hello_interval.as_secs_f64()),
-            willingness: t.willingness,
-            blocks: link_blocks(&links),
-        };
+        let hello = plain_hello_body(&t, &links);
         let state = ClusterStateRepr {
             degree: h.degree,
             state: h.state,
@@ -74,7 +64,7 @@ impl Binc {
                 .collect(),
         };
         [
-            self.emitter.message(ttl::ONE_HOP, t.neighb_hold, MessageBody::Hello(hello)),
+            self.emitter.message(ttl::ONE_HOP, t.neighb_hold, hello),
             self.emitter.message(ttl::ONE_HOP, t.neighb_hold, MessageBody::ClusterState(state)),
         ]
     }

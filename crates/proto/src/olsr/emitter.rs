@@ -98,13 +98,17 @@ impl Emitter {
     pub fn forward(&mut self, now: SimTime, channel: Channel, m: &MessageRepr) {
         let mut bytes = Vec::with_capacity(m.buffer_len());
         m.emit(&mut bytes).expect("a parsed message re-encodes");
-        self.forward_raw(now, channel, &bytes);
+        self.queue_forward(now, channel, bytes);
     }
 
     /// [`Emitter::forward`] for a message as it was received: its bytes are
     /// copied, not decoded and encoded again.
     pub fn forward_raw(&mut self, now: SimTime, channel: Channel, message: &[u8]) {
-        let mut copy = message.to_vec();
+        self.queue_forward(now, channel, message.to_vec());
+    }
+
+    /// Patches TTL and hop count of a message's own copy and queues it.
+    fn queue_forward(&mut self, now: SimTime, channel: Channel, mut copy: Vec<u8>) {
         {
             let mut m = Message::new_unchecked(&mut copy[..]);
             m.set_ttl(m.ttl() - 1);

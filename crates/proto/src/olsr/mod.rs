@@ -58,6 +58,16 @@ impl Default for OlsrParams {
     }
 }
 
+/// The body of an RFC 3626 HELLO (section 6.1) with `entries`, from the
+/// node's timing (Htime, willingness).
+pub fn plain_hello_body(t: &OlsrTiming, entries: &[(NodeId, LinkCode)]) -> MessageBody {
+    MessageBody::Hello(HelloRepr {
+        htime: encode_vtime(t.hello_interval.as_secs_f64()),
+        willingness: t.willingness,
+        blocks: link_blocks(entries),
+    })
+}
+
 /// The link blocks of a HELLO: one block per link code, codes and addresses
 /// in increasing order.
 pub fn link_blocks(entries: &[(NodeId, LinkCode)]) -> Vec<LinkBlock> {
@@ -146,12 +156,7 @@ impl Olsr {
     fn hello_message(&mut self, now: SimTime) -> MessageRepr {
         let t = self.params.timing;
         let entries = self.repo.nb.hello_entries(self.id, now, self.params.remove_redundant_mprs);
-        let hello = HelloRepr {
-            htime: encode_vtime(t.hello_interval.as_secs_f64()),
-            willingness: t.willingness,
-            blocks: link_blocks(&entries),
-        };
-        self.emitter.message(ttl::ONE_HOP, t.neighb_hold, MessageBody::Hello(hello))
+        self.emitter.message(ttl::ONE_HOP, t.neighb_hold, plain_hello_body(&t, &entries))
     }
 
     // ---- section 9.3: TC generation ---------------------------------------
