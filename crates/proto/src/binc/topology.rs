@@ -10,7 +10,6 @@ use binc_wire::{HtcRepr, MessageBody, MessageRepr, TcRepr, addr_to_node, decode_
 
 use super::Binc;
 use rustc_hash::FxHashMap;
-use smallvec::SmallVec;
 
 use crate::olsr::{AdvertisedSet, TopologySet, ttl};
 use crate::{NodeId, SimDuration, SimTime};
@@ -35,8 +34,75 @@ pub(super) struct ClusterDirectory {
     /// Member lists by originating head: (ANSN, expiry, members). A newer
     /// HTC replaces its head's list.
     lists: FxHashMap<NodeId, (u16, SimTime, Vec<NodeId>)>,
-    /// Node -> the heads claiming it (one or two, nearly always).
-    claims: FxHashMap<NodeId, SmallVec<[NodeId; 2]>>,
+    /// Node -> the heads claiming it.
+    claims: Claims,
+}
+
+/// Node -> the heads claiming it: one or two, nearly always, held in one
+/// 12-byte slot (a head holds a slot for every node of the swarm it knows
+/// of), with any further heads in a side table.
+#[derive(Debug, Clone, Default)]
+struct Claims {
+    pairs: FxHashMap<NodeId, [NodeId; 2]>,
+    more: FxHashMap<NodeId, Vec<NodeId>>,
+}
+
+/// An empty place in a pair (no node has this id).
+const NONE: NodeId = NodeId::MAX;
+
+impl Claims {
+    fn add(&mut self, m: NodeId, head: NodeId) {
+        if self.heads(m).any(|h| h == head) {
+            return;
+        }
+        let pair = self.pairs.entry(m).or_insert([NONE; 2]);
+        if let Some(free) = pair.iter_mut().find(|h| **h == NONE) {
+            *free = head;
+        } else {
+            self.more.entry(m).or_default().push(head);
+        }
+    }
+
+    fn remove(&mut self, m: NodeId, head: NodeId) {
+        if let Some(more) = self.more.get_mut(&m) {
+            more.retain(|h| *h != head);
+            if more.is_empty() {
+                self.more.remove(&m);
+            }
+        }
+        let Some(pair) = self.pairs.get_mut(&m) else { return };
+        for h in pair.iter_mut().filter(|h| **h == head) {
+            *h = NONE;
+        }
+        // Keep the pair filled from the side table, and drop it when empty.
+        if let Some(more) = self.more.get_mut(&m) {
+            for h in pair.iter_mut().filter(|h| **h == NONE) {
+                if let Some(x) = more.pop() {
+                    *h = x;
+                }
+            }
+            if more.is_empty() {
+                self.more.remove(&m);
+            }
+        }
+        if pair.iter().all(|h| *h == NONE) {
+            self.pairs.remove(&m);
+        }
+    }
+
+    fn heads(&self, m: NodeId) -> impl Iterator<Item = NodeId> + '_ {
+        let pair = self.pairs.get(&m).into_iter().flatten().copied().filter(|h| *h != NONE);
+        pair.chain(self.more.get(&m).into_iter().flatten().copied())
+    }
+
+    fn nodes(&self) -> impl Iterator<Item = NodeId> + '_ {
+        self.pairs.keys().copied()
+    }
+
+    fn clear(&mut self) {
+        self.pairs.clear();
+        self.more.clear();
+    }
 }
 
 impl ClusterDirectory {
@@ -67,10 +133,7 @@ impl ClusterDirectory {
                 self.unclaim(*m, head);
             }
             for m in new.iter().filter(|m| old.binary_search(m).is_err()) {
-                let c = self.claims.entry(*m).or_default();
-                if !c.contains(&head) {
-                    c.push(head);
-                }
+                self.claims.add(*m, head);
             }
             self.lists.insert(head, (ansn, expires, members));
         }
@@ -78,12 +141,7 @@ impl ClusterDirectory {
     }
 
     fn unclaim(&mut self, m: NodeId, head: NodeId) {
-        if let Some(c) = self.claims.get_mut(&m) {
-            c.retain(|h| *h != head);
-            if c.is_empty() {
-                self.claims.remove(&m);
-            }
-        }
+        self.claims.remove(m, head);
     }
 
     fn withdraw(&mut self, head: NodeId) {
@@ -96,13 +154,13 @@ impl ClusterDirectory {
     /// The cluster head of `node`: of the heads whose valid lists claim
     /// it, the highest id.
     pub fn cluster_of(&self, node: NodeId, now: SimTime) -> Option<NodeId> {
-        let valid = |h: &&NodeId| self.lists.get(*h).is_some_and(|(_, t, _)| *t >= now);
-        self.claims.get(&node)?.iter().filter(valid).max().copied()
+        let valid = |h: &NodeId| self.lists.get(h).is_some_and(|(_, t, _)| *t >= now);
+        self.claims.heads(node).filter(valid).max()
     }
 
     /// Every node some valid list claims, with its cluster head, by id.
     pub fn entries(&self, now: SimTime) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
-        let mut nodes: Vec<NodeId> = self.claims.keys().copied().collect();
+        let mut nodes: Vec<NodeId> = self.claims.nodes().collect();
         nodes.sort_unstable();
         nodes.into_iter().filter_map(move |n| self.cluster_of(n, now).map(|h| (n, h)))
     }
@@ -209,6 +267,26 @@ mod tests {
         d.purge(secs(6.0));
         let all: Vec<(NodeId, NodeId)> = d.entries(secs(6.0)).collect();
         assert_eq!(all, vec![(3, 10), (10, 10)]);
-        assert!(d.claims.values().all(|c| c.iter().all(|h| d.lists.contains_key(h))), "no claim outlives its list");
+        let claimed: Vec<NodeId> = d.claims.nodes().collect();
+        assert!(
+            claimed.iter().all(|&m| d.claims.heads(m).all(|h| d.lists.contains_key(&h))),
+            "no claim outlives its list"
+        );
+    }
+
+    #[test]
+    fn a_node_claimed_by_more_than_two_heads_keeps_every_claim() {
+        let mut d = ClusterDirectory::default();
+        for head in [30, 10, 40, 20] {
+            assert!(d.update(secs(0.0), head, 1, secs(15.0), vec![5]));
+        }
+        assert_eq!(d.cluster_of(5, secs(1.0)), Some(40));
+        assert!(d.update(secs(1.0), 40, 2, secs(15.0), vec![6]));
+        assert_eq!(d.cluster_of(5, secs(1.0)), Some(30));
+        assert!(d.update(secs(1.0), 30, 2, secs(15.0), vec![]));
+        assert_eq!(d.cluster_of(5, secs(1.0)), Some(20));
+        let mut heads: Vec<NodeId> = d.claims.heads(5).collect();
+        heads.sort_unstable();
+        assert_eq!(heads, vec![10, 20]);
     }
 }
