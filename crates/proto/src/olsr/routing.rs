@@ -157,7 +157,7 @@ fn search(
             }
         }
         let mut frontier: Vec<Route> = Vec::new();
-        for (&(via, z), &t) in &nb.two_hop {
+        for ((via, z), t) in nb.two_hop.iter() {
             let usable = t >= now
                 && nb.links.get(&via).is_some_and(|l| l.sym_time >= now)
                 && nb.neighbours.get(&via) != Some(&willingness::NEVER);
@@ -346,9 +346,9 @@ mod tests {
                     .two_hop
                     .iter()
                     .filter(|((via, _), tt)| {
-                        **tt >= at && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER)
+                        *tt >= at && sym.contains(via) && nb.neighbours.get(via) != Some(&willingness::NEVER)
                     })
-                    .map(|(k, _)| *k)
+                    .map(|(k, _)| k)
                     .collect();
                 let mut edges: BTreeSet<(NodeId, NodeId)> = topo.edges(at).map(|(e, _)| e).collect();
                 if both_ways {

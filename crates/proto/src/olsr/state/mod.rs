@@ -13,7 +13,10 @@ use rustc_hash::FxHashMap;
 use smallvec::SmallVec;
 
 use super::select_mprs;
+
+mod two_hop;
 use crate::{NodeId, SimDuration, SimTime, seq_newer};
+pub use two_hop::TwoHopSet;
 
 /// One tuple of the link set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,7 +45,7 @@ pub struct Neighbourhood {
     /// can never disagree with it.
     pub neighbours: BTreeMap<NodeId, u8>,
     /// 2-hop neighbor set: (N_neighbor_main_addr, N_2hop_addr) -> N_time.
-    pub two_hop: BTreeMap<(NodeId, NodeId), SimTime>,
+    pub two_hop: TwoHopSet,
     /// MPR set, as last advertised.
     pub mprs: BTreeSet<NodeId>,
     /// MPR selector set: MS_main_addr -> MS_time.
@@ -77,7 +80,10 @@ impl Neighbourhood {
     /// 2-hop pairs (via, two_hop) valid at `now` whose first hop is a
     /// symmetric neighbour.
     pub fn two_hop_pairs(&self, now: SimTime) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
-        self.two_hop.iter().filter(move |((via, _), t)| **t >= now && self.is_sym_neighbour(*via, now)).map(|(k, _)| *k)
+        self.two_hop
+            .lists()
+            .filter(move |(via, _)| self.is_sym_neighbour(*via, now))
+            .flat_map(move |(via, l)| l.iter().filter(move |e| e.1 >= now).map(move |e| (via, e.0)))
     }
 
     /// MPR selectors valid at `now` (a selector whose link is no longer
@@ -93,8 +99,8 @@ impl Neighbourhood {
 
     /// The MPR set over the current symmetric neighbourhood (section 8.3.1).
     pub fn compute_mprs(&self, me: NodeId, now: SimTime, remove_redundant: bool) -> BTreeSet<NodeId> {
-        let n: BTreeMap<NodeId, u8> = self.sym_neighbours(now).collect();
-        let two_hop: BTreeSet<(NodeId, NodeId)> = self.two_hop_pairs(now).collect();
+        let n: Vec<(NodeId, u8)> = self.sym_neighbours(now).collect();
+        let two_hop: Vec<(NodeId, NodeId)> = self.two_hop_pairs(now).collect();
         select_mprs(me, &n, &two_hop, remove_redundant)
     }
 
@@ -142,25 +148,17 @@ impl Neighbourhood {
         changed |= self.neighbours.insert(from, willingness) != Some(willingness);
         changed |= was_sym != self.is_sym_neighbour(from, now);
         if was_sym && !self.is_sym_neighbour(from, now) {
-            let gone: Vec<(NodeId, NodeId)> =
-                self.two_hop.range((from, NodeId::MIN)..=(from, NodeId::MAX)).map(|(k, _)| *k).collect();
-            for k in gone {
-                self.two_hop.remove(&k);
-            }
+            self.two_hop.remove_via(from);
             self.mpr_selectors.remove(&from);
         }
         // 8.2.1 2-hop set, only from a symmetric neighbour.
         if self.is_sym_neighbour(from, now) {
-            for &(z, code) in entries {
-                match code.neighbor_type() {
-                    NeighborType::SymNeigh | NeighborType::MprNeigh if z != me => {
-                        let old = self.two_hop.insert((from, z), now + validity);
-                        changed |= old.is_none_or(|t| t < now || now + validity < t);
-                    }
-                    NeighborType::NotNeigh => changed |= self.two_hop.remove(&(from, z)).is_some(),
-                    _ => {}
-                }
-            }
+            let updates = entries.iter().filter_map(|&(z, code)| match code.neighbor_type() {
+                NeighborType::SymNeigh | NeighborType::MprNeigh if z != me => Some((z, true)),
+                NeighborType::NotNeigh => Some((z, false)),
+                _ => None,
+            });
+            changed |= self.two_hop.update(from, now, now + validity, updates);
         }
         // 8.4.1 MPR selector set.
         if entries.iter().any(|(n, c)| *n == me && c.neighbor_type() == NeighborType::MprNeigh) {
@@ -186,9 +184,10 @@ impl Neighbourhood {
             let sym_until = self.links.values().map(|l| l.sym_time).filter(|t| *t >= now);
             let two_hop_until = self
                 .two_hop
-                .iter()
-                .filter(|((via, _), t)| **t >= now && self.is_sym_neighbour(*via, now))
-                .map(|(_, t)| *t);
+                .lists()
+                .filter(|(via, _)| self.is_sym_neighbour(*via, now))
+                .flat_map(|(_, l)| l.iter().map(|e| e.1))
+                .filter(|t| *t >= now);
             let until = sym_until.chain(two_hop_until).min().unwrap_or(SimTime::NEVER);
             self.mprs_for = Some((self.generation, remove_redundant, until));
         }
@@ -230,7 +229,7 @@ impl Neighbourhood {
         let links = &self.links;
         let sym = |n: &NodeId| links.get(n).is_some_and(|l| l.sym_time >= now);
         self.neighbours.retain(|n, _| links.contains_key(n));
-        self.two_hop.retain(|(via, _), t| *t >= now && sym(via));
+        self.two_hop.retain(|(via, _), t| t >= now && sym(&via));
         self.mpr_selectors.retain(|n, t| *t >= now && sym(n));
         let changed = before != (self.links.len(), self.two_hop.len());
         if changed {

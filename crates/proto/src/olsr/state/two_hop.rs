@@ -1,0 +1,128 @@
+//! The 2-hop neighbor set (RFC 3626 section 4.3.2), stored per
+//! N_neighbor_main_addr: a HELLO from a neighbour touches only its own
+//! list, in one lookup, and the lists come out in (neighbour, 2-hop)
+//! order.
+
+use std::collections::BTreeMap;
+
+use smallvec::SmallVec;
+
+use crate::{NodeId, SimTime};
+
+/// One neighbour's 2-hop tuples: (N_2hop_addr, N_time), by address.
+type List = SmallVec<[(NodeId, SimTime); 6]>;
+
+/// 2-hop neighbor set: (N_neighbor_main_addr, N_2hop_addr) -> N_time.
+#[derive(Debug, Clone, Default)]
+pub struct TwoHopSet {
+    by_via: BTreeMap<NodeId, List>,
+    len: usize,
+}
+
+impl TwoHopSet {
+    /// Records (via, z) until `time`; returns the time it replaced.
+    pub fn insert(&mut self, (via, z): (NodeId, NodeId), time: SimTime) -> Option<SimTime> {
+        let list = self.by_via.entry(via).or_default();
+        match list.binary_search_by_key(&z, |e| e.0) {
+            Ok(k) => Some(std::mem::replace(&mut list[k].1, time)),
+            Err(k) => {
+                list.insert(k, (z, time));
+                self.len += 1;
+                None
+            }
+        }
+    }
+
+    /// Removes (via, z); returns its time if it was held.
+    pub fn remove(&mut self, (via, z): (NodeId, NodeId)) -> Option<SimTime> {
+        let list = self.by_via.get_mut(&via)?;
+        let k = list.binary_search_by_key(&z, |e| e.0).ok()?;
+        let (_, t) = list.remove(k);
+        if list.is_empty() {
+            self.by_via.remove(&via);
+        }
+        self.len -= 1;
+        Some(t)
+    }
+
+    /// Section 8.2.1 for one HELLO of `via`: each `(z, true)` records
+    /// (via, z) until `time`, each `(z, false)` removes it, in order.
+    /// Returns whether the valid set or an expiry moved earlier: a tuple
+    /// added or revived, one removed, or one shortened.
+    pub fn update(
+        &mut self,
+        via: NodeId,
+        now: SimTime,
+        time: SimTime,
+        entries: impl Iterator<Item = (NodeId, bool)>,
+    ) -> bool {
+        let list = self.by_via.entry(via).or_default();
+        let before = list.len();
+        let mut changed = false;
+        for (z, add) in entries {
+            match (list.binary_search_by_key(&z, |e| e.0), add) {
+                (Ok(k), true) => {
+                    let old = std::mem::replace(&mut list[k].1, time);
+                    changed |= old < now || time < old;
+                }
+                (Err(k), true) => {
+                    list.insert(k, (z, time));
+                    changed = true;
+                }
+                (Ok(k), false) => {
+                    list.remove(k);
+                    changed = true;
+                }
+                (Err(_), false) => {}
+            }
+        }
+        self.len = self.len + list.len() - before;
+        if list.is_empty() {
+            self.by_via.remove(&via);
+        }
+        changed
+    }
+
+    /// Removes every tuple whose neighbour is `via` (section 8.5).
+    pub fn remove_via(&mut self, via: NodeId) {
+        if let Some(list) = self.by_via.remove(&via) {
+            self.len -= list.len();
+        }
+    }
+
+    /// The tuples of neighbour `via`, valid or not, by 2-hop address.
+    pub fn via(&self, via: NodeId) -> &[(NodeId, SimTime)] {
+        self.by_via.get(&via).map_or(&[], |l| l.as_slice())
+    }
+
+    /// Every neighbour with its tuples, by neighbour address.
+    pub fn lists(&self) -> impl Iterator<Item = (NodeId, &[(NodeId, SimTime)])> + '_ {
+        self.by_via.iter().map(|(v, l)| (*v, l.as_slice()))
+    }
+
+    /// Every tuple ((via, z), time), in (via, z) order.
+    pub fn iter(&self) -> impl Iterator<Item = ((NodeId, NodeId), SimTime)> + '_ {
+        self.by_via.iter().flat_map(|(&via, l)| l.iter().map(move |&(z, t)| ((via, z), t)))
+    }
+
+    /// Keeps the tuples `keep` accepts.
+    pub fn retain(&mut self, mut keep: impl FnMut((NodeId, NodeId), SimTime) -> bool) {
+        let mut len = 0;
+        self.by_via.retain(|&via, l| {
+            l.retain(|e| keep((via, e.0), e.1));
+            len += l.len();
+            !l.is_empty()
+        });
+        self.len = len;
+    }
+
+    /// Number of tuples held, valid or not.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if no tuple is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
