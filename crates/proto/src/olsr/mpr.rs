@@ -74,10 +74,8 @@ pub fn select_mprs(
         }
     };
     // 1. Every WILL_ALWAYS neighbour.
-    for i in 0..n.len() {
-        if n[i].1 == willingness::ALWAYS {
-            take(i, &mut is_mpr, &mut uncovered, &mut left);
-        }
+    for (i, _) in n.iter().enumerate().filter(|(_, e)| e.1 == willingness::ALWAYS) {
+        take(i, &mut is_mpr, &mut uncovered, &mut left);
     }
     // 3. Neighbours that are the only way to some N2 node.
     let mut via_count = vec![0u32; n2.len()];
