@@ -48,13 +48,15 @@ impl RouteTable {
     }
 }
 
-/// Visited marks for one search: `marks[id] == epoch` once `id` is reached.
-/// One array per thread, reused by every node's search, so memory is one
-/// word per node id however many nodes search.
+/// Visited marks for one search: `marks[id] == epoch` once `id` is reached,
+/// and where in its round's list the route to `id` is. One array per
+/// thread, reused by every node's search, so memory is two words per node
+/// id however many nodes search.
 #[derive(Default)]
 struct Marks {
     epoch: u32,
     marks: Vec<u32>,
+    slots: Vec<u32>,
 }
 
 impl Marks {
@@ -71,10 +73,23 @@ impl Marks {
         let i = id as usize;
         if i >= self.marks.len() {
             self.marks.resize(i + 1, 0);
+            self.slots.resize(i + 1, 0);
         }
         let fresh = self.marks[i] != self.epoch;
         self.marks[i] = self.epoch;
         fresh
+    }
+}
+
+impl Marks {
+    /// Records where the route to `id` (marked) is in its round.
+    fn set_slot(&mut self, id: NodeId, k: usize) {
+        self.slots[id as usize] = k as u32;
+    }
+
+    /// Where the route to `id` (marked) was put, if in some round.
+    fn slot(&self, id: NodeId) -> Option<usize> {
+        self.slots.get(id as usize).map(|&k| k as usize)
     }
 }
 
@@ -174,18 +189,25 @@ fn search(
             }
         }
         routes.extend_from_slice(&frontier);
+        // Each round extends the routes of h hops to h + 1. A destination
+        // reached from several last hops of the round takes the next hop
+        // of the lowest-id one (what visiting the last hops in id order
+        // would give), so the round needs no sorting.
         let mut next: Vec<Route> = Vec::new();
+        let mut parent: Vec<NodeId> = Vec::new();
         while !frontier.is_empty() {
-            frontier.sort_unstable_by_key(|r| r.destination);
             for r in &frontier {
-                let mut found = None;
                 let mut reach = |dest: NodeId| {
                     if marks.visit(dest) {
-                        let route = Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 };
-                        if stop == Some(dest) {
-                            found = Some(route);
-                        }
-                        next.push(route);
+                        marks.set_slot(dest, next.len());
+                        next.push(Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                        parent.push(r.destination);
+                    } else if let Some(k) =
+                        marks.slot(dest).filter(|&k| next.get(k).is_some_and(|n| n.destination == dest))
+                        && r.destination < parent[k]
+                    {
+                        parent[k] = r.destination;
+                        next[k].next_hop = r.next_hop;
                     }
                 };
                 if both_ways {
@@ -199,13 +221,16 @@ fn search(
                         reach(t.dest);
                     }
                 }
-                if found.is_some() {
-                    return (routes, valid_until, found);
-                }
+            }
+            if let Some(dest) = stop
+                && let Some(found) = next.iter().find(|n| n.destination == dest)
+            {
+                return (routes, valid_until, Some(*found));
             }
             routes.extend_from_slice(&next);
             std::mem::swap(&mut frontier, &mut next);
             next.clear();
+            parent.clear();
         }
         (routes, valid_until, None)
     })
