@@ -29,13 +29,76 @@ fn reference_tc(
 
 #[test]
 fn a_packed_duplicate_tuple_keeps_every_field() {
-    for (retransmitted, ifaces, time) in [(false, 0, 0), (true, 3, (1 << 60) - 1), (true, 1, 30_000_000), (false, 2, 7)]
+    let base = SimTime(5_000_000);
+    for (seq, retransmitted, ifaces, offset) in
+        [(0, false, 0, 0), (u16::MAX, true, 3, OFFSET), (7, true, 1, 30_000_000)]
     {
-        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(time) };
-        assert_eq!(Packed::new(t).get(), t);
+        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(base.0 + offset) };
+        assert_eq!(unpack(pack(seq, t, base), base), (seq, t));
     }
-    assert_ne!(dup_key(1, 2), dup_key(2, 1));
-    assert_eq!(dup_key(u32::MAX, u16::MAX) >> 16, u64::from(u32::MAX));
+}
+
+/// Section 3.4 as the duplicate set used to do it: one map of (origin,
+/// seq) -> tuple, an expired tuple counting as absent.
+#[derive(Default)]
+struct ReferenceDuplicates(BTreeMap<(NodeId, u16), DuplicateTuple>);
+
+impl ReferenceDuplicates {
+    fn live(&self, now: SimTime, o: NodeId, s: u16) -> Option<DuplicateTuple> {
+        self.0.get(&(o, s)).copied().filter(|d| d.time >= now)
+    }
+    fn record_processed(&mut self, now: SimTime, o: NodeId, s: u16, hold: SimDuration) {
+        if self.live(now, o, s).is_none() {
+            self.0.insert((o, s), DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold });
+        }
+    }
+    fn consider(&mut self, now: SimTime, o: NodeId, s: u16, bit: u8, sel: bool, ttl: u8, hold: SimDuration) -> bool {
+        let d = self.live(now, o, s);
+        if d.is_some_and(|d| d.retransmitted || d.ifaces & bit != 0) {
+            return false;
+        }
+        let retransmitted = sel && ttl > 1;
+        let ifaces = d.map_or(0, |d| d.ifaces) | bit;
+        self.0.insert((o, s), DuplicateTuple { retransmitted, ifaces, time: now + hold });
+        retransmitted
+    }
+}
+
+proptest::proptest! {
+    #[test]
+    fn the_duplicate_windows_are_the_reference(
+        ops in proptest::collection::vec(
+            (0u8..3, 0u32..4, 0u16..6, proptest::bool::ANY, proptest::bool::ANY, 0u8..3, 0u64..4_000_000),
+            0..120,
+        ),
+        hold_s in 1u64..8,
+    ) {
+        let hold = SimDuration(hold_s * 1_000_000);
+        let mut set = DuplicateSet::default();
+        let mut reference = ReferenceDuplicates::default();
+        let mut now = SimTime::ZERO;
+        for (op, origin, seq, long, sel, ttl, dt) in ops {
+            now += SimDuration(dt);
+            let channel = if long { crate::Channel::Long } else { crate::Channel::Short };
+            match op {
+                0 => {
+                    set.record_processed(now, origin, seq, hold);
+                    reference.record_processed(now, origin, seq, hold);
+                }
+                1 => {
+                    let a = set.consider(now, origin, seq, channel, sel, ttl, hold);
+                    let b = reference.consider(now, origin, seq, 1 << channel.index(), sel, ttl, hold);
+                    proptest::prop_assert_eq!(a, b);
+                }
+                _ => set.purge(now, hold),
+            }
+            for o in 0..4 {
+                for s in 0..6 {
+                    proptest::prop_assert_eq!(set.processed(now, o, s), reference.live(now, o, s).is_some());
+                }
+            }
+        }
+    }
 }
 
 proptest::proptest! {
