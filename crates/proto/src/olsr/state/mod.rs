@@ -9,7 +9,6 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use binc_wire::{LinkCode, LinkType, NeighborType};
-use rustc_hash::FxHashMap;
 use smallvec::SmallVec;
 
 use super::select_mprs;

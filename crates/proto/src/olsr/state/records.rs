@@ -66,6 +66,7 @@ impl<V: Default> Records<V> {
     }
 
     /// Number of records.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.slots.len()
     }

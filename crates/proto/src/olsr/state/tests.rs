@@ -52,6 +52,7 @@ impl ReferenceDuplicates {
             self.0.insert((o, s), DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold });
         }
     }
+    #[allow(clippy::too_many_arguments)]
     fn consider(&mut self, now: SimTime, o: NodeId, s: u16, bit: u8, sel: bool, ttl: u8, hold: SimDuration) -> bool {
         let d = self.live(now, o, s);
         if d.is_some_and(|d| d.retransmitted || d.ifaces & bit != 0) {
