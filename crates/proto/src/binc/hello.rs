@@ -6,6 +6,7 @@
 //! controller reads.
 
 use binc_wire::{BincHelloRepr, HelloEntry, LinkCode, LinkType, MessageBody, MessageRepr, StateBits, decode_vtime};
+use smallvec::SmallVec;
 
 use super::cluster::Role;
 use super::{Binc, f32x2};
@@ -78,18 +79,15 @@ impl Binc {
     }
 
     pub(super) fn on_hello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, h: &BincHelloRepr) {
-        let mut links = Vec::with_capacity(h.entries.len());
-        let mut entries = Vec::with_capacity(h.entries.len());
-        for e in &h.entries {
-            let n = e.neighbour;
-            if e.code.is_valid() {
-                links.push((n, e.code));
-            }
-            if n != self.id && e.code.link_type() == LinkType::Sym {
-                entries.push((n, e.flags, e.degree, e.position));
-            }
-        }
+        let links: SmallVec<[(NodeId, LinkCode); 32]> =
+            h.entries.iter().filter(|e| e.code.is_valid()).map(|e| (e.neighbour, e.code)).collect();
         self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
+        let me = self.id;
+        let entries = h
+            .entries
+            .iter()
+            .filter(|e| e.neighbour != me && e.code.link_type() == LinkType::Sym)
+            .map(|e| (e.neighbour, e.flags, e.degree, e.position));
         self.record_info(now, from, m.vtime, (h.degree, h.state, h.head, h.social_level.unwrap_or(u8::MAX)), entries);
         self.motion.accept_report(now, self.id, m, h.position, h.velocity);
     }
@@ -118,13 +116,26 @@ impl Binc {
         from: NodeId,
         vtime: u8,
         (degree, state, head, level): (u16, StateBits, Option<NodeId>, u8),
-        entries: Vec<(NodeId, StateBits, u16, [f32; 2])>,
+        entries: impl Iterator<Item = (NodeId, StateBits, u16, [f32; 2])>,
     ) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let head = head.filter(|_| state.is_clustered());
-        let info = NeighbourInfo { degree, state, head, level, expires: now + validity, entries };
-        if self.info.insert(from, info).is_none_or(|old| old.head != head) {
-            self.routes.dirty = true;
-        }
+        let expires = now + validity;
+        // A neighbour's previous record is overwritten in place (its entry
+        // list keeps its allocation).
+        let info = match self.info.entry(from) {
+            std::collections::btree_map::Entry::Occupied(o) => {
+                let info = o.into_mut();
+                self.routes.dirty |= info.head != head;
+                info
+            }
+            std::collections::btree_map::Entry::Vacant(v) => {
+                self.routes.dirty = true;
+                v.insert(NeighbourInfo { degree, state, head, level, expires, entries: Vec::new() })
+            }
+        };
+        *info = NeighbourInfo { degree, state, head, level, expires, entries: std::mem::take(&mut info.entries) };
+        info.entries.clear();
+        info.entries.extend(entries);
     }
 }

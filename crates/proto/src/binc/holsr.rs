@@ -84,12 +84,9 @@ impl Binc {
     /// What a neighbour's CLUSTER_STATE says of its clustering state and
     /// neighbours (it carries no positions or levels).
     pub(super) fn on_cluster_state(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, c: &ClusterStateRepr) {
-        let entries = c
-            .entries
-            .iter()
-            .filter(|e| e.neighbour != self.id)
-            .map(|e| (e.neighbour, e.flags, e.degree, [0.0; 2]))
-            .collect();
+        let me = self.id;
+        let entries =
+            c.entries.iter().filter(|e| e.neighbour != me).map(|e| (e.neighbour, e.flags, e.degree, [0.0; 2]));
         self.record_info(now, from, m.vtime, (c.degree, c.state, c.head, u8::MAX), entries);
     }
 }

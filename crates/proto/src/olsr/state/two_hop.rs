@@ -59,6 +59,15 @@ impl TwoHopSet {
         let list = self.by_via.entry(via).or_default();
         let before = list.len();
         let mut changed = false;
+        // The common case: the HELLO repeats the list, in order; only the
+        // times move.
+        let mut entries = entries.peekable();
+        let mut k = 0;
+        while k < list.len() && entries.next_if(|&(z, add)| add && z == list[k].0).is_some() {
+            let old = std::mem::replace(&mut list[k].1, time);
+            changed |= old < now || time < old;
+            k += 1;
+        }
         for (z, add) in entries {
             match (list.binary_search_by_key(&z, |e| e.0), add) {
                 (Ok(k), true) => {
@@ -124,5 +133,48 @@ impl TwoHopSet {
     /// True if no tuple is held.
     pub fn is_empty(&self) -> bool {
         self.len == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        /// `update` is section 8.2.1 done entry by entry on one ordered
+        /// map of (via, z) -> time, with the same change rule.
+        #[test]
+        fn update_is_the_entry_by_entry_reference(
+            hellos in proptest::collection::vec(
+                (0u32..4, proptest::collection::vec((0u32..10, proptest::bool::weighted(0.8)), 0..8), 0u64..3, 1u64..6),
+                0..40,
+            ),
+        ) {
+            let mut set = TwoHopSet::default();
+            let mut map: BTreeMap<(NodeId, NodeId), SimTime> = BTreeMap::new();
+            let mut now = SimTime::ZERO;
+            for (via, mut entries, dt, v) in hellos {
+                now = SimTime(now.0 + dt * 1_000_000);
+                let time = SimTime(now.0 + v * 1_000_000);
+                // Mostly sorted, as HELLOs are written; sometimes not.
+                if v % 2 == 0 {
+                    entries.sort_unstable();
+                }
+                let mut want = false;
+                for &(z, add) in &entries {
+                    if add {
+                        want |= map.insert((via, z), time).is_none_or(|t| t < now || time < t);
+                    } else {
+                        want |= map.remove(&(via, z)).is_some();
+                    }
+                }
+                let got = set.update(via, now, time, entries.iter().copied());
+                proptest::prop_assert_eq!(got, want);
+                let all: Vec<_> = set.iter().collect();
+                let reference: Vec<_> = map.iter().map(|(k, t)| (*k, *t)).collect();
+                proptest::prop_assert_eq!(all, reference);
+                proptest::prop_assert_eq!(set.len(), map.len());
+            }
+        }
     }
 }
