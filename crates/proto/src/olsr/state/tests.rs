@@ -29,17 +29,17 @@ fn reference_tc(
 
 #[test]
 fn a_packed_duplicate_tuple_keeps_every_field() {
-    let base = SimTime(5_000_000);
-    for (seq, retransmitted, ifaces, offset) in
-        [(0, false, 0, 0), (u16::MAX, true, 3, OFFSET), (7, true, 1, 30_000_000)]
+    for (retransmitted, ifaces, time) in [(false, 0, 0), (true, 3, (1 << 60) - 1), (true, 1, 30_000_000), (false, 2, 7)]
     {
-        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(base.0 + offset) };
-        assert_eq!(unpack(pack(seq, t, base), base), (seq, t));
+        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(time) };
+        assert_eq!(Packed::new(t).get(), t);
     }
+    assert_ne!(dup_key(1, 2), dup_key(2, 1));
+    assert_eq!(dup_key(u32::MAX, u16::MAX) >> 16, u64::from(u32::MAX));
 }
 
-/// Section 3.4 as the duplicate set used to do it: one map of (origin,
-/// seq) -> tuple, an expired tuple counting as absent.
+/// Section 3.4 done plainly: one ordered map of (origin, seq) -> tuple,
+/// an expired tuple counting as absent, nothing ever dropped.
 #[derive(Default)]
 struct ReferenceDuplicates(BTreeMap<(NodeId, u16), DuplicateTuple>);
 
@@ -67,7 +67,7 @@ impl ReferenceDuplicates {
 
 proptest::proptest! {
     #[test]
-    fn the_duplicate_windows_are_the_reference(
+    fn the_duplicate_set_is_the_reference(
         ops in proptest::collection::vec(
             (0u8..3, 0u32..4, 0u16..6, proptest::bool::ANY, proptest::bool::ANY, 0u8..3, 0u64..4_000_000),
             0..120,
