@@ -29,13 +29,13 @@ fn reference_tc(
 
 #[test]
 fn a_packed_duplicate_tuple_keeps_every_field() {
-    for (retransmitted, ifaces, time) in [(false, 0, 0), (true, 3, (1 << 60) - 1), (true, 1, 30_000_000), (false, 2, 7)]
+    let base = SimTime(5_000_000);
+    for (seq, retransmitted, ifaces, offset) in
+        [(0, false, 0, 0), (u16::MAX, true, 3, OFFSET), (7, true, 1, 30_000_000)]
     {
-        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(time) };
-        assert_eq!(Packed::new(t).get(), t);
+        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(base.0 + offset) };
+        assert_eq!(unpack(pack(seq, t, base), base), (seq, t));
     }
-    assert_ne!(dup_key(1, 2), dup_key(2, 1));
-    assert_eq!(dup_key(u32::MAX, u16::MAX) >> 16, u64::from(u32::MAX));
 }
 
 /// Section 3.4 done plainly: one ordered map of (origin, seq) -> tuple,
@@ -69,10 +69,20 @@ proptest::proptest! {
     #[test]
     fn the_duplicate_set_is_the_reference(
         ops in proptest::collection::vec(
-            (0u8..3, 0u32..4, 0u16..6, proptest::bool::ANY, proptest::bool::ANY, 0u8..3, 0u64..4_000_000),
+            (
+                0u8..3,
+                0u32..4,
+                0u16..6,
+                proptest::bool::ANY,
+                proptest::bool::ANY,
+                0u8..3,
+                // Mostly short steps; now and then one of about a hold time
+                // or more, which moves a window's base.
+                proptest::prop_oneof![8 => 0u64..4_000_000, 1 => 3_000_000_000u64..5_000_000_000],
+            ),
             0..120,
         ),
-        hold_s in 1u64..8,
+        hold_s in proptest::prop_oneof![1u64..8, 3900u64..3969],
     ) {
         let hold = SimDuration(hold_s * 1_000_000);
         let mut set = DuplicateSet::default();
