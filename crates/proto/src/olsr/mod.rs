@@ -19,7 +19,7 @@ mod timing;
 pub use advertised::AdvertisedSet;
 pub use emitter::{Emitter, ttl};
 pub use mpr::select_mprs;
-pub use routing::{RouteTable, route_to, routes_from};
+pub use routing::{RouteTable, Search, route_to, routes_from};
 pub use state::{DuplicateSet, Neighbourhood, TopologySet};
 pub use timing::OlsrTiming;
 
@@ -35,8 +35,8 @@ use self::state::Repositories;
 use crate::motion::{BeaconOutcome, beacon_body};
 use crate::received::{Incoming, IncomingBody};
 use crate::{
-    Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, RoutingSnapshot,
-    SimDuration, SimTime,
+    Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received, Route,
+    RoutingSnapshot, SimDuration, SimTime,
 };
 
 /// Flat OLSR's parameters.
@@ -107,12 +107,15 @@ pub struct Olsr {
     /// The MPR selectors last advertised in a TC (section 9.3).
     advertised: AdvertisedSet<BTreeSet<NodeId>>,
     routes: RouteTable,
+    /// A message changed the repositories since the table (or the search
+    /// under way) read them.
     routes_dirty: bool,
     /// The routing table is valid until the first tuple it used expires.
     routes_valid_until: SimTime,
-    /// A route was looked up since the table went stale (the next lookup
-    /// rebuilds the whole table rather than searching again).
-    probed_stale: bool,
+    /// The table is being rebuilt lazily: a search done as far as lookups
+    /// needed (section 10's rounds up to the farthest destination asked
+    /// for). While it is under way `routes` is stale.
+    search: Option<Search>,
     stats: ProtocolStats,
 }
 
@@ -136,7 +139,7 @@ impl Olsr {
             routes: RouteTable::default(),
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
-            probed_stale: false,
+            search: None,
             stats: ProtocolStats::default(),
         }
     }
@@ -218,18 +221,37 @@ impl Olsr {
     /// Recomputes the routing table (section 10) if a message changed the
     /// repositories or a tuple it used has expired since.
     fn refresh(&mut self, now: SimTime) {
-        if !self.routes_dirty && now <= self.routes_valid_until {
-            return;
+        if !self.routes_fresh(now) {
+            self.search_for(now, None);
         }
-        let (routes, valid_until) = routes_from(self.id, now, &self.repo.nb, &self.repo.topology, false);
-        self.routes = routes;
-        self.routes_dirty = false;
-        self.routes_valid_until = valid_until;
-        self.probed_stale = false;
     }
 
     fn routes_fresh(&self, now: SimTime) -> bool {
-        !self.routes_dirty && now <= self.routes_valid_until
+        self.search.is_none() && !self.routes_dirty && now <= self.routes_valid_until
+    }
+
+    /// The route to `dest` (or, with `None`, the whole table) from the
+    /// search under way, which goes on only as far as it must. A search
+    /// whose inputs changed or expired starts again. Once every round is
+    /// done, it is the routing table.
+    fn search_for(&mut self, now: SimTime, dest: Option<NodeId>) -> Option<Route> {
+        let usable = self.search.as_ref().is_some_and(|s| !self.routes_dirty && now <= s.valid_until());
+        if !usable {
+            self.search = Some(Search::default());
+            self.routes_dirty = false;
+        }
+        let s = self.search.as_mut()?;
+        let found = match dest.and_then(|d| s.find(d)) {
+            Some(r) => Some(r),
+            None => s.run(self.id, now, &self.repo.nb, &self.repo.topology, false, dest),
+        };
+        if s.is_done()
+            && let Some(s) = self.search.take()
+        {
+            self.routes_valid_until = s.valid_until();
+            self.routes = s.into_table();
+        }
+        found
     }
 }
 
@@ -301,16 +323,11 @@ impl Protocol for Olsr {
     }
 
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
-        let route = if self.routes_fresh(now) || self.probed_stale {
-            self.refresh(now);
-            self.routes.get(dest).copied()
-        } else {
-            // The first lookup on a stale table searches only as far as
-            // `dest`: a node asked once between changes (the reachability
-            // metric, a passing flow) never pays for a whole table.
-            self.probed_stale = true;
-            route_to(self.id, now, &self.repo.nb, &self.repo.topology, false, dest)
-        };
+        // A node asked for a few destinations between changes (the
+        // reachability metric, a passing flow) searches only as far as the
+        // farthest of them.
+        let route =
+            if self.routes_fresh(now) { self.routes.get(dest).copied() } else { self.search_for(now, Some(dest)) };
         route.map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
     }
 

@@ -132,11 +132,11 @@ pub fn route_to(
     both_ways: bool,
     dest: NodeId,
 ) -> Option<Route> {
-    search(me, now, nb, topology, both_ways, Some(dest)).2
+    Search::default().run(me, now, nb, topology, both_ways, Some(dest))
 }
 
-/// The search of [`routes_from`]: the routes in the order found, the
-/// expiry of what it read, and the route to `stop` if it stopped there.
+/// The search of [`routes_from`] run to its end: the routes in the order
+/// found and the expiry of what it read.
 fn search(
     me: NodeId,
     now: SimTime,
@@ -145,33 +145,150 @@ fn search(
     both_ways: bool,
     stop: Option<NodeId>,
 ) -> (Vec<Route>, SimTime, Option<Route>) {
-    let mut valid_until = SimTime::NEVER;
-    // With both_ways, the edges of each node in either direction, sorted.
-    let mut undirected: Vec<(NodeId, NodeId)> = Vec::new();
-    if both_ways {
-        valid_until = topology.first_expiry(now);
-        for ((a, b), _) in topology.edges(now) {
-            undirected.push((a, b));
-            undirected.push((b, a));
-        }
-        undirected.sort_unstable();
-        undirected.dedup();
+    let mut s = Search::default();
+    let found = s.run(me, now, nb, topology, both_ways, stop);
+    (s.routes, s.valid_until, found)
+}
+
+/// The search of [`routes_from`], done as far as it was asked: it can stop
+/// at the round that reaches a destination and go on from there later.
+/// Going on is right only while the inputs are unchanged and no tuple it
+/// read has expired ([`Search::valid_until`]): the rounds already done are
+/// then what a new search would do.
+#[derive(Debug, Clone, Default)]
+pub struct Search {
+    /// The routes found, round by round.
+    routes: Vec<Route>,
+    /// `routes[round..]` is the last round done (the next one's last hops).
+    round: usize,
+    /// The first expiry among the tuples read so far.
+    valid_until: SimTime,
+    started: bool,
+    done: bool,
+}
+
+impl Search {
+    /// The route to `dest` among those found so far.
+    pub fn find(&self, dest: NodeId) -> Option<Route> {
+        self.routes.iter().find(|r| r.destination == dest).copied()
     }
-    MARKS.with_borrow_mut(|marks| {
-        marks.start();
-        marks.visit(me);
-        let mut routes: Vec<Route> = Vec::new();
-        for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
-            valid_until = valid_until.min(l.sym_time);
-            if marks.visit(*n) {
-                let r = Route { destination: *n, next_hop: *n, hops: 1 };
-                if stop == Some(*n) {
-                    return (routes, valid_until, Some(r));
+
+    /// Whether every round is done (the routes are the whole table).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The first expiry among the tuples read so far.
+    pub fn valid_until(&self) -> SimTime {
+        self.valid_until
+    }
+
+    /// The whole table, once every round is done.
+    pub fn into_table(mut self) -> RouteTable {
+        debug_assert!(self.done);
+        self.routes.sort_unstable_by_key(|r| r.destination);
+        RouteTable { routes: self.routes }
+    }
+
+    /// Runs rounds until the one that reaches `stop` is done (returning
+    /// its route) or every round is. `stop` must not be among the routes
+    /// found already.
+    pub fn run(
+        &mut self,
+        me: NodeId,
+        now: SimTime,
+        nb: &Neighbourhood,
+        topology: &TopologySet,
+        both_ways: bool,
+        stop: Option<NodeId>,
+    ) -> Option<Route> {
+        if self.done {
+            return None;
+        }
+        // With both_ways, the edges of each node in either direction, sorted.
+        let mut undirected: Vec<(NodeId, NodeId)> = Vec::new();
+        if both_ways {
+            for ((a, b), _) in topology.edges(now) {
+                undirected.push((a, b));
+                undirected.push((b, a));
+            }
+            undirected.sort_unstable();
+            undirected.dedup();
+        }
+        MARKS.with_borrow_mut(|marks| {
+            marks.start();
+            marks.visit(me);
+            if self.started {
+                for r in &self.routes {
+                    marks.visit(r.destination);
                 }
-                routes.push(r);
+            } else {
+                self.started = true;
+                self.valid_until = if both_ways { topology.first_expiry(now) } else { SimTime::NEVER };
+                self.first_two_rounds(me, now, nb, marks);
+                if let Some(r) = stop.and_then(|d| self.find(d)) {
+                    return Some(r);
+                }
+            }
+            // Each round extends the routes of h hops to h + 1. A
+            // destination reached from several last hops of the round takes
+            // the next hop of the lowest-id one (what visiting the last hops
+            // in id order would give), so the round needs no sorting.
+            let mut next: Vec<Route> = Vec::new();
+            let mut parent: Vec<NodeId> = Vec::new();
+            while self.round < self.routes.len() {
+                for r in &self.routes[self.round..] {
+                    let mut reach = |dest: NodeId| {
+                        if marks.visit(dest) {
+                            marks.set_slot(dest, next.len());
+                            next.push(Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
+                            parent.push(r.destination);
+                        } else if let Some(k) =
+                            marks.slot(dest).filter(|&k| next.get(k).is_some_and(|n| n.destination == dest))
+                            && r.destination < parent[k]
+                        {
+                            parent[k] = r.destination;
+                            next[k].next_hop = r.next_hop;
+                        }
+                    };
+                    if both_ways {
+                        let lo = undirected.partition_point(|e| e.0 < r.destination);
+                        for &(_, dest) in undirected[lo..].iter().take_while(|e| e.0 == r.destination) {
+                            reach(dest);
+                        }
+                    } else {
+                        for t in topology.from_last(r.destination).iter().filter(|t| t.time >= now) {
+                            self.valid_until = self.valid_until.min(t.time);
+                            reach(t.dest);
+                        }
+                    }
+                }
+                self.round = self.routes.len();
+                self.routes.append(&mut next);
+                parent.clear();
+                if let Some(dest) = stop
+                    && let Some(found) = self.routes[self.round..].iter().find(|n| n.destination == dest)
+                {
+                    return Some(*found);
+                }
+            }
+            self.done = true;
+            None
+        })
+    }
+
+    /// The symmetric neighbours, then the 2-hop neighbours through
+    /// neighbours that are not WILL_NEVER (the lowest-id neighbour wins).
+    fn first_two_rounds(&mut self, me: NodeId, now: SimTime, nb: &Neighbourhood, marks: &mut Marks) {
+        for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
+            self.valid_until = self.valid_until.min(l.sym_time);
+            if marks.visit(*n) {
+                self.routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
             }
         }
-        let mut frontier: Vec<Route> = Vec::new();
+        // Section 10 step 3 extends routes from h = 2: a TC edge from a
+        // 1-hop neighbour never overrides what the 2-hop set says.
+        self.round = self.routes.len();
         for ((via, z), t) in nb.two_hop.iter() {
             let usable = t >= now
                 && nb.links.get(&via).is_some_and(|l| l.sym_time >= now)
@@ -179,61 +296,12 @@ fn search(
             if !usable {
                 continue;
             }
-            valid_until = valid_until.min(t);
+            self.valid_until = self.valid_until.min(t);
             if via != me && marks.visit(z) {
-                let r = Route { destination: z, next_hop: via, hops: 2 };
-                if stop == Some(z) {
-                    return (routes, valid_until, Some(r));
-                }
-                frontier.push(r);
+                self.routes.push(Route { destination: z, next_hop: via, hops: 2 });
             }
         }
-        routes.extend_from_slice(&frontier);
-        // Each round extends the routes of h hops to h + 1. A destination
-        // reached from several last hops of the round takes the next hop
-        // of the lowest-id one (what visiting the last hops in id order
-        // would give), so the round needs no sorting.
-        let mut next: Vec<Route> = Vec::new();
-        let mut parent: Vec<NodeId> = Vec::new();
-        while !frontier.is_empty() {
-            for r in &frontier {
-                let mut reach = |dest: NodeId| {
-                    if marks.visit(dest) {
-                        marks.set_slot(dest, next.len());
-                        next.push(Route { destination: dest, next_hop: r.next_hop, hops: r.hops + 1 });
-                        parent.push(r.destination);
-                    } else if let Some(k) =
-                        marks.slot(dest).filter(|&k| next.get(k).is_some_and(|n| n.destination == dest))
-                        && r.destination < parent[k]
-                    {
-                        parent[k] = r.destination;
-                        next[k].next_hop = r.next_hop;
-                    }
-                };
-                if both_ways {
-                    let lo = undirected.partition_point(|e| e.0 < r.destination);
-                    for &(_, dest) in undirected[lo..].iter().take_while(|e| e.0 == r.destination) {
-                        reach(dest);
-                    }
-                } else {
-                    for t in topology.from_last(r.destination).iter().filter(|t| t.time >= now) {
-                        valid_until = valid_until.min(t.time);
-                        reach(t.dest);
-                    }
-                }
-            }
-            if let Some(dest) = stop
-                && let Some(found) = next.iter().find(|n| n.destination == dest)
-            {
-                return (routes, valid_until, Some(*found));
-            }
-            routes.extend_from_slice(&next);
-            std::mem::swap(&mut frontier, &mut next);
-            next.clear();
-            parent.clear();
-        }
-        (routes, valid_until, None)
-    })
+    }
 }
 
 /// The reference the search must agree with: the table of `me` from its
@@ -345,6 +413,7 @@ mod tests {
             tcs in proptest::collection::vec((0u32..30, proptest::collection::vec(0u32..30, 0..8), 1u64..30), 0..60),
             now in 0u64..8,
             both_ways in proptest::bool::ANY,
+            asks in proptest::collection::vec(0u32..32, 0..8),
         ) {
             use crate::SimDuration;
             use crate::olsr::state::LinkTuple;
@@ -388,6 +457,23 @@ mod tests {
             for d in 0..32 {
                 proptest::prop_assert_eq!(route_to(0, now, &nb, &topo, both_ways, d), table.get(d).copied());
             }
+            // One search stopped and resumed for destination after
+            // destination, later each time but while nothing it read has
+            // expired, answers each as a new search then would, and ends as
+            // the table a new search then gives.
+            let mut resumed = Search::default();
+            let mut at = now;
+            for &d in &asks {
+                let got = match resumed.find(d) {
+                    Some(r) => Some(r),
+                    None => resumed.run(0, at, &nb, &topo, both_ways, Some(d)),
+                };
+                proptest::prop_assert_eq!(got, route_to(0, at, &nb, &topo, both_ways, d));
+                at = SimTime((at.0 + 700_000).min(resumed.valid_until().0));
+            }
+            resumed.run(0, at, &nb, &topo, both_ways, None);
+            proptest::prop_assert!(resumed.is_done());
+            proptest::prop_assert_eq!(resumed.into_table(), routes_from(0, at, &nb, &topo, both_ways).0);
             // The table stays right until the expiry it names, and that
             // expiry is a real one (not later than every input's).
             let last = if until == SimTime::NEVER { t(100) } else { until };
