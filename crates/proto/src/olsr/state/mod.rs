@@ -395,99 +395,45 @@ pub struct DuplicateTuple {
     pub time: SimTime,
 }
 
-/// One originator's duplicate tuples, packed a word each: the time as an
-/// offset in microseconds from `base` in the low 32 bits, D_seq_num in bits
-/// 32-47, D_iface_list in bits 48-49, D_retransmitted in bit 50. Expired
-/// tuples count as absent, so they may be dropped at any time; when `base`
-/// moves (to the present), they are, and every live offset then lies within
-/// DUP_HOLD_TIME (at most 3,968 s, under the 4,295 s a 32-bit offset
-/// holds).
-#[derive(Debug, Clone, Default)]
-struct Window {
-    base: SimTime,
-    tuples: SmallVec<[u64; 7]>,
-}
+/// A duplicate tuple packed into one word: D_time in the low 60 bits
+/// (microseconds: 36,000 years), D_iface_list in bits 60-61,
+/// D_retransmitted in bit 62. A node holds thousands of tuples in a
+/// connected network, so their size is most of its memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Packed(u64);
 
-const OFFSET: u64 = (1 << 32) - 1;
+impl Packed {
+    const TIME: u64 = (1 << 60) - 1;
 
-fn pack(seq: u16, t: DuplicateTuple, base: SimTime) -> u64 {
-    let offset = t.time.0 - base.0;
-    debug_assert!(offset <= OFFSET && t.ifaces < 4);
-    offset | u64::from(seq) << 32 | u64::from(t.ifaces & 3) << 48 | u64::from(t.retransmitted) << 50
-}
-
-fn unpack(w: u64, base: SimTime) -> (u16, DuplicateTuple) {
-    let t = DuplicateTuple {
-        retransmitted: w >> 50 & 1 == 1,
-        ifaces: (w >> 48 & 3) as u8,
-        time: SimTime(base.0 + (w & OFFSET)),
-    };
-    ((w >> 32) as u16, t)
-}
-
-impl Window {
-    /// The live tuple of `seq` at `now`, and its position.
-    fn find(&self, now: SimTime, seq: u16) -> Option<(usize, DuplicateTuple)> {
-        self.tuples.iter().enumerate().find_map(|(k, &w)| {
-            let (s, t) = unpack(w, self.base);
-            (s == seq && t.time >= now).then_some((k, t))
-        })
+    fn new(t: DuplicateTuple) -> Packed {
+        debug_assert!(t.time.0 <= Self::TIME && t.ifaces < 4);
+        Packed(t.time.0.min(Self::TIME) | u64::from(t.ifaces & 3) << 60 | u64::from(t.retransmitted) << 62)
     }
 
-    /// Drops the tuples expired at `now` and moves `base` to `now`.
-    fn tidy(&mut self, now: SimTime) {
-        if self.base == now {
-            return;
-        }
-        let base = self.base;
-        self.tuples.retain(|w| {
-            let (seq, t) = unpack(*w, base);
-            if t.time < now {
-                return false;
-            }
-            *w = pack(seq, t, now);
-            true
-        });
-        self.base = now;
-    }
-
-    /// Sets the tuple of `seq` at `now` (at position `at` if it is
-    /// there). A new tuple first makes room: expired tuples go when the
-    /// inline slots are full, and `base` moves when the new time would not
-    /// fit its offset.
-    fn set(&mut self, now: SimTime, at: Option<usize>, seq: u16, t: DuplicateTuple) {
-        let mut at = at;
-        if t.time.0 - self.base.0 > OFFSET {
-            self.tidy(now);
-            // The live tuple survives the tidy, perhaps moved.
-            at = at.and_then(|_| self.find(now, seq).map(|(k, _)| k));
-        }
-        let w = pack(seq, t, self.base);
-        match at {
-            Some(k) => self.tuples[k] = w,
-            None => {
-                if self.tuples.len() == self.tuples.inline_size() {
-                    let base = self.base;
-                    self.tuples.retain(|w| unpack(*w, base).1.time >= now);
-                }
-                self.tuples.push(w);
-            }
+    fn get(self) -> DuplicateTuple {
+        DuplicateTuple {
+            retransmitted: self.0 >> 62 & 1 == 1,
+            ifaces: (self.0 >> 60 & 3) as u8,
+            time: SimTime(self.0 & Self::TIME),
         }
     }
 }
 
-/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple, kept per
-/// originator (D_addr) as a window of its recent sequence numbers, since
-/// every lookup names one originator and an originator has only a few
-/// messages within DUP_HOLD_TIME. A tuple is made when a message is
-/// processed (step 3) or considered for forwarding (section 3.4.1),
-/// whichever comes first, so that a message is processed once whoever
-/// relays it, and relayed at most once per interface. Expired tuples count
-/// as absent; `purge` drops the windows left empty at most four times per
-/// DUP_HOLD_TIME.
+/// The key (D_addr, D_seq_num) in one word.
+fn dup_key(origin: NodeId, seq: u16) -> u64 {
+    u64::from(origin) << 16 | u64::from(seq)
+}
+
+/// Duplicate set (section 3.4): (D_addr, D_seq_num) -> tuple, hashed (it is
+/// only ever looked up by key) and packed into two words a tuple. A tuple
+/// is made when a message is processed (step 3) or considered for
+/// forwarding (section 3.4.1), whichever comes first, so that a message is
+/// processed once whoever relays it, and relayed at most once per
+/// interface. Expired tuples count as absent; `purge` drops them at most
+/// four times per DUP_HOLD_TIME.
 #[derive(Debug, Clone, Default)]
 pub struct DuplicateSet {
-    windows: FxHashMap<NodeId, Window>,
+    tuples: FxHashMap<u64, Packed>,
     next_purge: SimTime,
 }
 
@@ -495,7 +441,7 @@ impl DuplicateSet {
     /// Section 3.4 step 3.1: whether (origin, seq) has been processed and
     /// is still remembered.
     pub fn processed(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
-        self.windows.get(&origin).is_some_and(|w| w.find(now, seq).is_some())
+        self.tuples.get(&dup_key(origin, seq)).is_some_and(|d| d.get().time >= now)
     }
 
     /// Section 3.4 step 3.2: records that (origin, seq) was processed, for
@@ -504,9 +450,10 @@ impl DuplicateSet {
     /// recorded, so a copy relayed by a symmetric neighbour is still
     /// processed.
     pub fn record_processed(&mut self, now: SimTime, origin: NodeId, seq: u16, hold: SimDuration) {
-        let w = self.windows.entry(origin).or_default();
-        if w.find(now, seq).is_none() {
-            w.set(now, None, seq, DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold });
+        let fresh = Packed::new(DuplicateTuple { retransmitted: false, ifaces: 0, time: now + hold });
+        let d = self.tuples.entry(dup_key(origin, seq)).or_insert(fresh);
+        if d.get().time < now {
+            *d = fresh;
         }
     }
 
@@ -527,43 +474,37 @@ impl DuplicateSet {
         hold: SimDuration,
     ) -> bool {
         let bit = 1u8 << channel.index();
-        let w = self.windows.entry(origin).or_default();
-        let found = w.find(now, seq);
-        if let Some((_, d)) = found
-            && (d.retransmitted || d.ifaces & bit != 0)
-        {
+        let unseen = Packed::new(DuplicateTuple { retransmitted: false, ifaces: 0, time: now });
+        let slot = self.tuples.entry(dup_key(origin, seq)).or_insert(unseen);
+        let d = slot.get();
+        let live = d.time >= now;
+        if live && (d.retransmitted || d.ifaces & bit != 0) {
             return false;
         }
         let retransmit = from_selector && ttl > 1;
-        let ifaces = found.map_or(0, |(_, d)| d.ifaces) | bit;
-        w.set(now, found.map(|(k, _)| k), seq, DuplicateTuple { retransmitted: retransmit, ifaces, time: now + hold });
+        let ifaces = if live { d.ifaces } else { 0 } | bit;
+        *slot = Packed::new(DuplicateTuple { retransmitted: retransmit, ifaces, time: now + hold });
         retransmit
     }
 
     /// Number of tuples held, valid or not.
     pub fn len(&self) -> usize {
-        self.windows.values().map(|w| w.tuples.len()).sum()
+        self.tuples.len()
     }
 
     /// True if no tuple is held.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.tuples.is_empty()
     }
 
-    /// Removes expired tuples and the windows they leave empty, at most
-    /// four times per `hold`: expired tuples already count as absent, so
-    /// this only bounds memory.
+    /// Removes expired tuples, at most four times per `hold`: expired
+    /// tuples already count as absent, so this only bounds memory (to 1.25
+    /// hold times' worth of tuples).
     pub fn purge(&mut self, now: SimTime, hold: SimDuration) {
         if now < self.next_purge {
             return;
         }
-        self.windows.retain(|_, w| {
-            w.tidy(now);
-            !w.tuples.is_empty()
-        });
-        if self.windows.capacity() > 4 * self.windows.len() + 16 {
-            self.windows.shrink_to_fit();
-        }
+        self.tuples.retain(|_, d| d.get().time >= now);
         self.next_purge = now + SimDuration(hold.0 / 4);
     }
 }

@@ -29,13 +29,13 @@ fn reference_tc(
 
 #[test]
 fn a_packed_duplicate_tuple_keeps_every_field() {
-    let base = SimTime(5_000_000);
-    for (seq, retransmitted, ifaces, offset) in
-        [(0, false, 0, 0), (u16::MAX, true, 3, OFFSET), (7, true, 1, 30_000_000)]
+    for (retransmitted, ifaces, time) in [(false, 0, 0), (true, 3, (1 << 60) - 1), (true, 1, 30_000_000), (false, 2, 7)]
     {
-        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(base.0 + offset) };
-        assert_eq!(unpack(pack(seq, t, base), base), (seq, t));
+        let t = DuplicateTuple { retransmitted, ifaces, time: SimTime(time) };
+        assert_eq!(Packed::new(t).get(), t);
     }
+    assert_ne!(dup_key(1, 2), dup_key(2, 1));
+    assert_eq!(dup_key(u32::MAX, u16::MAX) >> 16, u64::from(u32::MAX));
 }
 
 /// Section 3.4 done plainly: one ordered map of (origin, seq) -> tuple,
