@@ -1,8 +1,11 @@
 //! The 2-hop neighbor set (RFC 3626 section 4.3.2), stored per
 //! N_neighbor_main_addr: a HELLO from a neighbour touches only its own
 //! list, in one lookup, and the lists come out in (neighbour, 2-hop)
-//! order.
+//! order. The lists are a vector sorted by neighbour (a node has tens of
+//! neighbours at most; an ordered map's nodes would hold eleven lists
+//! however few there are).
 
+#[cfg(test)]
 use std::collections::BTreeMap;
 
 use smallvec::SmallVec;
@@ -10,19 +13,40 @@ use smallvec::SmallVec;
 use crate::{NodeId, SimTime};
 
 /// One neighbour's 2-hop tuples: (N_2hop_addr, N_time), by address.
-type List = SmallVec<[(NodeId, SimTime); 6]>;
+type List = SmallVec<[(NodeId, SimTime); 3]>;
 
 /// 2-hop neighbor set: (N_neighbor_main_addr, N_2hop_addr) -> N_time.
 #[derive(Debug, Clone, Default)]
 pub struct TwoHopSet {
-    by_via: BTreeMap<NodeId, List>,
+    by_via: Vec<(NodeId, List)>,
     len: usize,
 }
 
 impl TwoHopSet {
+    /// The list of `via`, made empty if there was none.
+    fn list_mut(&mut self, via: NodeId) -> &mut List {
+        let k = match self.by_via.binary_search_by_key(&via, |e| e.0) {
+            Ok(k) => k,
+            Err(k) => {
+                self.by_via.insert(k, (via, List::new()));
+                k
+            }
+        };
+        &mut self.by_via[k].1
+    }
+
+    /// Drops the list of `via` if it is empty; returns what it held.
+    fn drop_list(&mut self, via: NodeId, only_if_empty: bool) -> Option<List> {
+        let k = self.by_via.binary_search_by_key(&via, |e| e.0).ok()?;
+        if only_if_empty && !self.by_via[k].1.is_empty() {
+            return None;
+        }
+        Some(self.by_via.remove(k).1)
+    }
+
     /// Records (via, z) until `time`; returns the time it replaced.
     pub fn insert(&mut self, (via, z): (NodeId, NodeId), time: SimTime) -> Option<SimTime> {
-        let list = self.by_via.entry(via).or_default();
+        let list = self.list_mut(via);
         match list.binary_search_by_key(&z, |e| e.0) {
             Ok(k) => Some(std::mem::replace(&mut list[k].1, time)),
             Err(k) => {
@@ -35,11 +59,12 @@ impl TwoHopSet {
 
     /// Removes (via, z); returns its time if it was held.
     pub fn remove(&mut self, (via, z): (NodeId, NodeId)) -> Option<SimTime> {
-        let list = self.by_via.get_mut(&via)?;
+        let i = self.by_via.binary_search_by_key(&via, |e| e.0).ok()?;
+        let list = &mut self.by_via[i].1;
         let k = list.binary_search_by_key(&z, |e| e.0).ok()?;
         let (_, t) = list.remove(k);
         if list.is_empty() {
-            self.by_via.remove(&via);
+            self.by_via.remove(i);
         }
         self.len -= 1;
         Some(t)
@@ -56,7 +81,8 @@ impl TwoHopSet {
         time: SimTime,
         entries: impl Iterator<Item = (NodeId, bool)>,
     ) -> bool {
-        let list = self.by_via.entry(via).or_default();
+        let len = self.len;
+        let list = self.list_mut(via);
         let before = list.len();
         let mut changed = false;
         // The common case: the HELLO repeats the list, in order; only the
@@ -85,23 +111,24 @@ impl TwoHopSet {
                 (Err(_), false) => {}
             }
         }
-        self.len = self.len + list.len() - before;
-        if list.is_empty() {
-            self.by_via.remove(&via);
+        let after = list.len();
+        self.len = len + after - before;
+        if after == 0 {
+            self.drop_list(via, true);
         }
         changed
     }
 
     /// Removes every tuple whose neighbour is `via` (section 8.5).
     pub fn remove_via(&mut self, via: NodeId) {
-        if let Some(list) = self.by_via.remove(&via) {
+        if let Some(list) = self.drop_list(via, false) {
             self.len -= list.len();
         }
     }
 
     /// The tuples of neighbour `via`, valid or not, by 2-hop address.
     pub fn via(&self, via: NodeId) -> &[(NodeId, SimTime)] {
-        self.by_via.get(&via).map_or(&[], |l| l.as_slice())
+        self.by_via.binary_search_by_key(&via, |e| e.0).map_or(&[], |k| self.by_via[k].1.as_slice())
     }
 
     /// Every neighbour with its tuples, by neighbour address.
@@ -111,13 +138,14 @@ impl TwoHopSet {
 
     /// Every tuple ((via, z), time), in (via, z) order.
     pub fn iter(&self) -> impl Iterator<Item = ((NodeId, NodeId), SimTime)> + '_ {
-        self.by_via.iter().flat_map(|(&via, l)| l.iter().map(move |&(z, t)| ((via, z), t)))
+        self.by_via.iter().flat_map(|&(via, ref l)| l.iter().map(move |&(z, t)| ((via, z), t)))
     }
 
     /// Keeps the tuples `keep` accepts.
     pub fn retain(&mut self, mut keep: impl FnMut((NodeId, NodeId), SimTime) -> bool) {
         let mut len = 0;
-        self.by_via.retain(|&via, l| {
+        self.by_via.retain_mut(|(via, l)| {
+            let via = *via;
             l.retain(|e| keep((via, e.0), e.1));
             len += l.len();
             !l.is_empty()
