@@ -119,6 +119,15 @@ pub struct Olsr {
     stats: ProtocolStats,
 }
 
+/// What the link set says of a packet's sender.
+#[derive(Debug, Clone, Copy)]
+struct Sender {
+    /// A symmetric 1-hop neighbour (section 9.5 step 1, section 3.4.1).
+    symmetric: bool,
+    /// It has selected this node as MPR (section 3.4.1 step 4).
+    selector: bool,
+}
+
 impl Olsr {
     /// A new node with its own random stream. Its first HELLO and TC timers
     /// fire at uniformly random times within their first interval.
@@ -192,10 +201,10 @@ impl Olsr {
         self.routes_dirty |= changed;
     }
 
-    fn process_tc(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &Message<&[u8]>, tc: &Tc<&[u8]>) {
+    fn process_tc(&mut self, now: SimTime, sender: Sender, origin: NodeId, m: &Message<&[u8]>, tc: &Tc<&[u8]>) {
         // Section 9.5 step 1: only from a symmetric neighbour; otherwise
         // discarded unprocessed.
-        if !self.repo.nb.is_sym_neighbour(sender, now) {
+        if !sender.symmetric {
             return;
         }
         self.repo.duplicates.record_processed(now, origin, m.sequence(), self.params.timing.dup_hold);
@@ -206,11 +215,11 @@ impl Olsr {
 
     // ---- section 3.4.1: default forwarding --------------------------------
 
-    fn consider_forwarding(&mut self, now: SimTime, sender: NodeId, origin: NodeId, m: &Message<&[u8]>) {
-        if !self.repo.nb.is_sym_neighbour(sender, now) {
+    fn consider_forwarding(&mut self, now: SimTime, sender: Sender, origin: NodeId, m: &Message<&[u8]>) {
+        if !sender.symmetric {
             return;
         }
-        let from_selector = self.repo.nb.is_selector(sender, now);
+        let from_selector = sender.selector;
         let hold = self.params.timing.dup_hold;
         let (seq, ttl) = (m.sequence(), m.ttl());
         if self.repo.duplicates.consider(now, origin, seq, Channel::Short, from_selector, ttl, hold) {
@@ -279,6 +288,9 @@ impl Protocol for Olsr {
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
+        // What the link set says of the sender, looked up once a packet
+        // (again after a HELLO, which may change it).
+        let mut sender: Option<Sender> = None;
         for m in crate::incoming_messages(self.id, rx.bytes) {
             let Ok(Incoming { origin, message, body }) = m else {
                 self.stats.rx_malformed += 1;
@@ -292,6 +304,7 @@ impl Protocol for Olsr {
                     // not one.
                     MessageBody::Hello(h) if origin == rx.source => {
                         self.process_hello(now, origin, m.vtime, h);
+                        sender = None;
                         continue;
                     }
                     MessageBody::Hello(_) => continue,
@@ -305,12 +318,17 @@ impl Protocol for Olsr {
                 },
             };
             // Flooded messages: processed once (TCs), forwarded as received.
+            let nb = &self.repo.nb;
+            let from = *sender.get_or_insert_with(|| Sender {
+                symmetric: nb.is_sym_neighbour(rx.source, now),
+                selector: nb.is_selector(rx.source, now),
+            });
             if self.repo.duplicates.processed(now, origin, message.sequence()) {
                 self.stats.rx_stale += 1;
             } else if let Some(tc) = tc {
-                self.process_tc(now, rx.source, origin, &message, &tc);
+                self.process_tc(now, from, origin, &message, &tc);
             }
-            self.consider_forwarding(now, rx.source, origin, &message);
+            self.consider_forwarding(now, from, origin, &message);
         }
     }
 
