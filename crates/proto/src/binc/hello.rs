@@ -14,7 +14,7 @@ use crate::olsr::ttl;
 use crate::{Channel, Kinematics, NodeId, SimDuration, SimTime};
 
 /// What a node learnt from a neighbour's last BINC HELLO (or CLUSTER_STATE).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub(super) struct NeighbourInfo {
     /// Its advertised degree.
     pub degree: u16,
@@ -122,7 +122,8 @@ impl Binc {
         let head = head.filter(|_| state.is_clustered());
         let expires = now + validity;
         // A neighbour's previous record is overwritten in place (its entry
-        // list keeps its allocation).
+        // list keeps its allocation); a new neighbour, or a new head, is a
+        // routing change.
         let info = match self.info.entry(from) {
             std::collections::btree_map::Entry::Occupied(o) => {
                 let info = o.into_mut();
@@ -131,11 +132,12 @@ impl Binc {
             }
             std::collections::btree_map::Entry::Vacant(v) => {
                 self.routes.dirty = true;
-                v.insert(NeighbourInfo { degree, state, head, level, expires, entries: Vec::new() })
+                v.insert(NeighbourInfo::default())
             }
         };
-        *info = NeighbourInfo { degree, state, head, level, expires, entries: std::mem::take(&mut info.entries) };
-        info.entries.clear();
-        info.entries.extend(entries);
+        let mut list = std::mem::take(&mut info.entries);
+        list.clear();
+        list.extend(entries);
+        *info = NeighbourInfo { degree, state, head, level, expires, entries: list };
     }
 }

@@ -246,10 +246,10 @@ impl Olsr {
     fn search_for(&mut self, now: SimTime, dest: Option<NodeId>) -> Option<Route> {
         let usable = self.search.as_ref().is_some_and(|s| !self.routes_dirty && now <= s.valid_until());
         if !usable {
-            self.search = Some(Search::default());
+            self.search = None;
             self.routes_dirty = false;
         }
-        let s = self.search.as_mut()?;
+        let s = self.search.get_or_insert_with(Search::default);
         let found = match dest.and_then(|d| s.find(d)) {
             Some(r) => Some(r),
             None => s.run(self.id, now, &self.repo.nb, &self.repo.topology, false, dest),

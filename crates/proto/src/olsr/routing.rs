@@ -79,9 +79,7 @@ impl Marks {
         self.marks[i] = self.epoch;
         fresh
     }
-}
 
-impl Marks {
     /// Records where the route to `id` (marked) is in its round.
     fn set_slot(&mut self, id: NodeId, k: usize) {
         self.slots[id as usize] = k as u32;
@@ -116,9 +114,10 @@ pub fn routes_from(
     topology: &TopologySet,
     both_ways: bool,
 ) -> (RouteTable, SimTime) {
-    let (mut routes, valid_until, _) = search(me, now, nb, topology, both_ways, None);
-    routes.sort_unstable_by_key(|r| r.destination);
-    (RouteTable { routes }, valid_until)
+    let mut s = Search::default();
+    s.run(me, now, nb, topology, both_ways, None);
+    let valid_until = s.valid_until;
+    (s.into_table(), valid_until)
 }
 
 /// The route [`routes_from`] would give to `dest`, found by the same
@@ -133,21 +132,6 @@ pub fn route_to(
     dest: NodeId,
 ) -> Option<Route> {
     Search::default().run(me, now, nb, topology, both_ways, Some(dest))
-}
-
-/// The search of [`routes_from`] run to its end: the routes in the order
-/// found and the expiry of what it read.
-fn search(
-    me: NodeId,
-    now: SimTime,
-    nb: &Neighbourhood,
-    topology: &TopologySet,
-    both_ways: bool,
-    stop: Option<NodeId>,
-) -> (Vec<Route>, SimTime, Option<Route>) {
-    let mut s = Search::default();
-    let found = s.run(me, now, nb, topology, both_ways, stop);
-    (s.routes, s.valid_until, found)
 }
 
 /// The search of [`routes_from`], done as far as it was asked: it can stop

@@ -23,30 +23,19 @@ pub struct TwoHopSet {
 }
 
 impl TwoHopSet {
-    /// The list of `via`, made empty if there was none.
-    fn list_mut(&mut self, via: NodeId) -> &mut List {
-        let k = match self.by_via.binary_search_by_key(&via, |e| e.0) {
-            Ok(k) => k,
-            Err(k) => {
-                self.by_via.insert(k, (via, List::new()));
-                k
-            }
-        };
-        &mut self.by_via[k].1
-    }
-
-    /// Drops the list of `via` if it is empty; returns what it held.
-    fn drop_list(&mut self, via: NodeId, only_if_empty: bool) -> Option<List> {
-        let k = self.by_via.binary_search_by_key(&via, |e| e.0).ok()?;
-        if only_if_empty && !self.by_via[k].1.is_empty() {
-            return None;
-        }
-        Some(self.by_via.remove(k).1)
+    /// Where the list of `via` is, made empty if there was none.
+    fn list_at(&mut self, via: NodeId) -> usize {
+        self.by_via.binary_search_by_key(&via, |e| e.0).unwrap_or_else(|k| {
+            self.by_via.insert(k, (via, List::new()));
+            k
+        })
     }
 
     /// Records (via, z) until `time`; returns the time it replaced.
+    #[cfg(test)]
     pub fn insert(&mut self, (via, z): (NodeId, NodeId), time: SimTime) -> Option<SimTime> {
-        let list = self.list_mut(via);
+        let i = self.list_at(via);
+        let list = &mut self.by_via[i].1;
         match list.binary_search_by_key(&z, |e| e.0) {
             Ok(k) => Some(std::mem::replace(&mut list[k].1, time)),
             Err(k) => {
@@ -55,19 +44,6 @@ impl TwoHopSet {
                 None
             }
         }
-    }
-
-    /// Removes (via, z); returns its time if it was held.
-    pub fn remove(&mut self, (via, z): (NodeId, NodeId)) -> Option<SimTime> {
-        let i = self.by_via.binary_search_by_key(&via, |e| e.0).ok()?;
-        let list = &mut self.by_via[i].1;
-        let k = list.binary_search_by_key(&z, |e| e.0).ok()?;
-        let (_, t) = list.remove(k);
-        if list.is_empty() {
-            self.by_via.remove(i);
-        }
-        self.len -= 1;
-        Some(t)
     }
 
     /// Section 8.2.1 for one HELLO of `via`: each `(z, true)` records
@@ -81,25 +57,27 @@ impl TwoHopSet {
         time: SimTime,
         entries: impl Iterator<Item = (NodeId, bool)>,
     ) -> bool {
-        let len = self.len;
-        let list = self.list_mut(via);
+        let i = self.list_at(via);
+        let list = &mut self.by_via[i].1;
         let before = list.len();
         let mut changed = false;
+        // A refresh is a change if the tuple had expired or now expires
+        // earlier.
+        let refresh = |old: &mut SimTime| {
+            let old = std::mem::replace(old, time);
+            old < now || time < old
+        };
         // The common case: the HELLO repeats the list, in order; only the
         // times move.
         let mut entries = entries.peekable();
         let mut k = 0;
         while k < list.len() && entries.next_if(|&(z, add)| add && z == list[k].0).is_some() {
-            let old = std::mem::replace(&mut list[k].1, time);
-            changed |= old < now || time < old;
+            changed |= refresh(&mut list[k].1);
             k += 1;
         }
         for (z, add) in entries {
             match (list.binary_search_by_key(&z, |e| e.0), add) {
-                (Ok(k), true) => {
-                    let old = std::mem::replace(&mut list[k].1, time);
-                    changed |= old < now || time < old;
-                }
+                (Ok(k), true) => changed |= refresh(&mut list[k].1),
                 (Err(k), true) => {
                     list.insert(k, (z, time));
                     changed = true;
@@ -112,23 +90,18 @@ impl TwoHopSet {
             }
         }
         let after = list.len();
-        self.len = len + after - before;
+        self.len = self.len + after - before;
         if after == 0 {
-            self.drop_list(via, true);
+            self.by_via.remove(i);
         }
         changed
     }
 
     /// Removes every tuple whose neighbour is `via` (section 8.5).
     pub fn remove_via(&mut self, via: NodeId) {
-        if let Some(list) = self.drop_list(via, false) {
-            self.len -= list.len();
+        if let Ok(i) = self.by_via.binary_search_by_key(&via, |e| e.0) {
+            self.len -= self.by_via.remove(i).1.len();
         }
-    }
-
-    /// The tuples of neighbour `via`, valid or not, by 2-hop address.
-    pub fn via(&self, via: NodeId) -> &[(NodeId, SimTime)] {
-        self.by_via.binary_search_by_key(&via, |e| e.0).map_or(&[], |k| self.by_via[k].1.as_slice())
     }
 
     /// Every neighbour with its tuples, by neighbour address.
