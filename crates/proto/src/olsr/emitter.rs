@@ -34,9 +34,11 @@ pub struct Emitter {
     message_seq: u16,
     packet_seq: [u16; 2],
     forward_at: SimTime,
-    /// Received messages to relay, per channel, as their bytes (TTL and hop
-    /// count already patched).
-    forward_queue: [Vec<Vec<u8>>; 2],
+    /// Received messages to relay, per channel, one after another as their
+    /// bytes (TTL and hop count already patched; each message's header
+    /// gives its size). One buffer a channel, reused, so that a forward
+    /// costs no allocation.
+    forward_queue: [Vec<u8>; 2],
 }
 
 impl Emitter {
@@ -96,28 +98,33 @@ impl Emitter {
     /// jitter, with its TTL decremented and its hop count incremented
     /// (section 3.4.1, step 4).
     pub fn forward(&mut self, now: SimTime, channel: Channel, m: &MessageRepr) {
-        let mut bytes = Vec::with_capacity(m.buffer_len());
-        m.emit(&mut bytes).expect("a parsed message re-encodes");
-        self.queue_forward(now, channel, bytes);
+        let first = self.forward_queue.iter().all(Vec::is_empty);
+        let queue = &mut self.forward_queue[channel.index()];
+        let start = queue.len();
+        m.emit(queue).expect("a parsed message re-encodes");
+        self.queued_forward(now, channel, start, first);
     }
 
     /// [`Emitter::forward`] for a message as it was received: its bytes are
     /// copied, not decoded and encoded again.
     pub fn forward_raw(&mut self, now: SimTime, channel: Channel, message: &[u8]) {
-        self.queue_forward(now, channel, message.to_vec());
+        let first = self.forward_queue.iter().all(Vec::is_empty);
+        let queue = &mut self.forward_queue[channel.index()];
+        let start = queue.len();
+        queue.extend_from_slice(message);
+        self.queued_forward(now, channel, start, first);
     }
 
-    /// Patches TTL and hop count of a message's own copy and queues it.
-    fn queue_forward(&mut self, now: SimTime, channel: Channel, mut copy: Vec<u8>) {
-        {
-            let mut m = Message::new_unchecked(&mut copy[..]);
-            m.set_ttl(m.ttl() - 1);
-            m.set_hop_count(m.hop_count().saturating_add(1));
-        }
-        if self.forward_queue.iter().all(Vec::is_empty) {
+    /// Patches TTL and hop count of the message just copied to the queue
+    /// at `start`, and draws the forwarding time if it is the `first`
+    /// pending forward.
+    fn queued_forward(&mut self, now: SimTime, channel: Channel, start: usize, first: bool) {
+        let mut m = Message::new_unchecked(&mut self.forward_queue[channel.index()][start..]);
+        m.set_ttl(m.ttl() - 1);
+        m.set_hop_count(m.hop_count().saturating_add(1));
+        if first {
             self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
         }
-        self.forward_queue[channel.index()].push(copy);
     }
 
     /// When pending forwards are due.
@@ -133,6 +140,11 @@ impl Emitter {
             let c = ch.index();
             let forwards = if due || !own.is_empty() { std::mem::take(&mut self.forward_queue[c]) } else { Vec::new() };
             self.packets(ch, &own, &forwards, out);
+            if self.forward_queue[c].is_empty() {
+                // Keep the buffer's allocation for the next forwards.
+                self.forward_queue[c] = forwards;
+                self.forward_queue[c].clear();
+            }
         }
         if self.forward_queue.iter().all(Vec::is_empty) {
             self.forward_at = SimTime::NEVER;
@@ -141,7 +153,7 @@ impl Emitter {
 
     /// Packs the node's own messages, then the forwards, into packets of at
     /// most `max_packet_bytes` (section 3.3).
-    fn packets(&mut self, ch: Channel, own: &[MessageRepr], forwards: &[Vec<u8>], out: &mut Vec<Outgoing>) {
+    fn packets(&mut self, ch: Channel, own: &[MessageRepr], forwards: &[u8], out: &mut Vec<Outgoing>) {
         let mut bytes: Vec<u8> = Vec::new();
         let mut count = 0;
         let mut add = |e: &mut Emitter, len: usize, write: &dyn Fn(&mut Vec<u8>)| {
@@ -158,8 +170,13 @@ impl Emitter {
         for m in own {
             add(self, m.buffer_len(), &|b| m.emit(b).expect("own messages encode"));
         }
-        for f in forwards {
+        let mut rest = forwards;
+        while !rest.is_empty() {
+            // Queued by this emitter from checked messages: the size is right.
+            let size = usize::from(Message::new_unchecked(rest).message_size());
+            let (f, tail) = rest.split_at(size);
             add(self, f.len(), &|b| b.extend_from_slice(f));
+            rest = tail;
         }
         if count > 0 {
             self.finish_packet(ch, bytes, out);
@@ -175,5 +192,78 @@ impl Emitter {
         p.set_packet_length(len);
         p.set_packet_sequence(*seq);
         out.push(Outgoing { channel: ch, bytes });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use binc_wire::{Message, MessageBody, MessageRepr, Packet, node_to_addr};
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+
+    use super::Emitter;
+    use crate::{Channel, Outgoing, SimDuration, SimTime};
+
+    /// A received message of `len` body bytes from node `origin`, as bytes.
+    fn received(origin: u32, seq: u16, len: usize) -> Vec<u8> {
+        let m = MessageRepr {
+            vtime: 0x86,
+            originator: node_to_addr(origin),
+            ttl: 10,
+            hop_count: 3,
+            sequence: seq,
+            body: MessageBody::Unknown { msg_type: 200, bytes: vec![seq as u8; len] },
+        };
+        let mut b = Vec::new();
+        m.emit(&mut b).unwrap();
+        b
+    }
+
+    /// The messages of each packet in `out`, parsed.
+    fn messages(out: &[Outgoing]) -> Vec<Vec<MessageRepr>> {
+        out.iter()
+            .map(|o| {
+                let p = Packet::new_checked(&o.bytes[..]).unwrap();
+                assert_eq!(usize::from(p.packet_length()), o.bytes.len());
+                p.messages().map(|m| MessageRepr::parse(&m.unwrap()).unwrap()).collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn forwards_leave_patched_in_order_and_split_at_the_mtu() {
+        let mut e = Emitter::new(7, Pcg64Mcg::seed_from_u64(1), SimDuration::from_secs_f64(0.5), 200);
+        let t0 = SimTime(1_000_000);
+        // 5 messages of 12 + 60 bytes: two fit a 200-byte packet.
+        for seq in 1..=5 {
+            e.forward_raw(t0, Channel::Short, &received(seq.into(), seq, 60));
+        }
+        let at = e.forward_at();
+        assert!(at >= t0 && at <= t0 + SimDuration::from_secs_f64(0.5));
+        // A later forward does not draw the time again.
+        let m = MessageRepr::parse(&Message::new_checked(&received(9, 9, 4)[..]).unwrap()).unwrap();
+        e.forward(t0 + SimDuration(10), Channel::Long, &m);
+        assert_eq!(e.forward_at(), at);
+
+        let mut out = Vec::new();
+        e.flush(at, [Vec::new(), Vec::new()], &mut out);
+        assert!(out.iter().all(|o| o.bytes.len() <= 200));
+        let short: Vec<Vec<MessageRepr>> = messages(&out[..3]);
+        assert!(out[..3].iter().all(|o| o.channel == Channel::Short) && out[3].channel == Channel::Long);
+        assert_eq!(short.iter().map(Vec::len).collect::<Vec<_>>(), [2, 2, 1]);
+        let all: Vec<&MessageRepr> = short.iter().flatten().collect();
+        assert_eq!(all.iter().map(|m| m.sequence).collect::<Vec<_>>(), [1, 2, 3, 4, 5]);
+        assert!(all.iter().all(|m| m.ttl == 9 && m.hop_count == 4));
+        let long = messages(&out[3..]);
+        assert_eq!((long[0][0].sequence, long[0][0].ttl, long[0][0].hop_count), (9, 9, 4));
+        assert_eq!(e.forward_at(), SimTime::NEVER);
+
+        // The queues are empty again: the next forward draws a new time and
+        // goes out alone.
+        e.forward_raw(at, Channel::Short, &received(11, 11, 8));
+        assert_ne!(e.forward_at(), SimTime::NEVER);
+        let mut out = Vec::new();
+        e.flush(e.forward_at(), [Vec::new(), Vec::new()], &mut out);
+        assert_eq!(messages(&out).iter().flatten().map(|m| m.sequence).collect::<Vec<_>>(), [11]);
     }
 }

@@ -227,6 +227,22 @@ impl Olsr {
         }
     }
 
+    /// Brings the duplicate and topology tuples of a packet's TCs into the
+    /// cache in one pass, so that their misses overlap (a node's sets are
+    /// far larger than the cache in a connected network). Reads only.
+    fn warm(&self, bytes: &[u8]) {
+        let Ok(p) = binc_wire::Packet::new_checked(bytes) else { return };
+        let mut sink = 0u64;
+        for m in p.messages().map_while(Result::ok) {
+            if m.message_type() == binc_wire::msg_type::TC
+                && let Some(origin) = addr_to_node(m.originator())
+            {
+                sink ^= self.repo.duplicates.warm(origin, m.sequence()) ^ self.repo.topology.warm(origin) as u64;
+            }
+        }
+        std::hint::black_box(sink);
+    }
+
     /// Recomputes the routing table (section 10) if a message changed the
     /// repositories or a tuple it used has expired since.
     fn refresh(&mut self, now: SimTime) {
@@ -291,6 +307,7 @@ impl Protocol for Olsr {
         // What the link set says of the sender, looked up once a packet
         // (again after a HELLO, which may change it).
         let mut sender: Option<Sender> = None;
+        self.warm(rx.bytes);
         for m in crate::incoming_messages(self.id, rx.bytes) {
             let Ok(Incoming { origin, message, body }) = m else {
                 self.stats.rx_malformed += 1;

@@ -221,6 +221,13 @@ impl Search {
             let mut next: Vec<Route> = Vec::new();
             let mut parent: Vec<NodeId> = Vec::new();
             while self.round < self.routes.len() {
+                if !both_ways {
+                    // Every last hop of the round is known: their tuples are
+                    // loaded in one tight pass, so that the cache misses
+                    // overlap.
+                    let warm = self.routes[self.round..].iter().map(|r| topology.warm(r.destination));
+                    std::hint::black_box(warm.fold(0, usize::wrapping_add));
+                }
                 for r in &self.routes[self.round..] {
                     let mut reach = |dest: NodeId| {
                         if marks.visit(dest) {

@@ -334,6 +334,12 @@ impl TopologySet {
         changed
     }
 
+    /// Loads `origin`'s tuples into the cache ahead of use (see
+    /// [`DuplicateSet::warm`]); returns their number.
+    pub fn warm(&self, origin: NodeId) -> usize {
+        self.by_last.get(&origin).map_or(0, |v| v.first().map_or(0, |t| t.dest as usize))
+    }
+
     /// The tuples whose T_last_addr is `last`, valid or not, by
     /// destination.
     pub fn from_last(&self, last: NodeId) -> &[TopologyTuple] {
@@ -442,6 +448,15 @@ impl DuplicateSet {
     /// is still remembered.
     pub fn processed(&self, now: SimTime, origin: NodeId, seq: u16) -> bool {
         self.tuples.get(&dup_key(origin, seq)).is_some_and(|d| d.get().time >= now)
+    }
+
+    /// Looks (origin, seq) up only to bring its slot into the cache: a
+    /// packet's messages are warmed in one tight pass before any is
+    /// processed, so that their cache misses overlap instead of coming one
+    /// after another. Returns a value the caller must use (so the lookup is
+    /// not optimised away); it changes nothing.
+    pub fn warm(&self, origin: NodeId, seq: u16) -> u64 {
+        self.tuples.get(&dup_key(origin, seq)).map_or(0, |d| d.0)
     }
 
     /// Section 3.4 step 3.2: records that (origin, seq) was processed, for
