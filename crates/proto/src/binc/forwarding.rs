@@ -4,50 +4,74 @@
 //! MPRs of the channel it arrived on. One-hop messages (HELLO, C-HELLO,
 //! CLUSTER_STATE, BEACON) are neither recorded nor forwarded.
 
-use binc_wire::{MessageBody, MessageRepr};
+use binc_wire::{Message, MessageBody, MessageRepr, msg_type};
 
 use super::Binc;
+use crate::received::{Incoming, IncomingBody};
 use crate::{Channel, NodeId, Received, SimTime};
 
 impl Binc {
-    /// Processes every message of a received packet.
+    /// Processes every message of a received packet. A flooded message is
+    /// decoded only if it is processed (a TC that is a duplicate is only
+    /// checked), and relayed as it was received.
     pub(super) fn receive(&mut self, now: SimTime, rx: Received<'_>) {
-        for m in crate::received_messages(self.id, rx.bytes) {
-            let Ok((origin, m)) = m else {
+        for m in crate::incoming_messages(self.id, rx.bytes) {
+            let Ok(Incoming { origin, message, body }) = m else {
                 self.stats.rx_malformed += 1;
                 return;
             };
-            // One-hop messages come from their originator, or not at all.
-            let direct = origin == rx.source;
-            match (&m.body, rx.channel) {
-                (MessageBody::BincHello(h), Channel::Short) if direct => self.on_hello(now, origin, &m, h),
-                (MessageBody::CHello(c), Channel::Long) if direct => self.on_chello(now, origin, &m, c),
-                (MessageBody::Hello(h), ch) if direct && (ch == Channel::Short || self.role.is_head()) => {
-                    let links = crate::olsr::hello_entries(h);
-                    self.sense(ch, now, origin, m.vtime, h.willingness, &links);
-                }
-                (MessageBody::ClusterState(c), Channel::Short) if direct => self.on_cluster_state(now, origin, &m, c),
-                (MessageBody::Beacon(b), Channel::Short) => {
-                    self.motion.accept_beacon(now, self.id, &m, b);
-                }
-                (
-                    MessageBody::BincHello(_)
-                    | MessageBody::CHello(_)
-                    | MessageBody::Hello(_)
-                    | MessageBody::ClusterState(_)
-                    | MessageBody::Beacon(_),
-                    _,
-                ) => {}
-                (body, _) => {
-                    if self.duplicates.processed(now, origin, m.sequence) {
-                        self.stats.rx_stale += 1;
-                    } else if self.process(now, &rx, origin, &m, body) {
-                        self.duplicates.record_processed(now, origin, m.sequence, self.params.timing.dup_hold);
+            let decoded = match body {
+                IncomingBody::Decoded(m) => {
+                    if self.one_hop(now, &rx, origin, &m) {
+                        continue;
                     }
-                    self.consider_forwarding(now, &rx, origin, &m);
+                    Some(m)
+                }
+                IncomingBody::Tc(_) => None,
+            };
+            if self.duplicates.processed(now, origin, message.sequence()) {
+                self.stats.rx_stale += 1;
+            } else {
+                // A TC was checked by the walk: decoding it cannot fail.
+                let m = match decoded {
+                    Some(m) => m,
+                    None => MessageRepr::parse(&message).expect("a checked TC decodes"),
+                };
+                if self.process(now, &rx, origin, &m, &m.body) {
+                    self.duplicates.record_processed(now, origin, m.sequence, self.params.timing.dup_hold);
                 }
             }
+            self.consider_forwarding(now, &rx, origin, &message);
         }
+    }
+
+    /// Handles `m` if it is a one-hop message (HELLO, C-HELLO,
+    /// CLUSTER_STATE, BEACON): processed if it came from its originator on
+    /// its channel, never recorded or forwarded. Returns whether it was one.
+    fn one_hop(&mut self, now: SimTime, rx: &Received<'_>, origin: NodeId, m: &MessageRepr) -> bool {
+        let direct = origin == rx.source;
+        match (&m.body, rx.channel) {
+            (MessageBody::BincHello(h), Channel::Short) if direct => self.on_hello(now, origin, m, h),
+            (MessageBody::CHello(c), Channel::Long) if direct => self.on_chello(now, origin, m, c),
+            (MessageBody::Hello(h), ch) if direct && (ch == Channel::Short || self.role.is_head()) => {
+                let links = crate::olsr::hello_entries(h);
+                self.sense(ch, now, origin, m.vtime, h.willingness, &links);
+            }
+            (MessageBody::ClusterState(c), Channel::Short) if direct => self.on_cluster_state(now, origin, m, c),
+            (MessageBody::Beacon(b), Channel::Short) => {
+                self.motion.accept_beacon(now, self.id, m, b);
+            }
+            (
+                MessageBody::BincHello(_)
+                | MessageBody::CHello(_)
+                | MessageBody::Hello(_)
+                | MessageBody::ClusterState(_)
+                | MessageBody::Beacon(_),
+                _,
+            ) => {}
+            _ => return false,
+        }
+        true
     }
 
     /// Processes a flooded or 2-hop message by its type; returns whether it
@@ -101,19 +125,20 @@ impl Binc {
     /// cluster; on a flooding backbone every backbone node relays the first
     /// copy of an HTC, and so do the sender's MPRs, which join the backbone
     /// where a gateway is 2 hops from its head.
-    fn consider_forwarding(&mut self, now: SimTime, rx: &Received<'_>, origin: NodeId, m: &MessageRepr) {
+    fn consider_forwarding(&mut self, now: SimTime, rx: &Received<'_>, origin: NodeId, m: &Message<&[u8]>) {
         let nb = self.neighbourhood(rx.channel);
         if !nb.is_sym_neighbour(rx.source, now) {
             return;
         }
-        if matches!(m.body, MessageBody::Tc(_)) && !self.same_cluster(rx.source, now) {
+        let kind = m.message_type();
+        if kind == msg_type::TC && !self.same_cluster(rx.source, now) {
             return;
         }
         let relay = nb.is_selector(rx.source, now)
-            || (matches!(m.body, MessageBody::Htc(_)) && self.backbone.floods() && self.on_backbone(now));
+            || (kind == msg_type::HTC && self.backbone.floods() && self.on_backbone(now));
         let hold = self.params.timing.dup_hold;
-        if self.duplicates.consider(now, origin, m.sequence, rx.channel, relay, m.ttl, hold) {
-            self.emitter.forward(now, rx.channel, m);
+        if self.duplicates.consider(now, origin, m.sequence(), rx.channel, relay, m.ttl(), hold) {
+            self.emitter.forward_raw(now, rx.channel, m.as_bytes());
         }
     }
 }

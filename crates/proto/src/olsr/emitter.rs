@@ -94,37 +94,20 @@ impl Emitter {
         }
     }
 
-    /// Queues a received message for forwarding on `channel` after a
-    /// jitter, with its TTL decremented and its hop count incremented
-    /// (section 3.4.1, step 4).
-    pub fn forward(&mut self, now: SimTime, channel: Channel, m: &MessageRepr) {
-        let first = self.forward_queue.iter().all(Vec::is_empty);
-        let queue = &mut self.forward_queue[channel.index()];
-        let start = queue.len();
-        m.emit(queue).expect("a parsed message re-encodes");
-        self.queued_forward(now, channel, start, first);
-    }
-
-    /// [`Emitter::forward`] for a message as it was received: its bytes are
-    /// copied, not decoded and encoded again.
+    /// Queues a received message, as it was received, for forwarding on
+    /// `channel` after a jitter: its bytes are copied with TTL decremented
+    /// and hop count incremented (section 3.4.1, step 4), not decoded and
+    /// encoded again.
     pub fn forward_raw(&mut self, now: SimTime, channel: Channel, message: &[u8]) {
-        let first = self.forward_queue.iter().all(Vec::is_empty);
+        if self.forward_queue.iter().all(Vec::is_empty) {
+            self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
+        }
         let queue = &mut self.forward_queue[channel.index()];
         let start = queue.len();
         queue.extend_from_slice(message);
-        self.queued_forward(now, channel, start, first);
-    }
-
-    /// Patches TTL and hop count of the message just copied to the queue
-    /// at `start`, and draws the forwarding time if it is the `first`
-    /// pending forward.
-    fn queued_forward(&mut self, now: SimTime, channel: Channel, start: usize, first: bool) {
-        let mut m = Message::new_unchecked(&mut self.forward_queue[channel.index()][start..]);
+        let mut m = Message::new_unchecked(&mut queue[start..]);
         m.set_ttl(m.ttl() - 1);
         m.set_hop_count(m.hop_count().saturating_add(1));
-        if first {
-            self.forward_at = now + SimDuration(self.rng.random_range(0..=self.max_jitter.0));
-        }
     }
 
     /// When pending forwards are due.
@@ -197,7 +180,7 @@ impl Emitter {
 
 #[cfg(test)]
 mod tests {
-    use binc_wire::{Message, MessageBody, MessageRepr, Packet, node_to_addr};
+    use binc_wire::{MessageBody, MessageRepr, Packet, node_to_addr};
     use rand::SeedableRng;
     use rand_pcg::Pcg64Mcg;
 
@@ -241,8 +224,7 @@ mod tests {
         let at = e.forward_at();
         assert!(at >= t0 && at <= t0 + SimDuration::from_secs_f64(0.5));
         // A later forward does not draw the time again.
-        let m = MessageRepr::parse(&Message::new_checked(&received(9, 9, 4)[..]).unwrap()).unwrap();
-        e.forward(t0 + SimDuration(10), Channel::Long, &m);
+        e.forward_raw(t0 + SimDuration(10), Channel::Long, &received(9, 9, 4));
         assert_eq!(e.forward_at(), at);
 
         let mut out = Vec::new();
