@@ -38,16 +38,19 @@ pub struct Case {
     /// Flat OLSR on static nodes with the disk short radio (else BINC on
     /// the default straight-sailing scenario).
     pub static_olsr: bool,
+    /// With the IEEE 802.11 DCF (`radio.mac = "csma"`).
+    pub csma: bool,
 }
 
 /// Every case of the suite, in the order `--suite` runs them.
-pub const CASES: [Case; 4] = [
+pub const CASES: [Case; 6] = [
     Case {
         name: "olsr-static-1000",
         about: "flat OLSR, 1000 static nodes, disk short radio, mean degree 6.5",
         n: 1000,
         duration_s: 60.0,
         static_olsr: true,
+        csma: false,
     },
     Case {
         name: "binc-1000",
@@ -55,6 +58,7 @@ pub const CASES: [Case; 4] = [
         n: 1000,
         duration_s: 300.0,
         static_olsr: false,
+        csma: false,
     },
     Case {
         name: "binc-10000",
@@ -62,6 +66,7 @@ pub const CASES: [Case; 4] = [
         n: 10_000,
         duration_s: 300.0,
         static_olsr: false,
+        csma: false,
     },
     Case {
         name: "binc-100000",
@@ -69,6 +74,23 @@ pub const CASES: [Case; 4] = [
         n: 100_000,
         duration_s: 60.0,
         static_olsr: false,
+        csma: false,
+    },
+    Case {
+        name: "binc-1000-csma",
+        about: "binc-1000 with the IEEE 802.11 DCF",
+        n: 1000,
+        duration_s: 300.0,
+        static_olsr: false,
+        csma: true,
+    },
+    Case {
+        name: "binc-10000-csma",
+        about: "binc-10000 with the IEEE 802.11 DCF",
+        n: 10_000,
+        duration_s: 300.0,
+        static_olsr: false,
+        csma: true,
     },
 ];
 
@@ -136,6 +158,9 @@ impl Case {
             set.extend(["network.protocol=olsr", "swarm.mobility=static", "radio.short.model=disk"].map(String::from));
         } else {
             set.push("network.protocol=binc".to_string());
+        }
+        if self.csma {
+            set.push("radio.mac=csma".to_string());
         }
         set
     }

@@ -67,6 +67,30 @@ pub struct NetStats {
     /// switched off before they went on air (data frames are counted in
     /// `DataStats::dropped_radio_off`).
     pub dropped_radio_off: u64,
+    /// What the MAC did (all 0 with `radio.mac = "none"`).
+    pub mac: MacCounters,
+}
+
+/// Counters of the IEEE 802.11 DCF (`radio.mac = "csma"`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct MacCounters {
+    /// ACK frames sent.
+    pub acks_sent: u64,
+    /// Unicast frames whose ACK came back.
+    pub acked: u64,
+    /// ACKs awaited in vain (each leads to a retry or a drop).
+    pub ack_timeouts: u64,
+    /// Unicast frames given up after `radio.dcf.retry_limit` retries.
+    pub retry_limit_drops: u64,
+    /// Of those, frames the next hop had in fact received (only its ACKs
+    /// were lost): not a data loss.
+    pub retry_limit_drops_delivered: u64,
+    /// Retransmissions a receiver recognised as duplicates (its ACK had
+    /// been lost): acknowledged again, not passed up.
+    pub duplicates_dropped: u64,
+    /// Protocol frames dropped at a full interface queue (data frames are
+    /// in `data.dropped_queue`).
+    pub protocol_queue_drops: u64,
 }
 
 impl NetStats {

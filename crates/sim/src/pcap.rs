@@ -51,7 +51,8 @@ pub fn datagram(rec: &TxRecord<'_>, out: &mut Vec<u8>) -> binc_wire::Result<()> 
     let (dst, port) = match (rec.kind, rec.target) {
         (FrameKind::Data, Some(t)) => (node_to_addr(t), DATA_PORT),
         (FrameKind::Data, None) => (Ipv4Addr::BROADCAST, DATA_PORT),
-        (FrameKind::Protocol, _) => (Ipv4Addr::BROADCAST, OLSR_PORT),
+        // The engine never taps an ACK (it carries no IP datagram).
+        (FrameKind::Protocol | FrameKind::Ack, _) => (Ipv4Addr::BROADCAST, OLSR_PORT),
     };
     let repr = Ipv4UdpRepr {
         src: node_to_addr(rec.sender),

@@ -88,7 +88,13 @@ impl ChannelModel {
 
     /// Time on air of a packet of `bytes` (plus the frame overhead).
     pub fn airtime(&self, bytes: usize) -> SimDuration {
-        let bits = (bytes as f64 + f64::from(self.frame_overhead_bytes)) * 8.0;
+        self.mac_airtime(bytes + self.frame_overhead_bytes as usize)
+    }
+
+    /// Time on air of `bytes` as they are (a MAC frame with no IP or UDP
+    /// header, such as an ACK), at least 1 us.
+    pub fn mac_airtime(&self, bytes: usize) -> SimDuration {
+        let bits = bytes as f64 * 8.0;
         SimDuration(((bits / self.bits_per_us).ceil() as u64).max(1))
     }
 }

@@ -19,6 +19,8 @@ pub enum Stream {
     Traffic = 4,
     /// The node pairs on which route reachability is measured.
     Reachability = 5,
+    /// The node's MAC backoff draws (both interfaces).
+    Mac = 6,
 }
 
 fn splitmix64(mut z: u64) -> u64 {

@@ -5,7 +5,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use crate::clusters::ClusterSummary;
-use crate::metrics::{Losses, Overhead, Sample};
+use crate::metrics::{Losses, MacCounters, Overhead, Sample};
 use crate::traffic::DataSummary;
 
 /// Running totals over the samples and steps of a run.
@@ -94,6 +94,16 @@ impl From<Losses> for LostCounts {
     }
 }
 
+/// The MAC section of summary.json.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MacSummary {
+    /// radio.mac.
+    pub kind: &'static str,
+    /// The DCF's counters.
+    #[serde(flatten)]
+    pub counters: MacCounters,
+}
+
 /// The content of summary.json. docs/outputs.md documents every key.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -135,6 +145,8 @@ pub struct Summary {
     pub packets: PacketCounts,
     /// Lost receptions by cause.
     pub packets_lost: LostCounts,
+    /// radio.mac and what the MAC did.
+    pub mac: MacSummary,
     /// Messages transmitted per type (originated and forwarded).
     pub messages_by_type: BTreeMap<String, u64>,
     /// Data traffic.

@@ -90,6 +90,8 @@ pub struct DataStats {
     /// Dropped: a hop could not parse the packet (a broken frame; always 0
     /// unless the engine or a protocol is broken).
     pub dropped_malformed: u64,
+    /// Dropped: the interface queue was full (`radio.mac = "csma"`).
+    pub dropped_queue: u64,
     /// Unicast frames transmitted (first tries and retries).
     pub frames: u64,
     /// Data bytes transmitted (not protocol overhead).
@@ -125,6 +127,8 @@ pub struct DataSummary {
     pub dropped_radio_off: u64,
     /// Dropped because a hop could not parse the packet.
     pub dropped_malformed: u64,
+    /// Dropped at a full interface queue.
+    pub dropped_queue: u64,
     /// Still in flight at the end: sent minus delivered minus every drop.
     pub in_flight: u64,
 }
@@ -145,13 +149,19 @@ impl DataStats {
             dropped_link: self.dropped_link,
             dropped_radio_off: self.dropped_radio_off,
             dropped_malformed: self.dropped_malformed,
+            dropped_queue: self.dropped_queue,
             in_flight: self.sent - self.delivered - self.dropped(),
         }
     }
 
     /// Packets dropped, all causes together.
     pub fn dropped(&self) -> u64 {
-        self.dropped_no_route + self.dropped_ttl + self.dropped_link + self.dropped_radio_off + self.dropped_malformed
+        self.dropped_no_route
+            + self.dropped_ttl
+            + self.dropped_link
+            + self.dropped_radio_off
+            + self.dropped_malformed
+            + self.dropped_queue
     }
 }
 

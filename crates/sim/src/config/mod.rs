@@ -202,6 +202,76 @@ pub struct ChannelConfig {
     /// Receivers are only tried where the reception probability is at least
     /// this (bounds the neighbour search). Default 1e-6.
     pub fading_min_probability: f64,
+    /// With `radio.mac = "csma"`: a node senses the medium busy while a
+    /// transmission is on air within this many times `range_m` of it.
+    /// Default 2 (ns-2's 250 m reception and 550 m carrier-sense ranges
+    /// are the usual convention).
+    pub carrier_sense_factor: f64,
+}
+
+/// `radio.mac`: the medium access of both channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MacKind {
+    /// No medium access control: a queued frame goes on air at once (the
+    /// behaviour of binc before the MAC), data frames retried
+    /// `traffic.link_retries` times on an idealised acknowledgement.
+    None,
+    /// IEEE 802.11 DCF: carrier sense, DIFS, slotted binary exponential
+    /// backoff, acknowledged and retried unicast ([`DcfConfig`]).
+    Csma,
+}
+
+impl MacKind {
+    /// The name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            MacKind::None => "none",
+            MacKind::Csma => "csma",
+        }
+    }
+}
+
+/// `[radio.dcf]`: the IEEE 802.11 DCF of `radio.mac = "csma"`, with the
+/// HR/DSSS PHY's values (802.11-2020 Table 16-4) as defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DcfConfig {
+    /// aSlotTime, us. Default 20.
+    pub slot_us: u32,
+    /// aSIFSTime, us. Default 10. DIFS = SIFS + 2 slots (50 us).
+    pub sifs_us: u32,
+    /// aCWmin, slots. Default 31.
+    pub cw_min: u32,
+    /// aCWmax, slots. Default 1023.
+    pub cw_max: u32,
+    /// Transmissions of a unicast frame after the first before it is
+    /// dropped (dot11ShortRetryLimit). Default 7.
+    pub retry_limit: u8,
+    /// PLCP preamble and header of every frame, us (long preamble:
+    /// 144 + 48). Default 192.
+    pub preamble_us: u32,
+    /// An ACK frame's MAC bytes (frame control, duration, receiver
+    /// address, FCS). Default 14.
+    pub ack_bytes: u32,
+    /// Frames an interface queue holds; a frame arriving at a full queue
+    /// is dropped. Default 50 (ns-2's interface queue).
+    pub queue_frames: u32,
+}
+
+impl Default for DcfConfig {
+    fn default() -> Self {
+        DcfConfig {
+            slot_us: 20,
+            sifs_us: 10,
+            cw_min: 31,
+            cw_max: 1023,
+            retry_limit: 7,
+            preamble_us: 192,
+            ack_bytes: 14,
+            queue_frames: 50,
+        }
+    }
 }
 
 /// `[radio]`.
@@ -214,6 +284,10 @@ pub struct RadioConfig {
     /// A node cannot receive on a channel while it transmits on it.
     /// Default true.
     pub half_duplex: bool,
+    /// Medium access on both channels. Default none.
+    pub mac: MacKind,
+    /// The DCF's timing and limits (with `mac = "csma"`).
+    pub dcf: DcfConfig,
     /// The short channel.
     pub short: ChannelConfig,
     /// The long channel.
@@ -343,6 +417,7 @@ impl Config {
             frame_overhead_bytes: 56,
             fading_m: 2.0,
             fading_min_probability: 1e-6,
+            carrier_sense_factor: 2.0,
         };
         let obstacle = kind == ScenarioKind::Obstacle;
         Config {
@@ -369,7 +444,14 @@ impl Config {
                 avoid_radius_m: 6400.0,
             },
             sensing: SensingConfig { obstacle_range_m: 1000.0 },
-            radio: RadioConfig { collisions: true, half_duplex: true, short: channel(200.0), long: channel(1000.0) },
+            radio: RadioConfig {
+                collisions: true,
+                half_duplex: true,
+                mac: MacKind::None,
+                dcf: DcfConfig::default(),
+                short: channel(200.0),
+                long: channel(1000.0),
+            },
             network: {
                 // The protocol crate's defaults, in seconds: defined once.
                 let t = OlsrTiming::default();

@@ -1,7 +1,7 @@
 //! Range checks: every value a run cannot use is refused before anything is
 //! written.
 
-use super::{ChannelConfig, Config, ConfigError, ControlAlgorithm, ProtocolKind};
+use super::{ChannelConfig, Config, ConfigError, ControlAlgorithm, DcfConfig, ProtocolKind};
 
 struct Checker<'a> {
     first: Option<ConfigError>,
@@ -76,6 +76,28 @@ impl Checker<'_> {
         if !(c.fading_min_probability > 0.0 && c.fading_min_probability < 0.5) {
             self.fail(&k("fading_min_probability"), c.fading_min_probability, "must be in (0, 0.5)");
         }
+        self.within(&k("carrier_sense_factor"), c.carrier_sense_factor, 0.1, 10.0);
+    }
+
+    fn dcf(&mut self, d: &DcfConfig) {
+        let k = |f: &str| format!("radio.dcf.{f}");
+        let between = |c: &mut Self, key: &str, v: u32, lo: u32, hi: u32| {
+            if v < lo || v > hi {
+                c.fail(&k(key), v, &format!("must be an integer from {lo} to {hi}"));
+            }
+        };
+        between(self, "slot_us", d.slot_us, 1, 10_000);
+        between(self, "sifs_us", d.sifs_us, 1, 10_000);
+        between(self, "cw_min", d.cw_min, 1, 65_535);
+        if d.cw_max < d.cw_min || d.cw_max > 65_535 {
+            self.fail(&k("cw_max"), d.cw_max, "must be from cw_min to 65535");
+        }
+        if d.retry_limit > 100 {
+            self.fail(&k("retry_limit"), d.retry_limit, "must be an integer from 0 to 100");
+        }
+        between(self, "preamble_us", d.preamble_us, 0, 100_000);
+        between(self, "ack_bytes", d.ack_bytes, 1, 10_000);
+        between(self, "queue_frames", d.queue_frames, 1, 1_000_000);
     }
 }
 
@@ -157,6 +179,7 @@ impl Config {
         c.non_negative("sensing.obstacle_range_m", self.sensing.obstacle_range_m);
         c.channel("short", &self.radio.short);
         c.channel("long", &self.radio.long);
+        c.dcf(&self.radio.dcf);
         let n = &self.network;
         for (key, v) in [
             ("network.hello_interval_s", n.hello_interval_s),

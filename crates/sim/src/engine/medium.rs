@@ -6,11 +6,12 @@
 
 use std::collections::VecDeque;
 
-use binc_proto::{Channel, Outgoing, Received, SimTime};
+use binc_proto::{Channel, Outgoing, Received, SimDuration, SimTime};
 use rand_pcg::Pcg64Mcg;
 
+use super::mac::Dcf;
 use super::{SimError, Simulation};
-use crate::config::Config;
+use crate::config::{Config, MacKind};
 use crate::event::EventClass;
 use crate::radio::ChannelModel;
 use crate::rng::{Stream, node_stream};
@@ -23,6 +24,15 @@ pub(super) enum Event {
     TxEnd(u32),
     /// Data flow f originates its next packet.
     FlowTick(u32),
+    /// The backoff of (node, channel) runs out (stale unless the tag is
+    /// the interface's).
+    MacAccess(u32, u8, u32),
+    /// (node, channel) acknowledges the unicast frame it took from the
+    /// third field.
+    AckSend(u32, u8, u32),
+    /// (node, channel) stops waiting for an ACK (stale unless the tag is
+    /// the interface's).
+    AckTimeout(u32, u8, u32),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,6 +55,9 @@ pub enum FrameKind {
     Protocol,
     /// A data packet, unicast to one next hop.
     Data,
+    /// A MAC acknowledgement (`radio.mac = "csma"`): occupies the medium,
+    /// carries no packet, is not captured.
+    Ack,
 }
 
 /// A frame waiting for, or on, an interface.
@@ -54,8 +67,11 @@ pub(super) struct Frame {
     pub bytes: Vec<u8>,
     /// The next hop of a unicast frame.
     pub target: Option<u32>,
-    /// Link-layer retries left (unicast).
+    /// Link-layer retries left (unicast, `radio.mac = "none"`).
     pub retries_left: u8,
+    /// The MAC sequence number (unicast, `radio.mac = "csma"`; 0 until the
+    /// first try).
+    pub mac_seq: u16,
 }
 
 #[derive(Debug)]
@@ -66,6 +82,8 @@ pub(super) struct Transmission {
     /// Well-formed messages in a protocol frame (0 for data frames).
     messages: u32,
     receivers: Vec<Rx>,
+    /// Interfaces within carrier-sense range that it keeps busy (`csma`).
+    sensed: Vec<u32>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -81,11 +99,13 @@ struct ActiveRx {
 #[derive(Debug, Default)]
 pub(super) struct Iface {
     /// The transmission on air from this interface, if any.
-    sending: Option<u32>,
+    pub sending: Option<u32>,
     /// Frames waiting for the interface.
     pub queue: VecDeque<Frame>,
     /// Receptions in progress.
     active: Vec<ActiveRx>,
+    /// The DCF's state (`radio.mac = "csma"`).
+    pub dcf: Dcf,
 }
 
 /// A transmitted frame, as a packet capture sees it.
@@ -121,6 +141,12 @@ pub(super) struct Medium {
     pub ifaces: Vec<[Iface; 2]>,
     /// Every node's fading draws, as a receiver.
     chan_rng: Vec<Pcg64Mcg>,
+    /// Every node's backoff draws.
+    pub mac_rng: Vec<Pcg64Mcg>,
+    /// `radio.mac = "csma"`.
+    pub csma: bool,
+    /// Carrier-sense range of each channel, m.
+    cs_range: [f64; 2],
     /// Whether each node's long radio is on (read in phase index).
     pub long_on: Vec<bool>,
     /// Transmissions on air, by id; `None`: a free slot.
@@ -145,6 +171,12 @@ impl Medium {
             channels: [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)],
             ifaces: (0..n).map(|_| Default::default()).collect(),
             chan_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Channel)).collect(),
+            mac_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Mac)).collect(),
+            csma: cfg.radio.mac == MacKind::Csma,
+            cs_range: [
+                cfg.radio.short.range_m * cfg.radio.short.carrier_sense_factor,
+                cfg.radio.long.range_m * cfg.radio.long.carrier_sense_factor,
+            ],
             long_on: vec![false; n],
             txs: Vec::new(),
             free_txs: Vec::new(),
@@ -160,7 +192,8 @@ impl Medium {
     pub fn data_frames(&self) -> u64 {
         let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
         let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
-        (queued + on_air) as u64
+        let unacked = self.ifaces.iter().flatten().filter(|i| i.dcf.awaiting_data()).count();
+        (queued + on_air + unacked) as u64
     }
 }
 
@@ -172,6 +205,9 @@ impl Simulation {
                 Event::Timer(i) => self.on_timer(i, t),
                 Event::TxEnd(tx) => self.on_tx_end(tx, t),
                 Event::FlowTick(f) => self.on_flow_tick(f, t),
+                Event::MacAccess(i, c, tag) => self.on_mac_access(i, c.into(), tag, t),
+                Event::AckSend(j, c, to) => self.on_ack_send(j, c.into(), to, t),
+                Event::AckTimeout(i, c, tag) => self.on_ack_timeout(i, c.into(), tag, t),
             }
         }
     }
@@ -202,34 +238,53 @@ impl Simulation {
 
     fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
         for o in out.drain(..) {
-            let frame = Frame { kind: FrameKind::Protocol, bytes: o.bytes, target: None, retries_left: 0 };
+            let frame = Frame { kind: FrameKind::Protocol, bytes: o.bytes, target: None, retries_left: 0, mac_seq: 0 };
             self.enqueue(i, o.channel, frame, t);
         }
     }
 
     /// Queues a frame at node `i`'s interface, and starts sending if idle.
     pub(super) fn enqueue(&mut self, i: u32, channel: Channel, frame: Frame, t: SimTime) {
-        let iface = &mut self.medium.ifaces[i as usize][channel.index()];
+        let c = channel.index();
+        let iface = &mut self.medium.ifaces[i as usize][c];
+        if self.medium.csma {
+            if iface.queue.len() >= self.cfg.radio.dcf.queue_frames as usize {
+                match frame.kind {
+                    FrameKind::Data => self.traffic.data.dropped_queue += 1,
+                    _ => self.recorder.net.mac.protocol_queue_drops += 1,
+                }
+                return;
+            }
+            iface.queue.push_back(frame);
+            self.mac_kick(i, c, t);
+            return;
+        }
         iface.queue.push_back(frame);
         if iface.sending.is_none() {
             self.start_tx(i, channel, t);
         }
     }
 
-    fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
+    /// Puts the frame at the head of interface (i, channel)'s queue on air.
+    pub(super) fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
         let c = channel.index();
-        let Some(frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
+        let Some(mut frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
         if channel == Channel::Long && !self.medium.long_on[i as usize] {
             // The long radio was switched off (a head stepped down) with
             // frames still queued: they never go on air.
             match frame.kind {
-                FrameKind::Protocol => self.recorder.net.dropped_radio_off += 1,
                 FrameKind::Data => self.traffic.data.dropped_radio_off += 1,
+                _ => self.recorder.net.dropped_radio_off += 1,
             }
-            if !self.medium.ifaces[i as usize][c].queue.is_empty() {
+            if self.medium.csma {
+                self.mac_kick(i, c, t);
+            } else if !self.medium.ifaces[i as usize][c].queue.is_empty() {
                 self.start_tx(i, channel, t);
             }
             return;
+        }
+        if self.medium.csma && frame.kind == FrameKind::Data && frame.mac_seq == 0 {
+            frame.mac_seq = self.mac_sequence(i, c);
         }
         let messages = match frame.kind {
             FrameKind::Protocol => self.recorder.net.count_tx(channel, &frame.bytes),
@@ -238,6 +293,7 @@ impl Simulation {
                 self.traffic.data.bytes += frame.bytes.len() as u64;
                 0
             }
+            FrameKind::Ack => 0,
         };
         if let Some(tap) = self.medium.tap.as_mut() {
             let rec =
@@ -246,7 +302,21 @@ impl Simulation {
                 self.medium.tap_error.get_or_insert(e);
             }
         }
-        let end = t + self.medium.channels[c].airtime(frame.bytes.len());
+        self.transmit(i, channel, frame, messages, t);
+    }
+
+    /// Puts `frame` on air from (i, channel) at `t`: its receivers and their
+    /// fates, and with the DCF the interfaces it keeps busy.
+    pub(super) fn transmit(&mut self, i: u32, channel: Channel, frame: Frame, messages: u32, t: SimTime) {
+        let c = channel.index();
+        let end = t + match (self.medium.csma, frame.kind) {
+            (false, _) => self.medium.channels[c].airtime(frame.bytes.len()),
+            (true, FrameKind::Ack) => self.ack_airtime(c),
+            (true, _) => {
+                SimDuration(u64::from(self.cfg.radio.dcf.preamble_us))
+                    + self.medium.channels[c].airtime(frame.bytes.len())
+            }
+        };
         let id = self.medium.free_txs.pop().unwrap_or_else(|| {
             self.medium.txs.push(None);
             (self.medium.txs.len() - 1) as u32
@@ -314,7 +384,26 @@ impl Simulation {
             receivers.push(Rx { node: j, fate });
         }
         self.medium.cand_buf = cands;
-        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, messages, receivers });
+        let mut sensed = Vec::new();
+        if self.medium.csma {
+            // Every interface within carrier-sense range (its own included)
+            // senses the medium busy until the end.
+            let cs = self.medium.cs_range[c];
+            let (world, long_on) = (&self.world, &self.medium.long_on);
+            world.grids[c].for_each_within(here, cs + world.margin, |j, _, _| {
+                if (channel == Channel::Short || long_on[j as usize]) && world.position_at(j, age).distance(here) <= cs
+                {
+                    sensed.push(j);
+                }
+            });
+            if !sensed.contains(&i) {
+                sensed.push(i);
+            }
+            for &j in &sensed {
+                self.sense_start(j, c, t);
+            }
+        }
+        self.medium.txs[id as usize] = Some(Transmission { sender: i, channel, frame, messages, receivers, sensed });
         self.queue.push(end, EventClass::TxEnd, Event::TxEnd(id));
     }
 
@@ -331,15 +420,19 @@ impl Simulation {
         }
         self.medium.ifaces[tx.sender as usize][c].sending = None;
         let (sender, channel) = (tx.sender, tx.channel);
+        if self.medium.csma {
+            self.on_tx_end_dcf(tx, t);
+            return;
+        }
         let receivers = match tx.frame.kind {
-            FrameKind::Protocol => {
-                self.deliver_broadcast(&tx, t);
-                tx.receivers
-            }
             FrameKind::Data => {
                 let Transmission { frame, receivers, .. } = tx;
                 self.deliver_unicast(sender, channel, frame, &receivers, t);
                 receivers
+            }
+            _ => {
+                self.deliver_broadcast(&tx, t);
+                tx.receivers
             }
         };
         self.medium.rx_pool.push(receivers);
@@ -348,6 +441,57 @@ impl Simulation {
         if iface.sending.is_none() && !iface.queue.is_empty() {
             self.start_tx(sender, channel, t);
         }
+    }
+
+    /// The end of a transmission under the DCF: the sender's MAC moves on
+    /// (post-transmission backoff, or waiting for the ACK), the interfaces
+    /// it kept busy are released, and the frame is delivered.
+    fn on_tx_end_dcf(&mut self, tx: Transmission, t: SimTime) {
+        let Transmission { sender, channel, frame, messages, receivers, sensed } = tx;
+        let c = channel.index();
+        let ok = |n: u32| receivers.iter().any(|r| r.node == n && r.fate == Fate::Ok);
+        match frame.kind {
+            FrameKind::Protocol => {
+                self.broadcast_done(sender, c);
+                for &j in &sensed {
+                    self.sense_end(j, c, t);
+                }
+                let tx = Transmission { sender, channel, frame, messages, receivers, sensed };
+                self.deliver_broadcast(&tx, t);
+                self.medium.rx_pool.push(tx.receivers);
+                return;
+            }
+            FrameKind::Data => {
+                let target = frame.target.expect("data frames have a next hop");
+                let taken = ok(target);
+                let fresh = taken && self.take_unicast(target, c, sender, frame.mac_seq);
+                let up = fresh.then(|| frame.bytes.clone());
+                self.await_ack(sender, c, frame, taken, t);
+                for &j in &sensed {
+                    self.sense_end(j, c, t);
+                }
+                if taken {
+                    if !fresh {
+                        self.recorder.net.mac.duplicates_dropped += 1;
+                    }
+                    let at = t + self.sifs();
+                    self.queue.push(at, EventClass::Timer, Event::AckSend(target, c as u8, sender));
+                }
+                if let Some(bytes) = up {
+                    self.forward_data(target, bytes, t);
+                }
+            }
+            FrameKind::Ack => {
+                for &j in &sensed {
+                    self.sense_end(j, c, t);
+                }
+                let to = frame.target.expect("an ACK names its receiver");
+                if ok(to) {
+                    self.on_ack(to, c, sender, t);
+                }
+            }
+        }
+        self.medium.rx_pool.push(receivers);
     }
 
     fn deliver_broadcast(&mut self, tx: &Transmission, t: SimTime) {

@@ -50,6 +50,7 @@ use crate::traffic::DataStats;
 
 mod control;
 mod error;
+mod mac;
 mod medium;
 mod recorder;
 mod traffic;

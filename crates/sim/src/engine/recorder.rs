@@ -10,7 +10,7 @@ use glam::DVec2;
 use super::{Observer, SimError, Simulation};
 use crate::clusters::{ClusterSample, ClusterTracker};
 use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
-use crate::summary::{LostCounts, PacketCounts, RunTotals, Summary};
+use crate::summary::{LostCounts, MacSummary, PacketCounts, RunTotals, Summary};
 
 /// What the run has measured so far.
 pub(super) struct Recorder {
@@ -197,6 +197,7 @@ impl Simulation {
                 malformed_rx: self.protocols.iter().map(|p| p.stats().rx_malformed).sum(),
             },
             packets_lost: LostCounts::from(rec.net.lost),
+            mac: MacSummary { kind: self.cfg.radio.mac.name(), counters: rec.net.mac },
             messages_by_type: rec.net.messages_by_type(),
             data: self.traffic.data.summary(self.cfg.traffic.flows),
             final_route_reachability: last.route_reachability,

@@ -114,6 +114,7 @@ impl Simulation {
                     bytes,
                     target: Some(h.node),
                     retries_left: self.cfg.traffic.link_retries,
+                    mac_seq: 0,
                 };
                 self.enqueue(node, h.channel, frame, t);
             }
