@@ -245,3 +245,23 @@ fn the_backoff_freezes_while_the_medium_is_busy() {
     // 0's frame.
     assert!(count_from + k * slot < t_a + airtime(long));
 }
+
+#[test]
+fn lost_acks_neither_duplicate_nor_lose_data() {
+    // On the fading channel at 1.1 x range, data frames and ACKs are often
+    // lost: retries bring duplicates, which the receiver must not pass up,
+    // and frames given up after their ACKs were lost are not data losses.
+    let (mut cfg, init) = config(&[(0.0, 0.0), (220.0, 0.0)], 30.0);
+    cfg.radio.short.model = LinkModel::Fading;
+    cfg.traffic.flows = 1;
+    cfg.traffic.rate_pps = 20.0;
+    cfg.traffic.start_s = 1.0;
+    let protos = (0..2).map(|i| scripted(i, &[], 0, None)).collect();
+    let (sim, _) = run(cfg, init, protos);
+    let d = sim.data_stats();
+    let mac = sim.net_stats().mac;
+    assert!(mac.duplicates_dropped > 0 && mac.retry_limit_drops_delivered > 0, "{mac:?}");
+    assert!(d.delivered > 0 && d.dropped_link > 0, "{d:?}");
+    assert_eq!(d.delivered + d.dropped() + sim.data_in_flight(), d.sent, "{d:?} {mac:?}");
+    assert_eq!(mac.retry_limit_drops, d.dropped_link + mac.retry_limit_drops_delivered);
+}

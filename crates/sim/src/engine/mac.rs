@@ -18,19 +18,12 @@
 //!
 //! docs/model.md (Medium access) lists the defaults and the simplifications.
 
-use std::collections::VecDeque;
-
 use binc_proto::{Channel, SimDuration, SimTime};
 use rand::RngExt;
 
 use super::Simulation;
 use super::medium::{Event, Frame, FrameKind};
 use crate::event::EventClass;
-
-/// Retransmissions a receiver remembers, per interface, to recognise a
-/// duplicate (802.11 keeps a cache of recent (transmitter, sequence)
-/// pairs).
-const RECENT: usize = 8;
 
 /// The DCF state of one interface.
 #[derive(Debug, Default)]
@@ -49,15 +42,16 @@ pub(super) struct Dcf {
     /// Tags the pending access and ACK timeout: an event with another tag
     /// is stale.
     tag: u32,
-    /// The unicast frame sent and waiting for its ACK, and whether its next
-    /// hop in fact received it.
-    awaiting: Option<(Frame, bool)>,
+    /// The unicast frame sent and waiting for its ACK.
+    awaiting: Option<Frame>,
     /// Retries of the frame in service so far.
     retries: u8,
     /// The interface's next MAC sequence number.
     next_seq: u16,
-    /// (transmitter, sequence) of the unicast frames taken lately.
-    recent: VecDeque<(u32, u16)>,
+    /// The sequence number of the last unicast frame taken from each
+    /// transmitter (802.11's duplicate cache; a transmitter retries a frame
+    /// before it sends another, so the last one is enough).
+    last_taken: Vec<(u32, u16)>,
 }
 
 impl Dcf {
@@ -70,7 +64,7 @@ impl Dcf {
 
     /// Whether a unicast frame awaits its ACK.
     pub fn awaiting_data(&self) -> bool {
-        self.awaiting.as_ref().is_some_and(|(f, _)| f.kind == FrameKind::Data)
+        self.awaiting.as_ref().is_some_and(|f| f.kind == FrameKind::Data)
     }
 }
 
@@ -198,13 +192,12 @@ impl Simulation {
         self.draw_backoff(i, c);
     }
 
-    /// Interface (i, c) finished sending unicast `frame` at `t` (`taken`:
-    /// its next hop received it): it waits for the ACK for SIFS, the ACK's
-    /// airtime and a slot.
-    pub(super) fn await_ack(&mut self, i: u32, c: usize, frame: Frame, taken: bool, t: SimTime) {
+    /// Interface (i, c) finished sending unicast `frame` at `t`: it waits
+    /// for the ACK for SIFS, the ACK's airtime and a slot.
+    pub(super) fn await_ack(&mut self, i: u32, c: usize, frame: Frame, t: SimTime) {
         let wait = self.sifs() + self.ack_airtime(c) + SimDuration(self.slot());
         let d = self.dcf(i, c);
-        d.awaiting = Some((frame, taken));
+        d.awaiting = Some(frame);
         d.tag = d.tag.wrapping_add(1);
         let tag = d.tag;
         self.queue.push(t + wait, EventClass::Timer, Event::AckTimeout(i, c as u8, tag));
@@ -217,17 +210,20 @@ impl Simulation {
     }
 
     /// Receiver j took unicast frame (sender, seq) intact: whether it is new
-    /// (not a retransmission of one already taken). It is remembered.
+    /// (not a retransmission of the last one taken from that sender).
     pub(super) fn take_unicast(&mut self, j: u32, c: usize, sender: u32, seq: u16) -> bool {
         let d = self.dcf(j, c);
-        if d.recent.contains(&(sender, seq)) {
-            return false;
+        match d.last_taken.iter_mut().find(|(s, _)| *s == sender) {
+            Some((_, last)) if *last == seq => false,
+            Some((_, last)) => {
+                *last = seq;
+                true
+            }
+            None => {
+                d.last_taken.push((sender, seq));
+                true
+            }
         }
-        if d.recent.len() == RECENT {
-            d.recent.pop_front();
-        }
-        d.recent.push_back((sender, seq));
-        true
     }
 
     /// An ACK from `from` reached `i` intact at `t`: if `i` was waiting for
@@ -235,7 +231,7 @@ impl Simulation {
     pub(super) fn on_ack(&mut self, i: u32, c: usize, from: u32, t: SimTime) {
         let cw_min = self.cw_min();
         let d = self.dcf(i, c);
-        if d.awaiting.as_ref().is_none_or(|(f, _)| f.target != Some(from)) {
+        if d.awaiting.as_ref().is_none_or(|f| f.target != Some(from)) {
             return;
         }
         d.awaiting = None;
@@ -255,7 +251,7 @@ impl Simulation {
         if d.tag != tag {
             return;
         }
-        let Some((frame, taken)) = d.awaiting.take() else { return };
+        let Some(frame) = d.awaiting.take() else { return };
         self.recorder.net.mac.ack_timeouts += 1;
         let d = self.dcf(i, c);
         if d.retries >= limit {
@@ -263,7 +259,7 @@ impl Simulation {
             d.cw = cw_min;
             let mac = &mut self.recorder.net.mac;
             mac.retry_limit_drops += 1;
-            if taken {
+            if frame.taken {
                 mac.retry_limit_drops_delivered += 1;
             } else {
                 self.traffic.data.dropped_link += 1;
@@ -287,7 +283,14 @@ impl Simulation {
             return;
         }
         self.recorder.net.mac.acks_sent += 1;
-        let ack = Frame { kind: FrameKind::Ack, bytes: Vec::new(), target: Some(to), retries_left: 0, mac_seq: 0 };
+        let ack = Frame {
+            kind: FrameKind::Ack,
+            bytes: Vec::new(),
+            target: Some(to),
+            retries_left: 0,
+            mac_seq: 0,
+            taken: false,
+        };
         self.transmit(j, channel, ack, 0, t);
     }
 }

@@ -72,6 +72,9 @@ pub(super) struct Frame {
     /// The MAC sequence number (unicast, `radio.mac = "csma"`; 0 until the
     /// first try).
     pub mac_seq: u16,
+    /// The next hop has received this frame on some try (`csma`; only the
+    /// ACK can have been lost since).
+    pub taken: bool,
 }
 
 #[derive(Debug)]
@@ -238,7 +241,14 @@ impl Simulation {
 
     fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
         for o in out.drain(..) {
-            let frame = Frame { kind: FrameKind::Protocol, bytes: o.bytes, target: None, retries_left: 0, mac_seq: 0 };
+            let frame = Frame {
+                kind: FrameKind::Protocol,
+                bytes: o.bytes,
+                target: None,
+                retries_left: 0,
+                mac_seq: 0,
+                taken: false,
+            };
             self.enqueue(i, o.channel, frame, t);
         }
     }
@@ -462,11 +472,13 @@ impl Simulation {
                 return;
             }
             FrameKind::Data => {
+                let mut frame = frame;
                 let target = frame.target.expect("data frames have a next hop");
                 let taken = ok(target);
                 let fresh = taken && self.take_unicast(target, c, sender, frame.mac_seq);
                 let up = fresh.then(|| frame.bytes.clone());
-                self.await_ack(sender, c, frame, taken, t);
+                frame.taken |= taken;
+                self.await_ack(sender, c, frame, t);
                 for &j in &sensed {
                     self.sense_end(j, c, t);
                 }

@@ -115,6 +115,7 @@ impl Simulation {
                     target: Some(h.node),
                     retries_left: self.cfg.traffic.link_retries,
                     mac_seq: 0,
+                    taken: false,
                 };
                 self.enqueue(node, h.channel, frame, t);
             }
