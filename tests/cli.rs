@@ -46,9 +46,12 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
             let p = format!("network.protocol={protocol}");
             let c = format!("control.algorithm={control}");
             let m = format!("radio.mac={mac}");
+            // The MAC cases also run link hysteresis.
+            let h = if mac == "csma" { "network.link_hysteresis=on" } else { "network.link_hysteresis=off" };
             let mut args = vec!["--threads", threads, "run", "--quiet", "--out", &out, "--pcap", "x.pcap"];
             args.extend_from_slice(SMALL);
             args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p, "--set", &c, "--set", &m]);
+            args.extend_from_slice(&["--set", h]);
             args.extend_from_slice(&["--set", "traffic.flows=4", "--set", "traffic.start_s=5", "--dump-routing"]);
             let o = binc(&args, &d);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

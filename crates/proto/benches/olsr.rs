@@ -8,6 +8,7 @@
 
 use std::hint::black_box;
 
+use binc_proto::olsr::state::HelloTiming;
 use binc_proto::olsr::{DuplicateSet, Neighbourhood, TopologySet, route_to, routes_from};
 use binc_proto::{Channel, NodeId, SimDuration, SimTime};
 use binc_wire::{LinkCode, LinkType, NeighborType};
@@ -61,7 +62,8 @@ fn neighbourhood(adj: &[Vec<NodeId>], me: NodeId) -> Neighbourhood {
     let sym = LinkCode::new(LinkType::Sym, NeighborType::SymNeigh);
     for &n in &adj[me as usize] {
         let entries: Vec<(NodeId, LinkCode)> = adj[n as usize].iter().map(|&z| (z, sym)).collect();
-        nb.process_hello(me, NOW, n, VALIDITY, VALIDITY, WILL_DEFAULT, &entries);
+        let timing = HelloTiming { neighb_hold: VALIDITY, interval: VALIDITY, hysteresis: None };
+        nb.process_hello(me, NOW, n, VALIDITY, timing, WILL_DEFAULT, &entries);
     }
     nb
 }

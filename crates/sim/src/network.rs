@@ -5,9 +5,10 @@ use std::sync::Arc;
 use binc_control::starling::StarlingLaw;
 use binc_proto::binc::Variant;
 use binc_proto::law::{GroupLaw, NoGroupLaw};
+use binc_proto::olsr::state::Hysteresis;
 use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
-use crate::config::{Config, ProtocolKind};
+use crate::config::{Config, HysteresisMode, LinkModel, ProtocolKind};
 use crate::rng::{Stream, node_stream};
 
 /// The protocol instance of node `id`, with its own random stream.
@@ -42,6 +43,14 @@ pub fn olsr_timing(cfg: &Config) -> OlsrTiming {
         dup_hold: s(n.duplicate_hold_s),
         max_jitter: s(n.hello_interval_s * n.max_jitter_fraction),
         willingness: n.willingness,
+        hysteresis: [&cfg.radio.short, &cfg.radio.long].map(|c| {
+            let on = match n.link_hysteresis {
+                HysteresisMode::Off => false,
+                HysteresisMode::On => true,
+                HysteresisMode::Auto => c.model == LinkModel::Fading,
+            };
+            on.then_some(Hysteresis { high: n.hyst_threshold_high, low: n.hyst_threshold_low, scaling: n.hyst_scaling })
+        }),
         ..OlsrTiming::default()
     }
 }

@@ -125,3 +125,64 @@ fn data_flows_are_delivered_over_shortest_routes() {
     assert_eq!(s.packets_lost.total, 0);
     std::fs::remove_file(file).unwrap();
 }
+
+/// Every frame a run puts on air after `from`, as (time, sender, bytes).
+type Frames = std::sync::Arc<std::sync::Mutex<Vec<(u64, u32, Vec<u8>)>>>;
+
+struct Capture(Frames, u64);
+
+impl binc_sim::engine::PacketTap for Capture {
+    fn frame(&mut self, rec: &binc_sim::engine::TxRecord<'_>) -> Result<(), binc_sim::SimError> {
+        if rec.time.0 >= self.1 {
+            self.0.lock().unwrap().push((rec.time.0, rec.sender, rec.bytes.to_vec()));
+        }
+        Ok(())
+    }
+    fn finish(self: Box<Self>) -> Result<(), binc_sim::SimError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn link_hysteresis_is_local_once_links_are_established_the_bytes_are_the_same() {
+    // Three nodes in a line on reliable links: with hysteresis a link is
+    // used only after three HELLOs, so the first seconds differ; after that
+    // every packet on air is byte for byte the one without hysteresis (the
+    // HELLO format, link codes and MPR choices are the plain RFC 3626 ones).
+    let run = |mode: &str| -> Vec<(u64, u32, Vec<u8>)> {
+        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
+        cfg.swarm.n = 3;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
+        cfg.network.protocol = ProtocolKind::Olsr;
+        cfg.network.link_hysteresis = match mode {
+            "on" => binc_sim::config::HysteresisMode::On,
+            _ => binc_sim::config::HysteresisMode::Off,
+        };
+        cfg.sim.duration_s = 40.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        let positions = vec![DVec2::ZERO, DVec2::new(150.0, 0.0), DVec2::new(300.0, 0.0)];
+        let init = InitialState { positions, velocities: vec![DVec2::ZERO; 3] };
+        let frames = Frames::default();
+        let mut sim = Simulation::new(cfg, init);
+        sim.set_packet_tap(Box::new(Capture(frames.clone(), 25_000_000)));
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        frames.lock().unwrap().clone()
+    };
+    // Sequence numbers differ (with hysteresis node 1 became an MPR later
+    // and sent one TC fewer); everything else must be the same.
+    let strip = |frames: Vec<(u64, u32, Vec<u8>)>| -> Vec<(u64, u32, binc_wire::PacketRepr)> {
+        frames
+            .into_iter()
+            .map(|(t, s, b)| {
+                let mut p = binc_wire::PacketRepr::parse(&binc_wire::Packet::new_checked(&b[..]).unwrap()).unwrap();
+                p.sequence = 0;
+                p.messages.iter_mut().for_each(|m| m.sequence = 0);
+                (t, s, p)
+            })
+            .collect()
+    };
+    let (on, off) = (strip(run("on")), strip(run("off")));
+    assert!(on.len() > 20);
+    assert_eq!(on, off);
+}

@@ -10,7 +10,7 @@ use super::formation::{group_shape, turned};
 use super::{Binc, dv, f32x2};
 use crate::law::ChangeId;
 use crate::olsr::ttl;
-use crate::{Kinematics, NodeId, SimDuration, SimTime};
+use crate::{Channel, Kinematics, NodeId, SimDuration, SimTime};
 
 /// A neighbouring group as its head's C-HELLO describes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,8 +82,10 @@ impl Binc {
         let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime));
         let links: Vec<(NodeId, LinkCode)> =
             c.groups.iter().filter(|g| g.code.is_valid()).map(|g| (g.head, g.code)).collect();
-        let hold = self.params.timing.neighb_hold;
-        self.routes.dirty |= self.long.process_hello(self.id, now, from, validity, hold, willingness::DEFAULT, &links);
+        // A C-HELLO carries no Htime: heads share T_C-HELLO.
+        let timing = self.params.timing.hello_timing(Channel::Long, self.params.c_hello_interval);
+        self.routes.dirty |=
+            self.long.process_hello(self.id, now, from, validity, timing, willingness::DEFAULT, &links);
         let groups = &mut self.formation.groups;
         let previous_velocity = groups.get(&from).filter(|g| g.expires >= now).map(|g| g.velocity);
         groups.insert(

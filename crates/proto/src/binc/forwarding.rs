@@ -8,7 +8,7 @@ use binc_wire::{Message, MessageBody, MessageRepr, msg_type};
 
 use super::Binc;
 use crate::received::{Incoming, IncomingBody};
-use crate::{Channel, NodeId, Received, SimTime};
+use crate::{Channel, NodeId, Received, SimDuration, SimTime};
 
 impl Binc {
     /// Processes every message of a received packet. A flooded message is
@@ -55,7 +55,8 @@ impl Binc {
             (MessageBody::CHello(c), Channel::Long) if direct => self.on_chello(now, origin, m, c),
             (MessageBody::Hello(h), ch) if direct && (ch == Channel::Short || self.role.is_head()) => {
                 let links = crate::olsr::hello_entries(h);
-                self.sense(ch, now, origin, m.vtime, h.willingness, &links);
+                let interval = SimDuration::from_secs_f64(binc_wire::decode_vtime(h.htime));
+                self.sense(ch, now, origin, m.vtime, interval, h.willingness, &links);
             }
             (MessageBody::ClusterState(c), Channel::Short) if direct => self.on_cluster_state(now, origin, m, c),
             (MessageBody::Beacon(b), Channel::Short) => {

@@ -81,7 +81,9 @@ impl Binc {
     pub(super) fn on_hello(&mut self, now: SimTime, from: NodeId, m: &MessageRepr, h: &BincHelloRepr) {
         let links: SmallVec<[(NodeId, LinkCode); 32]> =
             h.entries.iter().filter(|e| e.code.is_valid()).map(|e| (e.neighbour, e.code)).collect();
-        self.sense(Channel::Short, now, from, m.vtime, h.willingness, &links);
+        // A BINC HELLO carries no Htime: nodes share T_HELLO.
+        let interval = self.params.timing.hello_interval;
+        self.sense(Channel::Short, now, from, m.vtime, interval, h.willingness, &links);
         let me = self.id;
         let entries = h
             .entries
@@ -93,19 +95,22 @@ impl Binc {
     }
 
     /// Link sensing, 2-hop set and MPR selectors of one channel.
+    /// `interval` is the sender's HELLO interval (its Htime).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn sense(
         &mut self,
         ch: Channel,
         now: SimTime,
         from: NodeId,
         vtime: u8,
+        interval: SimDuration,
         will: u8,
         links: &[(NodeId, LinkCode)],
     ) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
-        let hold = self.params.timing.neighb_hold;
+        let timing = self.params.timing.hello_timing(ch, interval);
         let me = self.id;
-        let changed = self.neighbourhood_mut(ch).process_hello(me, now, from, validity, hold, will, links);
+        let changed = self.neighbourhood_mut(ch).process_hello(me, now, from, validity, timing, will, links);
         self.routes.dirty |= changed;
     }
 

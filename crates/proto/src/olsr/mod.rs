@@ -194,8 +194,9 @@ impl Olsr {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
         let entries = hello_entries(hello);
         let nb = &mut self.repo.nb;
-        let hold = self.params.timing.neighb_hold;
-        let changed = nb.process_hello(self.id, now, from, validity, hold, hello.willingness, &entries);
+        let htime = SimDuration::from_secs_f64(decode_vtime(hello.htime));
+        let timing = self.params.timing.hello_timing(Channel::Short, htime);
+        let changed = nb.process_hello(self.id, now, from, validity, timing, hello.willingness, &entries);
         // Refreshed times alone do not change routes; expiry is caught by
         // `routes_valid_until`.
         self.routes_dirty |= changed;

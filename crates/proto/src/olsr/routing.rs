@@ -271,8 +271,8 @@ impl Search {
     /// The symmetric neighbours, then the 2-hop neighbours through
     /// neighbours that are not WILL_NEVER (the lowest-id neighbour wins).
     fn first_two_rounds(&mut self, me: NodeId, now: SimTime, nb: &Neighbourhood, marks: &mut Marks) {
-        for (n, l) in nb.links.iter().filter(|(_, l)| l.sym_time >= now) {
-            self.valid_until = self.valid_until.min(l.sym_time);
+        for (n, l) in nb.links.iter().filter(|(_, l)| l.is_sym(now)) {
+            self.valid_until = self.valid_until.min(l.sym_until());
             if marks.visit(*n) {
                 self.routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
             }
@@ -282,7 +282,7 @@ impl Search {
         self.round = self.routes.len();
         for ((via, z), t) in nb.two_hop.iter() {
             let usable = t >= now
-                && nb.links.get(&via).is_some_and(|l| l.sym_time >= now)
+                && nb.links.get(&via).is_some_and(|l| l.is_sym(now))
                 && nb.neighbours.get(&via) != Some(&willingness::NEVER);
             if !usable {
                 continue;
@@ -411,7 +411,7 @@ mod tests {
             let t = |s: u64| SimTime(s * 1_000_000);
             let mut nb = Neighbourhood::default();
             for &(n, sym, never) in &links {
-                nb.links.insert(n, LinkTuple { sym_time: t(sym), asym_time: t(sym), time: t(sym + 6) });
+                nb.links.insert(n, LinkTuple { sym_time: t(sym), asym_time: t(sym), time: t(sym + 6), quality: None });
                 nb.neighbours.insert(n, if never { willingness::NEVER } else { willingness::DEFAULT });
             }
             for &(via, z, until) in &two_hop {

@@ -3,7 +3,8 @@
 
 use binc_wire::willingness;
 
-use crate::SimDuration;
+use super::state::{HelloTiming, Hysteresis};
+use crate::{Channel, SimDuration};
 
 /// OLSR timing of one node. Both [`crate::OlsrParams`] and
 /// [`crate::BincParams`] embed it.
@@ -30,6 +31,17 @@ pub struct OlsrTiming {
     /// Largest packet, bytes (an IPv4/UDP MTU of 1500 minus 28). Default
     /// 1472.
     pub max_packet_bytes: usize,
+    /// Link hysteresis (section 14) of the short (0) and long (1)
+    /// interface; `None`: none. Default none on both.
+    pub hysteresis: [Option<Hysteresis>; 2],
+}
+
+impl OlsrTiming {
+    /// What processing a HELLO-like message on `channel` needs, the
+    /// sender's HELLO interval being `interval`.
+    pub fn hello_timing(&self, channel: Channel, interval: SimDuration) -> HelloTiming {
+        HelloTiming { neighb_hold: self.neighb_hold, interval, hysteresis: self.hysteresis[channel.index()] }
+    }
 }
 
 impl Default for OlsrTiming {
@@ -44,6 +56,7 @@ impl Default for OlsrTiming {
             max_jitter: s(0.5),
             willingness: willingness::DEFAULT,
             max_packet_bytes: 1472,
+            hysteresis: [None; 2],
         }
     }
 }

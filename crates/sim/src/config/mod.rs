@@ -345,6 +345,28 @@ pub struct NetworkConfig {
     pub duplicate_hold_s: f64,
     /// Willingness advertised in HELLOs, 0 (never) to 7 (always). Default 3.
     pub willingness: u8,
+    /// RFC 3626 section 14 link hysteresis in every protocol's link
+    /// sensing: `off`, `on`, or `auto` (on for each channel whose model is
+    /// `fading`). Default off.
+    pub link_hysteresis: HysteresisMode,
+    /// HYST_THRESHOLD_HIGH. Default 0.8.
+    pub hyst_threshold_high: f64,
+    /// HYST_THRESHOLD_LOW. Default 0.3.
+    pub hyst_threshold_low: f64,
+    /// HYST_SCALING. Default 0.5.
+    pub hyst_scaling: f64,
+}
+
+/// `network.link_hysteresis`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HysteresisMode {
+    /// No hysteresis: one HELLO heard each way makes a link symmetric.
+    Off,
+    /// Hysteresis on both channels.
+    On,
+    /// Hysteresis on each channel whose link model is `fading`.
+    Auto,
 }
 
 /// `[traffic]`: constant-bit-rate data flows between random node pairs,
@@ -469,6 +491,10 @@ impl Config {
                     topology_hold_s: t.top_hold.as_secs_f64(),
                     duplicate_hold_s: t.dup_hold.as_secs_f64(),
                     willingness: t.willingness,
+                    link_hysteresis: HysteresisMode::Off,
+                    hyst_threshold_high: 0.8,
+                    hyst_threshold_low: 0.3,
+                    hyst_scaling: 0.5,
                 }
             },
             traffic: TrafficConfig {

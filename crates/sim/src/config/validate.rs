@@ -199,6 +199,18 @@ impl Config {
         if n.willingness > 7 {
             c.fail("network.willingness", n.willingness, "must be between 0 (never) and 7 (always)");
         }
+        c.within("network.hyst_scaling", n.hyst_scaling, 0.01, 0.99);
+        c.within("network.hyst_threshold_low", n.hyst_threshold_low, 0.01, 0.99);
+        if !(n.hyst_threshold_high.is_finite()
+            && n.hyst_threshold_high > n.hyst_threshold_low
+            && n.hyst_threshold_high < 1.0)
+        {
+            c.fail(
+                "network.hyst_threshold_high",
+                n.hyst_threshold_high,
+                "must be above hyst_threshold_low and below 1",
+            );
+        }
         let t = &self.traffic;
         if t.flows > 65_535 {
             c.fail("traffic.flows", t.flows, "must be between 0 and 65535");

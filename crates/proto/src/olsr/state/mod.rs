@@ -14,12 +14,14 @@ use smallvec::SmallVec;
 
 use super::select_mprs;
 
+mod hysteresis;
 mod two_hop;
 use crate::{NodeId, SimDuration, SimTime, seq_newer};
+pub use hysteresis::{Hysteresis, LinkQuality};
 pub use two_hop::TwoHopSet;
 
 /// One tuple of the link set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkTuple {
     /// L_SYM_time: the link is symmetric until then.
     pub sym_time: SimTime,
@@ -27,10 +29,66 @@ pub struct LinkTuple {
     pub asym_time: SimTime,
     /// L_time: the tuple expires then.
     pub time: SimTime,
+    /// With link hysteresis (section 14): L_link_quality, L_link_pending
+    /// and L_LOST_LINK_time. `None`: no hysteresis, every link counts as
+    /// established.
+    pub quality: Option<LinkQuality>,
+}
+
+impl LinkTuple {
+    /// The link is symmetric until then: L_SYM_time, and with hysteresis
+    /// only while the link is not pending.
+    pub fn sym_until(&self) -> SimTime {
+        match &self.quality {
+            None => self.sym_time,
+            Some(q) => self.sym_time.min(before(q.pending_from())),
+        }
+    }
+
+    /// Whether the link is symmetric at `now` (and, with hysteresis, not
+    /// pending).
+    pub fn is_sym(&self, now: SimTime) -> bool {
+        self.sym_time >= now && self.quality.is_none_or(|q| !q.pending(now))
+    }
+
+    /// The link type a HELLO advertises at `now` (section 6.2; with
+    /// hysteresis section 14.2: LOST while L_LOST_LINK_time lasts, and a
+    /// pending link not at all), or `None` if it is not advertised.
+    pub fn advertised_type(&self, now: SimTime) -> Option<LinkType> {
+        if let Some(q) = &self.quality {
+            if q.lost_until(now, self.time) >= now {
+                return Some(LinkType::Lost);
+            }
+            if q.pending(now) {
+                return None;
+            }
+        }
+        Some(if self.sym_time >= now {
+            LinkType::Sym
+        } else if self.asym_time >= now {
+            LinkType::Asym
+        } else {
+            LinkType::Lost
+        })
+    }
 }
 
 fn before(t: SimTime) -> SimTime {
     SimTime(t.0.saturating_sub(1))
+}
+
+/// What HELLO processing needs besides the HELLO: NEIGHB_HOLD_TIME, the
+/// sender's HELLO interval (its Htime, or the configured interval for
+/// HELLO-like messages that carry none) and the hysteresis parameters, if
+/// the interface uses link hysteresis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HelloTiming {
+    /// NEIGHB_HOLD_TIME.
+    pub neighb_hold: SimDuration,
+    /// The interval after which the sender's next HELLO is overdue.
+    pub interval: SimDuration,
+    /// Section 14's parameters; `None`: no hysteresis.
+    pub hysteresis: Option<Hysteresis>,
 }
 
 /// The 1-hop and 2-hop neighbourhood of one interface: link set (section
@@ -64,7 +122,7 @@ pub struct Neighbourhood {
 impl Neighbourhood {
     /// Whether `n` is a symmetric 1-hop neighbour at `now` (N_status = SYM).
     pub fn is_sym_neighbour(&self, n: NodeId, now: SimTime) -> bool {
-        self.links.get(&n).is_some_and(|l| l.sym_time >= now)
+        self.links.get(&n).is_some_and(|l| l.is_sym(now))
     }
 
     /// Symmetric 1-hop neighbours with their willingness, by id.
@@ -74,7 +132,7 @@ impl Neighbourhood {
 
     /// Number of symmetric 1-hop neighbours (the connectivity degree).
     pub fn degree(&self, now: SimTime) -> usize {
-        self.links.values().filter(|l| l.sym_time >= now).count()
+        self.links.values().filter(|l| l.is_sym(now)).count()
     }
 
     /// 2-hop pairs (via, two_hop) valid at `now` whose first hop is a
@@ -104,10 +162,11 @@ impl Neighbourhood {
         select_mprs(me, &n, &two_hop, remove_redundant)
     }
 
-    /// HELLO processing (sections 7.1.1, 8.1.1, 8.2.1, 8.4.1) of a HELLO
-    /// from `from` valid for `validity`, whose (neighbour, link code)
-    /// entries are `entries` (invalid codes already dropped). Returns
-    /// whether the symmetric neighbourhood or 2-hop set changed.
+    /// HELLO processing (sections 7.1.1, 8.1.1, 8.2.1, 8.4.1, and 14.3
+    /// with `hello.hysteresis`) of a HELLO from `from` valid for
+    /// `validity`, whose (neighbour, link code) entries are `entries`
+    /// (invalid codes already dropped). Returns whether the symmetric
+    /// neighbourhood or 2-hop set changed.
     #[allow(clippy::too_many_arguments)]
     pub fn process_hello(
         &mut self,
@@ -115,10 +174,11 @@ impl Neighbourhood {
         now: SimTime,
         from: NodeId,
         validity: SimDuration,
-        neighb_hold: SimDuration,
+        hello: HelloTiming,
         willingness: u8,
         entries: &[(NodeId, LinkCode)],
     ) -> bool {
+        let neighb_hold = hello.neighb_hold;
         let was_sym = self.is_sym_neighbour(from, now);
         let mut changed = false;
         // 7.1.1 link sensing.
@@ -126,7 +186,9 @@ impl Neighbourhood {
             sym_time: before(now),
             asym_time: now + validity,
             time: now + validity,
+            quality: hello.hysteresis.map(|_| LinkQuality::new(now, neighb_hold)),
         });
+        let (sym_until_before, time_before) = (l.sym_until(), l.time);
         l.asym_time = now + validity;
         for (_, code) in entries.iter().filter(|(n, _)| *n == me) {
             match code.link_type() {
@@ -144,6 +206,13 @@ impl Neighbourhood {
             }
         }
         l.time = l.time.max(l.asym_time);
+        // 14.3 link quality.
+        if let (Some(q), Some(h)) = (l.quality.as_mut(), hello.hysteresis.as_ref()) {
+            q.on_hello(now, hello.interval, h, [time_before, l.time]);
+            // A link usable for less long than before changes the caches'
+            // inputs, as a shorter validity does.
+            changed |= sym_until_before >= now && l.sym_until() < sym_until_before;
+        }
         // 8.1.1 neighbour set.
         changed |= self.neighbours.insert(from, willingness) != Some(willingness);
         changed |= was_sym != self.is_sym_neighbour(from, now);
@@ -181,7 +250,7 @@ impl Neighbourhood {
             self.mprs_for.is_some_and(|(g, r, until)| g == self.generation && r == remove_redundant && now <= until);
         if !fresh {
             self.mprs = self.compute_mprs(me, now, remove_redundant);
-            let sym_until = self.links.values().map(|l| l.sym_time).filter(|t| *t >= now);
+            let sym_until = self.links.values().map(LinkTuple::sym_until).filter(|t| *t >= now);
             let two_hop_until = self
                 .two_hop
                 .lists()
@@ -194,22 +263,16 @@ impl Neighbourhood {
         self.links
             .iter()
             .filter(|(_, l)| l.time >= now)
-            .map(|(&n, l)| {
-                let link = if l.sym_time >= now {
-                    LinkType::Sym
-                } else if l.asym_time >= now {
-                    LinkType::Asym
-                } else {
-                    LinkType::Lost
-                };
+            .filter_map(|(&n, l)| {
+                let link = l.advertised_type(now)?;
                 let neighbour = if self.mprs.contains(&n) {
                     NeighborType::MprNeigh
-                } else if l.sym_time >= now {
+                } else if l.is_sym(now) {
                     NeighborType::SymNeigh
                 } else {
                     NeighborType::NotNeigh
                 };
-                (n, LinkCode::new(link, neighbour))
+                Some((n, LinkCode::new(link, neighbour)))
             })
             .collect()
     }
@@ -227,7 +290,7 @@ impl Neighbourhood {
         let before = (self.links.len(), self.two_hop.len());
         self.links.retain(|_, l| l.time >= now);
         let links = &self.links;
-        let sym = |n: &NodeId| links.get(n).is_some_and(|l| l.sym_time >= now);
+        let sym = |n: &NodeId| links.get(n).is_some_and(|l| l.is_sym(now));
         self.neighbours.retain(|n, _| links.contains_key(n));
         self.two_hop.retain(|(via, _), t| t >= now && sym(&via));
         self.mpr_selectors.retain(|n, t| *t >= now && sym(n));

@@ -149,15 +149,22 @@ proptest::proptest! {
             (1u32..8, proptest::collection::vec((0u32..12, 0u8..16), 0..6), 1u64..10, 0u64..3, proptest::bool::weighted(0.2)),
             0..60,
         ),
+        hysteresis in proptest::bool::ANY,
     ) {
+        // With hysteresis, links also turn pending between HELLOs, when
+        // HELLOs are overdue: the kept set must follow that too.
         let mut nb = Neighbourhood::default();
         let mut now = SimTime::ZERO;
+        let timing = HelloTiming {
+            neighb_hold: SimDuration(6_000_000),
+            interval: SimDuration(1_000_000),
+            hysteresis: hysteresis.then(Hysteresis::default),
+        };
         for (from, entries, v, dt, purge) in hellos {
             now += SimDuration(dt * 1_000_000);
             let entries: Vec<(NodeId, LinkCode)> =
                 entries.into_iter().map(|(n, c)| (n, LinkCode(c))).filter(|(_, c)| c.is_valid()).collect();
-            let hold = SimDuration(6_000_000);
-            nb.process_hello(0, now, from, SimDuration(v * 1_000_000), hold, 3, &entries);
+            nb.process_hello(0, now, from, SimDuration(v * 1_000_000), timing, 3, &entries);
             if purge {
                 nb.purge(now, SimDuration(0));
             }
@@ -165,4 +172,58 @@ proptest::proptest! {
             proptest::prop_assert_eq!(&nb.mprs, &nb.compute_mprs(0, now, true));
         }
     }
+}
+
+/// Node 0 hears HELLOs from node 1, which lists 0 as a symmetric
+/// neighbour, every 2 s from t = 0 while `heard(k)` for the k-th; returns
+/// whether 1 was a symmetric neighbour just before each HELLO time (and at
+/// the end).
+fn link_over_time(hysteresis: bool, hellos: u64, heard: impl Fn(u64) -> bool) -> Vec<bool> {
+    let mut nb = Neighbourhood::default();
+    let timing = HelloTiming {
+        neighb_hold: SimDuration(6_000_000),
+        interval: SimDuration(2_000_000),
+        hysteresis: hysteresis.then(Hysteresis::default),
+    };
+    let code = LinkCode::new(LinkType::Sym, NeighborType::SymNeigh);
+    let mut sym = Vec::new();
+    for k in 0..hellos {
+        let t = SimTime(k * 2_000_000);
+        sym.push(nb.is_sym_neighbour(1, SimTime(t.0.saturating_sub(1))));
+        if heard(k) {
+            nb.process_hello(0, t, 1, SimDuration(6_000_000), timing, 3, &[(0, code)]);
+        }
+        sym.push(nb.is_sym_neighbour(1, t));
+    }
+    sym
+}
+
+#[test]
+fn a_link_heard_one_hello_in_five_never_becomes_symmetric_with_hysteresis() {
+    // L_link_quality peaks at about 0.52 after each HELLO heard, below
+    // HYST_THRESHOLD_HIGH; without hysteresis the first HELLO is enough.
+    assert!(link_over_time(true, 200, |k| k % 5 == 0).iter().all(|s| !s));
+    assert!(link_over_time(false, 200, |k| k % 5 == 0)[1]);
+}
+
+#[test]
+fn a_link_that_goes_silent_is_lost_after_the_misses_the_thresholds_give() {
+    // Ten HELLOs heard take the quality to 1 - 0.5^10; then none. Each
+    // miss halves it: 0.4995 after one, 0.2498 after two, below
+    // HYST_THRESHOLD_LOW (0.3). So the link is symmetric until the second
+    // missed HELLO is overdue (2 intervals after the last one heard, t = 22
+    // s) and not after, although L_SYM_time (t = 24 s) has not passed.
+    let mut q = 0.0f64;
+    for _ in 0..10 {
+        q = 0.5 * q + 0.5;
+    }
+    let misses = (1..).find(|k| q * 0.5f64.powi(*k) < 0.3).unwrap();
+    assert_eq!(misses, 2);
+    let sym = link_over_time(true, 13, |k| k < 10);
+    // Entries 2k and 2k + 1: just before and at t = 2k s.
+    assert!(sym[5], "established after three HELLOs");
+    assert!(sym[2 * 11 + 1], "t = 22 s: the second miss is not yet overdue");
+    assert!(!sym[2 * 12], "t = 24 s - 1 us: lost");
+    let plain = link_over_time(false, 13, |k| k < 10);
+    assert!(plain[2 * 12], "without hysteresis it lasts until L_SYM_time");
 }
