@@ -294,6 +294,10 @@ pub struct Sample {
     /// Fraction of the sampled ordered node pairs (a, b) for which following
     /// each node's next hop from a reaches b over links that exist.
     pub route_reachability: f64,
+    /// Fraction of the same pairs that are connected at all, over short
+    /// links within nominal range and long links within nominal range
+    /// between nodes whose long radio is on: the best any routing could do.
+    pub route_connected_share: f64,
     /// Data packets delivered so far.
     pub cumulative_data_delivered: u64,
     /// Cluster heads (empty for protocols without clusters).

@@ -153,6 +153,8 @@ pub struct Summary {
     pub data: DataSummary,
     /// Route reachability over the sampled pairs, at the end.
     pub final_route_reachability: f64,
+    /// The share of the sampled pairs connected at all, at the end.
+    pub final_route_connected_share: f64,
     /// Cluster statistics (null for protocols without clusters).
     pub clustering: Option<ClusterSummary>,
     /// Smallest distance of any UAV to the obstacle centre over the run, m

@@ -78,6 +78,11 @@ pub struct DataStats {
     pub sent: u64,
     /// Packets that reached their destination.
     pub delivered: u64,
+    /// Packets originated while their endpoints were connected (in the
+    /// graph of the radios on, as of the last sample).
+    pub sent_connected: u64,
+    /// Of those, packets delivered.
+    pub delivered_connected: u64,
     /// Dropped: a node on the way had no route.
     pub dropped_no_route: u64,
     /// Dropped: TTL ran out.
@@ -113,6 +118,12 @@ pub struct DataSummary {
     pub delivered: u64,
     /// delivered / sent (null if nothing was sent).
     pub delivery_ratio: Option<f64>,
+    /// Packets originated while their endpoints were connected.
+    pub sent_connected: u64,
+    /// Of those, packets delivered.
+    pub delivered_connected: u64,
+    /// delivered_connected / sent_connected (null if none).
+    pub connected_delivery_ratio: Option<f64>,
     /// Mean hops of delivered packets (null if none).
     pub mean_hops: Option<f64>,
     /// Mean end-to-end delay of delivered packets, s (null if none).
@@ -142,6 +153,9 @@ impl DataStats {
             sent: self.sent,
             delivered: self.delivered,
             delivery_ratio: ratio(self.delivered, self.sent),
+            sent_connected: self.sent_connected,
+            delivered_connected: self.delivered_connected,
+            connected_delivery_ratio: ratio(self.delivered_connected, self.sent_connected),
             mean_hops: ratio(self.sum_hops, self.delivered),
             mean_delay_s: ratio(self.sum_delay_us, self.delivered).map(|us| us / 1e6),
             dropped_no_route: self.dropped_no_route,

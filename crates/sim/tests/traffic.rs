@@ -105,8 +105,56 @@ fn sent_is_delivered_plus_drops_plus_in_flight() {
     let mut sim = Simulation::new(cfg, init);
     sim.run(&mut NullObserver, |_| {}).unwrap();
     let s = sim.summary(0.0).data;
-    let drops = s.dropped_no_route + s.dropped_ttl + s.dropped_link + s.dropped_radio_off + s.dropped_malformed;
+    let drops = s.dropped_no_route
+        + s.dropped_ttl
+        + s.dropped_link
+        + s.dropped_radio_off
+        + s.dropped_malformed
+        + s.dropped_queue;
     assert_eq!(s.in_flight, sim.data_in_flight(), "{s:?}");
     assert_eq!(s.sent, s.delivered + drops + s.in_flight, "{s:?}");
     assert!(s.delivered > 0 && drops > 0 && s.in_flight > 0, "{s:?}");
+}
+
+#[test]
+fn the_connected_share_and_connected_delivery_count_only_connected_endpoints() {
+    // Two pairs of nodes 100 m apart, the pairs 5 km apart on the short
+    // radio only: a sampled pair or a flow is connected iff both ends are in
+    // the same pair.
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.swarm.n = 4;
+    cfg.swarm.mobility = Mobility::Static;
+    cfg.radio.short.model = LinkModel::Disk;
+    cfg.sim.duration_s = 5.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    cfg.traffic.flows = 12;
+    cfg.traffic.rate_pps = 10.0;
+    cfg.traffic.start_s = 1.0;
+    let xs = [0.0, 100.0, 5000.0, 5100.0];
+    let init =
+        InitialState { positions: xs.iter().map(|&x| DVec2::new(x, 0.0)).collect(), velocities: vec![DVec2::ZERO; 4] };
+    let group = |n: u32| n / 2;
+    let pairs = binc_sim::traffic::reach_pairs(&cfg);
+    let expected = pairs.iter().filter(|(a, b)| group(*a) == group(*b)).count() as f64 / pairs.len() as f64;
+    let flows = binc_sim::traffic::flows(&cfg);
+    let connected_flows = flows.iter().filter(|f| group(f.source) == group(f.destination)).count();
+    assert!(connected_flows > 0 && connected_flows < flows.len(), "the seed gives both kinds of flow");
+    let protos: Vec<Box<dyn Protocol>> = (0..4)
+        .map(|_| {
+            Box::new(Direct { channel: Channel::Short, long_on: false, table: NeighbourTable::new() })
+                as Box<dyn Protocol>
+        })
+        .collect();
+    let mut sim = Simulation::with_protocols(cfg, init, protos);
+    sim.run(&mut NullObserver, |_| {}).unwrap();
+    let summary = sim.summary(0.0);
+    assert_eq!(summary.final_route_connected_share, expected);
+    let d = summary.data;
+    // Every flow sends the same number of packets here (40), so the
+    // connected ones are the connected flows' share of them; only those
+    // can arrive.
+    assert_eq!(d.sent % flows.len() as u64, 0, "{d:?}");
+    assert_eq!(d.sent_connected, d.sent / flows.len() as u64 * connected_flows as u64, "{d:?}");
+    assert!(d.delivered > 0, "{d:?}");
+    assert_eq!(d.delivered, d.delivered_connected, "{d:?}");
 }

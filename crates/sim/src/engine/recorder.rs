@@ -33,6 +33,9 @@ pub(super) struct Recorder {
     pub last_clusters: Option<ClusterSample>,
     /// Scratch: every node's head for a snapshot.
     heads: Vec<Option<u32>>,
+    /// Every node's component in the graph of the radios on, as of the
+    /// last sample (a data packet's endpoints are connected if equal).
+    pub component: Vec<u32>,
 }
 
 impl Recorder {
@@ -48,6 +51,7 @@ impl Recorder {
             clusters: ClusterTracker::new(n),
             last_clusters: None,
             heads: Vec::with_capacity(n),
+            component: (0..n as u32).collect(),
         }
     }
 }
@@ -126,6 +130,14 @@ impl Simulation {
             uf.union(a, b);
         });
         let (components, largest) = uf.components();
+        // The graph of the radios that are on: short links, and long links
+        // between nodes whose long radio is on (grid 1 holds only those).
+        world.grids[1].for_each_pair_within(medium.channels[1].range(), |a, b, _| uf.union(a, b));
+        rec.component.clear();
+        rec.component.extend((0..n as u32).map(|i| uf.find(i)));
+        let pairs = &self.traffic.reach_pairs;
+        let connected = pairs.iter().filter(|(a, b)| rec.component[*a as usize] == rec.component[*b as usize]).count();
+        let connected_share = if pairs.is_empty() { 0.0 } else { connected as f64 / pairs.len() as f64 };
         let (var, pol) = velocity_stats(vel);
         let centroid = pos.iter().copied().sum::<DVec2>() / n as f64;
         let min_obstacle_distance_m = cfg.obstacle.enabled.then(|| {
@@ -146,6 +158,7 @@ impl Simulation {
             cumulative_overhead_kbit: rec.net.total_bytes() as f64 * 8.0 / 1000.0,
             cumulative_packets_lost: rec.net.lost.total(),
             route_reachability: reachability,
+            route_connected_share: connected_share,
             cumulative_data_delivered: self.traffic.data.delivered,
             clusters: cl.map(|c| c.clusters),
             unclustered: cl.map(|c| c.unclustered),
@@ -201,6 +214,7 @@ impl Simulation {
             messages_by_type: rec.net.messages_by_type(),
             data: self.traffic.data.summary(self.cfg.traffic.flows),
             final_route_reachability: last.route_reachability,
+            final_route_connected_share: last.route_connected_share,
             clustering: rec.clusters.summary(rec.last_clusters.as_ref()),
             min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(rec.totals.min_obstacle_distance_m),
             obstacle_intrusions: rec.totals.intrusion_uav_s,

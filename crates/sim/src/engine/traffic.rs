@@ -20,12 +20,15 @@ pub(super) struct Traffic {
     pub data: DataStats,
     /// The ordered pairs route reachability is measured on.
     pub reach_pairs: Vec<(u32, u32)>,
+    /// Bit k: the packet with wire sequence number k was sent while its
+    /// endpoints were connected (as of the last sample).
+    connected: Vec<u64>,
 }
 
 impl Traffic {
     /// The flows and reachability pairs of `cfg`, nothing sent yet.
     pub fn new(cfg: &Config) -> Traffic {
-        Traffic { flows: flows(cfg), data: DataStats::default(), reach_pairs: reach_pairs(cfg) }
+        Traffic { flows: flows(cfg), data: DataStats::default(), reach_pairs: reach_pairs(cfg), connected: Vec::new() }
     }
 }
 
@@ -43,6 +46,16 @@ impl Simulation {
             origin_time_us: t.0,
             payload_len: self.cfg.traffic.packet_bytes as usize,
         };
+        let component = &self.recorder.component;
+        if component[flow.source as usize] == component[flow.destination as usize] {
+            let k = repr.sequence as usize;
+            let bits = &mut self.traffic.connected;
+            if bits.len() <= k / 64 {
+                bits.resize(k / 64 + 1, 0);
+            }
+            bits[k / 64] |= 1 << (k % 64);
+            self.traffic.data.sent_connected += 1;
+        }
         self.traffic.data.sent += 1;
         self.route_data(flow.source, repr.to_bytes(), t);
         self.queue.push(t + flow.interval, EventClass::Timer, Event::FlowTick(f));
@@ -97,6 +110,10 @@ impl Simulation {
         };
         if dest == node {
             data.delivered += 1;
+            let k = r.sequence as usize;
+            if self.traffic.connected.get(k / 64).is_some_and(|w| w >> (k % 64) & 1 == 1) {
+                data.delivered_connected += 1;
+            }
             data.sum_hops += u64::from(r.hop_count);
             data.sum_delay_us += t.saturating_since(SimTime(r.origin_time_us)).0;
             return;
