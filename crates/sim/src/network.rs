@@ -6,9 +6,9 @@ use binc_control::starling::StarlingLaw;
 use binc_proto::binc::Variant;
 use binc_proto::law::{GroupLaw, NoGroupLaw};
 use binc_proto::olsr::state::Hysteresis;
-use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
+use binc_proto::{BeaconProtocol, Binc, BincParams, Channel, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
-use crate::config::{Config, HysteresisMode, LinkModel, ProtocolKind};
+use crate::config::{Config, HysteresisMode, LinkModel, OlsrInterfaces, ProtocolKind};
 use crate::rng::{Stream, node_stream};
 
 /// The protocol instance of node `id`, with its own random stream.
@@ -57,7 +57,11 @@ pub fn olsr_timing(cfg: &Config) -> OlsrTiming {
 
 /// Flat OLSR from the `[network]` section.
 pub fn olsr_params(cfg: &Config) -> OlsrParams {
-    OlsrParams { timing: olsr_timing(cfg), ..OlsrParams::default() }
+    let channel = match cfg.network.olsr_interfaces {
+        OlsrInterfaces::Short => Channel::Short,
+        OlsrInterfaces::Long => Channel::Long,
+    };
+    OlsrParams { timing: olsr_timing(cfg), channel, ..OlsrParams::default() }
 }
 
 /// BINC timing from the `[network]` section (Table I).

@@ -186,3 +186,33 @@ fn link_hysteresis_is_local_once_links_are_established_the_bytes_are_the_same() 
     assert!(on.len() > 20);
     assert_eq!(on, off);
 }
+
+#[test]
+fn flat_olsr_on_the_long_radio_routes_over_it() {
+    // Three nodes 600 m apart: out of the short radio's 200 m, within the
+    // long radio's 1000 m.
+    let run = |interfaces: binc_sim::config::OlsrInterfaces| {
+        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
+        cfg.swarm.n = 3;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
+        cfg.radio.long.model = binc_sim::config::LinkModel::Disk;
+        cfg.network.protocol = ProtocolKind::Olsr;
+        cfg.network.olsr_interfaces = interfaces;
+        cfg.sim.duration_s = 30.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        let positions = vec![DVec2::ZERO, DVec2::new(600.0, 0.0), DVec2::new(1200.0, 0.0)];
+        let init = InitialState { positions, velocities: vec![DVec2::ZERO; 3] };
+        let mut sim = Simulation::new(cfg, init);
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        let now = sim.now();
+        let hop = sim.protocol_mut(0).next_hop(now, 2);
+        (hop, sim.net_stats().packets_sent)
+    };
+    let (hop, sent) = run(binc_sim::config::OlsrInterfaces::Long);
+    assert_eq!(hop, Some(binc_proto::NextHop { node: 1, channel: binc_proto::Channel::Long }));
+    assert!(sent[0] == 0 && sent[1] > 0, "{sent:?}");
+    let (hop, sent) = run(binc_sim::config::OlsrInterfaces::Short);
+    assert_eq!(hop, None);
+    assert!(sent[0] > 0 && sent[1] == 0, "{sent:?}");
+}

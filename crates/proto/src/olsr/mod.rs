@@ -1,4 +1,5 @@
-//! OLSR (RFC 3626) for a node with one OLSR interface on the short channel:
+//! OLSR (RFC 3626) for a node with one OLSR interface, on the short channel
+//! or (`OlsrParams::channel`) the long one:
 //! link sensing, neighbour detection, the 2-hop set, MPR selection, MPR
 //! selectors, TC generation and the topology set, the duplicate set with the
 //! default forwarding algorithm, and the routing table. Control data (the
@@ -50,11 +51,13 @@ pub struct OlsrParams {
     /// Apply the optional redundant-MPR elimination of section 8.3.1.
     /// Default true.
     pub remove_redundant_mprs: bool,
+    /// The radio of the node's one OLSR interface. Default the short one.
+    pub channel: Channel,
 }
 
 impl Default for OlsrParams {
     fn default() -> Self {
-        OlsrParams { timing: OlsrTiming::default(), beacon: true, remove_redundant_mprs: true }
+        OlsrParams { timing: OlsrTiming::default(), beacon: true, remove_redundant_mprs: true, channel: Channel::Short }
     }
 }
 
@@ -195,7 +198,7 @@ impl Olsr {
         let entries = hello_entries(hello);
         let nb = &mut self.repo.nb;
         let htime = SimDuration::from_secs_f64(decode_vtime(hello.htime));
-        let timing = self.params.timing.hello_timing(Channel::Short, htime);
+        let timing = self.params.timing.hello_timing(self.params.channel, htime);
         let changed = nb.process_hello(self.id, now, from, validity, timing, hello.willingness, &entries);
         // Refreshed times alone do not change routes; expiry is caught by
         // `routes_valid_until`.
@@ -223,8 +226,9 @@ impl Olsr {
         let from_selector = sender.selector;
         let hold = self.params.timing.dup_hold;
         let (seq, ttl) = (m.sequence(), m.ttl());
-        if self.repo.duplicates.consider(now, origin, seq, Channel::Short, from_selector, ttl, hold) {
-            self.emitter.forward_raw(now, Channel::Short, m.as_bytes());
+        let channel = self.params.channel;
+        if self.repo.duplicates.consider(now, origin, seq, channel, from_selector, ttl, hold) {
+            self.emitter.forward_raw(now, channel, m.as_bytes());
         }
     }
 
@@ -301,12 +305,17 @@ impl Protocol for Olsr {
             messages.extend(self.tc_message(now));
             self.next_tc = self.emitter.next_after(now, self.params.timing.tc_interval);
         }
-        self.emitter.flush(now, [messages, Vec::new()], out);
+        let mut own = [Vec::new(), Vec::new()];
+        own[self.params.channel.index()] = messages;
+        self.emitter.flush(now, own, out);
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
         // What the link set says of the sender, looked up once a packet
         // (again after a HELLO, which may change it).
+        if rx.channel != self.params.channel {
+            return; // not the radio of its OLSR interface
+        }
         let mut sender: Option<Sender> = None;
         self.warm(rx.bytes);
         for m in crate::incoming_messages(self.id, rx.bytes) {
@@ -358,13 +367,17 @@ impl Protocol for Olsr {
         &self.motion
     }
 
+    fn long_channel_enabled(&self) -> bool {
+        self.params.channel == Channel::Long
+    }
+
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
         // A node asked for a few destinations between changes (the
         // reachability metric, a passing flow) searches only as far as the
         // farthest of them.
         let route =
             if self.routes_fresh(now) { self.routes.get(dest).copied() } else { self.search_for(now, Some(dest)) };
-        route.map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+        route.map(|r| NextHop { node: r.next_hop, channel: self.params.channel })
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

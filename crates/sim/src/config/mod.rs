@@ -345,6 +345,9 @@ pub struct NetworkConfig {
     pub duplicate_hold_s: f64,
     /// Willingness advertised in HELLOs, 0 (never) to 7 (always). Default 3.
     pub willingness: u8,
+    /// The radio of flat OLSR's one interface (`network.protocol =
+    /// "olsr"`): `short` or `long`. Default short.
+    pub olsr_interfaces: OlsrInterfaces,
     /// RFC 3626 section 14 link hysteresis in every protocol's link
     /// sensing: `off`, `on`, or `auto` (on for each channel whose model is
     /// `fading`). Default off.
@@ -355,6 +358,16 @@ pub struct NetworkConfig {
     pub hyst_threshold_low: f64,
     /// HYST_SCALING. Default 0.5.
     pub hyst_scaling: f64,
+}
+
+/// `network.olsr_interfaces`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OlsrInterfaces {
+    /// One interface on the short radio (200 m).
+    Short,
+    /// One interface on the long radio (1000 m).
+    Long,
 }
 
 /// `network.link_hysteresis`.
@@ -491,6 +504,7 @@ impl Config {
                     topology_hold_s: t.top_hold.as_secs_f64(),
                     duplicate_hold_s: t.dup_hold.as_secs_f64(),
                     willingness: t.willingness,
+                    olsr_interfaces: OlsrInterfaces::Short,
                     link_hysteresis: HysteresisMode::Off,
                     hyst_threshold_high: 0.8,
                     hyst_threshold_low: 0.3,
