@@ -311,11 +311,11 @@ impl Protocol for Olsr {
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        // What the link set says of the sender, looked up once a packet
-        // (again after a HELLO, which may change it).
         if rx.channel != self.params.channel {
             return; // not the radio of its OLSR interface
         }
+        // What the link set says of the sender, looked up once a packet
+        // (again after a HELLO, which may change it).
         let mut sender: Option<Sender> = None;
         self.warm(rx.bytes);
         for m in crate::incoming_messages(self.id, rx.bytes) {

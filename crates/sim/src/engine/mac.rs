@@ -62,9 +62,9 @@ impl Dcf {
         self.slots.saturating_sub(u32::try_from(elapsed).unwrap_or(u32::MAX))
     }
 
-    /// Whether a unicast frame awaits its ACK.
-    pub fn awaiting_data(&self) -> bool {
-        self.awaiting.as_ref().is_some_and(|f| f.kind == FrameKind::Data)
+    /// Whether a unicast (data) frame awaits its ACK.
+    pub fn awaiting_ack(&self) -> bool {
+        self.awaiting.is_some()
     }
 }
 
@@ -87,6 +87,11 @@ impl Simulation {
 
     fn cw_min(&self) -> u32 {
         self.cfg.radio.dcf.cw_min
+    }
+
+    /// The PLCP preamble and header every frame carries on air.
+    pub(super) fn preamble(&self) -> SimDuration {
+        SimDuration(u64::from(self.cfg.radio.dcf.preamble_us))
     }
 
     /// A fresh backoff: uniform in [0, CW] slots, from the node's MAC
@@ -116,10 +121,8 @@ impl Simulation {
         let slot = self.slot();
         let iface = &mut self.medium.ifaces[i as usize][c];
         let d = &mut iface.dcf;
-        if iface.queue.is_empty() || iface.sending.is_some() || d.awaiting.is_some() {
-            return;
-        }
-        if d.busy > 0 || d.access_at.is_some() {
+        let free = iface.sending.is_none() && d.awaiting.is_none() && d.access_at.is_none();
+        if iface.queue.is_empty() || !free || d.busy > 0 {
             return;
         }
         let at = SimTime(d.count_from.0 + u64::from(d.slots) * slot).max(t);
@@ -181,10 +184,10 @@ impl Simulation {
         d.next_seq
     }
 
-    /// Interface (i, c) finished sending a protocol (broadcast) frame: it
-    /// is done, unacknowledged; CW goes back to CW_min and a
+    /// Interface (i, c) is done with its frame (a broadcast sent, a unicast
+    /// acknowledged or given up): CW goes back to CW_min and a
     /// post-transmission backoff is drawn.
-    pub(super) fn broadcast_done(&mut self, i: u32, c: usize) {
+    pub(super) fn frame_done(&mut self, i: u32, c: usize) {
         let cw_min = self.cw_min();
         let d = self.dcf(i, c);
         d.cw = cw_min;
@@ -205,8 +208,7 @@ impl Simulation {
 
     /// Airtime of an ACK on channel c.
     pub(super) fn ack_airtime(&self, c: usize) -> SimDuration {
-        SimDuration(u64::from(self.cfg.radio.dcf.preamble_us))
-            + self.medium.channels[c].mac_airtime(self.cfg.radio.dcf.ack_bytes as usize)
+        self.preamble() + self.medium.channels[c].mac_airtime(self.cfg.radio.dcf.ack_bytes as usize)
     }
 
     /// Receiver j took unicast frame (sender, seq) intact: whether it is new
@@ -229,17 +231,14 @@ impl Simulation {
     /// An ACK from `from` reached `i` intact at `t`: if `i` was waiting for
     /// it, the frame is done.
     pub(super) fn on_ack(&mut self, i: u32, c: usize, from: u32, t: SimTime) {
-        let cw_min = self.cw_min();
         let d = self.dcf(i, c);
         if d.awaiting.as_ref().is_none_or(|f| f.target != Some(from)) {
             return;
         }
         d.awaiting = None;
         d.tag = d.tag.wrapping_add(1); // the timeout is stale
-        d.retries = 0;
-        d.cw = cw_min;
         self.recorder.net.mac.acked += 1;
-        self.draw_backoff(i, c);
+        self.frame_done(i, c);
         self.contend(i, c, t);
     }
 
@@ -255,8 +254,6 @@ impl Simulation {
         self.recorder.net.mac.ack_timeouts += 1;
         let d = self.dcf(i, c);
         if d.retries >= limit {
-            d.retries = 0;
-            d.cw = cw_min;
             let mac = &mut self.recorder.net.mac;
             mac.retry_limit_drops += 1;
             if frame.taken {
@@ -264,12 +261,13 @@ impl Simulation {
             } else {
                 self.traffic.data.dropped_link += 1;
             }
+            self.frame_done(i, c);
         } else {
             d.retries += 1;
             d.cw = (2 * d.cw.max(cw_min) + 1).min(cw_max);
             self.medium.ifaces[i as usize][c].queue.push_front(frame);
+            self.draw_backoff(i, c);
         }
-        self.draw_backoff(i, c);
         self.contend(i, c, t);
     }
 
@@ -283,14 +281,6 @@ impl Simulation {
             return;
         }
         self.recorder.net.mac.acks_sent += 1;
-        let ack = Frame {
-            kind: FrameKind::Ack,
-            bytes: Vec::new(),
-            target: Some(to),
-            retries_left: 0,
-            mac_seq: 0,
-            taken: false,
-        };
-        self.transmit(j, channel, ack, 0, t);
+        self.transmit(j, channel, Frame::new(FrameKind::Ack, Vec::new(), Some(to), 0), 0, t);
     }
 }

@@ -6,7 +6,7 @@
 
 use std::collections::VecDeque;
 
-use binc_proto::{Channel, Outgoing, Received, SimDuration, SimTime};
+use binc_proto::{Channel, Outgoing, Received, SimTime};
 use rand_pcg::Pcg64Mcg;
 
 use super::mac::Dcf;
@@ -75,6 +75,13 @@ pub(super) struct Frame {
     /// The next hop has received this frame on some try (`csma`; only the
     /// ACK can have been lost since).
     pub taken: bool,
+}
+
+impl Frame {
+    /// A frame not yet sent (no MAC sequence number, not taken).
+    pub fn new(kind: FrameKind, bytes: Vec<u8>, target: Option<u32>, retries_left: u8) -> Frame {
+        Frame { kind, bytes, target, retries_left, mac_seq: 0, taken: false }
+    }
 }
 
 #[derive(Debug)]
@@ -161,6 +168,8 @@ pub(super) struct Medium {
     cand_buf: Vec<(u32, f64)>,
     /// Receiver lists of ended transmissions, for reuse.
     rx_pool: Vec<Vec<Rx>>,
+    /// Carrier-sense lists of ended transmissions, for reuse (`csma`).
+    sensed_pool: Vec<Vec<u32>>,
     /// Sees every frame put on air.
     pub tap: Option<Box<dyn PacketTap>>,
     /// The first error of the tap, reported at the end of the step.
@@ -186,6 +195,7 @@ impl Medium {
             out_buf: Vec::new(),
             cand_buf: Vec::new(),
             rx_pool: Vec::new(),
+            sensed_pool: Vec::new(),
             tap: None,
             tap_error: None,
         }
@@ -195,7 +205,7 @@ impl Medium {
     pub fn data_frames(&self) -> u64 {
         let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
         let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
-        let unacked = self.ifaces.iter().flatten().filter(|i| i.dcf.awaiting_data()).count();
+        let unacked = self.ifaces.iter().flatten().filter(|i| i.dcf.awaiting_ack()).count();
         (queued + on_air + unacked) as u64
     }
 }
@@ -241,15 +251,7 @@ impl Simulation {
 
     fn send_all(&mut self, i: u32, t: SimTime, out: &mut Vec<Outgoing>) {
         for o in out.drain(..) {
-            let frame = Frame {
-                kind: FrameKind::Protocol,
-                bytes: o.bytes,
-                target: None,
-                retries_left: 0,
-                mac_seq: 0,
-                taken: false,
-            };
-            self.enqueue(i, o.channel, frame, t);
+            self.enqueue(i, o.channel, Frame::new(FrameKind::Protocol, o.bytes, None, 0), t);
         }
     }
 
@@ -322,10 +324,7 @@ impl Simulation {
         let end = t + match (self.medium.csma, frame.kind) {
             (false, _) => self.medium.channels[c].airtime(frame.bytes.len()),
             (true, FrameKind::Ack) => self.ack_airtime(c),
-            (true, _) => {
-                SimDuration(u64::from(self.cfg.radio.dcf.preamble_us))
-                    + self.medium.channels[c].airtime(frame.bytes.len())
-            }
+            (true, _) => self.preamble() + self.medium.channels[c].airtime(frame.bytes.len()),
         };
         let id = self.medium.free_txs.pop().unwrap_or_else(|| {
             self.medium.txs.push(None);
@@ -396,6 +395,8 @@ impl Simulation {
         self.medium.cand_buf = cands;
         let mut sensed = Vec::new();
         if self.medium.csma {
+            sensed = self.medium.sensed_pool.pop().unwrap_or_default();
+            sensed.clear();
             // Every interface within carrier-sense range (its own included)
             // senses the medium busy until the end.
             let cs = self.medium.cs_range[c];
@@ -441,7 +442,7 @@ impl Simulation {
                 receivers
             }
             _ => {
-                self.deliver_broadcast(&tx, t);
+                self.deliver_broadcast(sender, channel, &tx.frame.bytes, tx.messages, &tx.receivers, t);
                 tx.receivers
             }
         };
@@ -453,71 +454,90 @@ impl Simulation {
         }
     }
 
-    /// The end of a transmission under the DCF: the sender's MAC moves on
-    /// (post-transmission backoff, or waiting for the ACK), the interfaces
-    /// it kept busy are released, and the frame is delivered.
+    /// The end of a transmission under the DCF. The sender's MAC moves on
+    /// first (post-transmission backoff, or waiting for the ACK), so that
+    /// the release of the interfaces the frame kept busy finds it there;
+    /// then the frame is delivered.
     fn on_tx_end_dcf(&mut self, tx: Transmission, t: SimTime) {
+        /// What the frame's end delivers once the medium is released.
+        enum Then {
+            Broadcast(Frame),
+            /// A data frame its next hop took (`fresh`: not a duplicate).
+            Data {
+                target: u32,
+                fresh: Option<Vec<u8>>,
+            },
+            /// A data frame its next hop did not take.
+            Missed,
+            /// An ACK its receiver took.
+            Acked(u32),
+        }
         let Transmission { sender, channel, frame, messages, receivers, sensed } = tx;
         let c = channel.index();
-        let ok = |n: u32| receivers.iter().any(|r| r.node == n && r.fate == Fate::Ok);
-        match frame.kind {
+        let took = |n: u32| receivers.iter().any(|r| r.node == n && r.fate == Fate::Ok);
+        let then = match frame.kind {
             FrameKind::Protocol => {
-                self.broadcast_done(sender, c);
-                for &j in &sensed {
-                    self.sense_end(j, c, t);
-                }
-                let tx = Transmission { sender, channel, frame, messages, receivers, sensed };
-                self.deliver_broadcast(&tx, t);
-                self.medium.rx_pool.push(tx.receivers);
-                return;
+                self.frame_done(sender, c);
+                Then::Broadcast(frame)
             }
             FrameKind::Data => {
                 let mut frame = frame;
                 let target = frame.target.expect("data frames have a next hop");
-                let taken = ok(target);
+                let taken = took(target);
                 let fresh = taken && self.take_unicast(target, c, sender, frame.mac_seq);
                 let up = fresh.then(|| frame.bytes.clone());
                 frame.taken |= taken;
                 self.await_ack(sender, c, frame, t);
-                for &j in &sensed {
-                    self.sense_end(j, c, t);
+                if taken { Then::Data { target, fresh: up } } else { Then::Missed }
+            }
+            FrameKind::Ack => {
+                let to = frame.target.expect("an ACK names its receiver");
+                if took(to) { Then::Acked(to) } else { Then::Missed }
+            }
+        };
+        for &j in &sensed {
+            self.sense_end(j, c, t);
+        }
+        match then {
+            Then::Broadcast(frame) => self.deliver_broadcast(sender, channel, &frame.bytes, messages, &receivers, t),
+            Then::Data { target, fresh } => {
+                if fresh.is_none() {
+                    self.recorder.net.mac.duplicates_dropped += 1;
                 }
-                if taken {
-                    if !fresh {
-                        self.recorder.net.mac.duplicates_dropped += 1;
-                    }
-                    let at = t + self.sifs();
-                    self.queue.push(at, EventClass::Timer, Event::AckSend(target, c as u8, sender));
-                }
-                if let Some(bytes) = up {
+                let at = t + self.sifs();
+                self.queue.push(at, EventClass::Timer, Event::AckSend(target, c as u8, sender));
+                if let Some(bytes) = fresh {
                     self.forward_data(target, bytes, t);
                 }
             }
-            FrameKind::Ack => {
-                for &j in &sensed {
-                    self.sense_end(j, c, t);
-                }
-                let to = frame.target.expect("an ACK names its receiver");
-                if ok(to) {
-                    self.on_ack(to, c, sender, t);
-                }
-            }
+            Then::Acked(to) => self.on_ack(to, c, sender, t),
+            Then::Missed => {}
         }
         self.medium.rx_pool.push(receivers);
+        self.medium.sensed_pool.push(sensed);
     }
 
-    fn deliver_broadcast(&mut self, tx: &Transmission, t: SimTime) {
+    /// Hands a protocol frame to every receiver that took it.
+    fn deliver_broadcast(
+        &mut self,
+        sender: u32,
+        channel: Channel,
+        bytes: &[u8],
+        messages: u32,
+        receivers: &[Rx],
+        t: SimTime,
+    ) {
         let mut out = std::mem::take(&mut self.medium.out_buf);
-        for rx in &tx.receivers {
+        for rx in receivers {
             match rx.fate {
                 Fate::Collided => self.recorder.net.lost.collision += 1,
                 Fate::HalfDuplex => self.recorder.net.lost.half_duplex += 1,
                 Fate::Ok => {
                     let j = rx.node;
                     self.recorder.net.receptions += 1;
-                    self.recorder.net.message_receptions += u64::from(tx.messages);
+                    self.recorder.net.message_receptions += u64::from(messages);
                     let k = self.kinematics(j, t);
-                    let r = Received { channel: tx.channel, source: tx.sender, bytes: &tx.frame.bytes };
+                    let r = Received { channel, source: sender, bytes };
                     self.protocols[j as usize].on_receive(t, r, &k, &mut out);
                     self.send_all(j, t, &mut out);
                     self.reschedule(j, t);

@@ -126,14 +126,7 @@ impl Simulation {
             Some(h) if h.node as usize >= n || h.node == node => self.traffic.data.dropped_no_route += 1,
             None => self.traffic.data.dropped_no_route += 1,
             Some(h) => {
-                let frame = Frame {
-                    kind: FrameKind::Data,
-                    bytes,
-                    target: Some(h.node),
-                    retries_left: self.cfg.traffic.link_retries,
-                    mac_seq: 0,
-                    taken: false,
-                };
+                let frame = Frame::new(FrameKind::Data, bytes, Some(h.node), self.cfg.traffic.link_retries);
                 self.enqueue(node, h.channel, frame, t);
             }
         }

@@ -1,5 +1,6 @@
 //! Tests of the repositories against straightforward reference procedures.
 
+use super::duplicates::{Packed, dup_key};
 use super::*;
 
 /// Section 9.5 steps 2-4 as the topology set used to do them: one
