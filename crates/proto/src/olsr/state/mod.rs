@@ -23,7 +23,7 @@ pub use hysteresis::{Hysteresis, LinkQuality};
 pub use two_hop::TwoHopSet;
 
 /// One tuple of the link set.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LinkTuple {
     /// L_SYM_time: the link is symmetric until then.
     pub sym_time: SimTime,
@@ -33,8 +33,9 @@ pub struct LinkTuple {
     pub time: SimTime,
     /// With link hysteresis (section 14): L_link_quality, L_link_pending
     /// and L_LOST_LINK_time. `None`: no hysteresis, every link counts as
-    /// established.
-    pub quality: Option<LinkQuality>,
+    /// established. Boxed, so that a link set without hysteresis stays
+    /// small (it is read for every packet).
+    pub quality: Option<Box<LinkQuality>>,
 }
 
 impl LinkTuple {
@@ -50,7 +51,7 @@ impl LinkTuple {
     /// Whether the link is symmetric at `now` (and, with hysteresis, not
     /// pending).
     pub fn is_sym(&self, now: SimTime) -> bool {
-        self.sym_time >= now && self.quality.is_none_or(|q| !q.pending(now))
+        self.sym_time >= now && self.quality.as_ref().is_none_or(|q| !q.pending(now))
     }
 
     /// The link type a HELLO advertises at `now` (section 6.2; with
@@ -188,7 +189,7 @@ impl Neighbourhood {
             sym_time: before(now),
             asym_time: now + validity,
             time: now + validity,
-            quality: hello.hysteresis.map(|_| LinkQuality::new(now, neighb_hold)),
+            quality: hello.hysteresis.map(|_| Box::new(LinkQuality::new(now, neighb_hold))),
         });
         let (sym_until_before, time_before) = (l.sym_until(), l.time);
         l.asym_time = now + validity;
