@@ -56,6 +56,15 @@ impl ChannelModel {
         self.reach
     }
 
+    /// The longest distance at which a packet is received with probability
+    /// at least `p` (0 < p <= 1), m: R for `disk`.
+    pub fn range_for_probability(&self, p: f64) -> f64 {
+        match self.model {
+            LinkModel::Disk => self.range,
+            LinkModel::Fading => (self.range * fading_reach_factor(self.shape, p)).min(self.reach),
+        }
+    }
+
     /// Probability that a packet is received at distance `d`.
     pub fn reception_probability(&self, d: f64) -> f64 {
         match self.model {
@@ -253,6 +262,24 @@ mod tests {
             // The search reach is where the probability hits the floor.
             assert!((c.reception_probability(c.reach() * 0.999999) - 1e-6).abs() < 1e-7);
         }
+    }
+
+    /// The distance of probability p inverts the reception probability,
+    /// and the disk channel's is R whatever p.
+    #[test]
+    fn range_for_probability_inverts_reception_probability() {
+        for m in [1.0, 2.0, 4.0] {
+            let c = channel(LinkModel::Fading, m);
+            for p in [0.1, 0.5, 0.9] {
+                let d = c.range_for_probability(p);
+                assert!((c.reception_probability(d) - p).abs() < 1e-9, "m {m} p {p}: d {d}");
+            }
+            assert!(c.range_for_probability(0.5) < c.range_for_probability(0.1));
+        }
+        // m = 2, p = 0.5: exp(-2x)(1 + 2x) = 0.5 at x = 0.8392, d = 0.9161 R.
+        let d = channel(LinkModel::Fading, 2.0).range_for_probability(0.5);
+        assert!((d - 183.2).abs() < 0.1, "{d}");
+        assert_eq!(channel(LinkModel::Disk, 2.0).range_for_probability(0.5), 200.0);
     }
 
     #[test]

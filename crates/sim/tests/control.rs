@@ -23,7 +23,9 @@ fn block(name: &str, control: ControlAlgorithm, obstacle: bool) -> Simulation {
         cfg.obstacle.center_m = [2500.0, 90.0];
         cfg.obstacle.radius_m = 400.0;
         cfg.obstacle.avoid_radius_m = 800.0;
-        cfg.sensing.obstacle_range_m = 400.0;
+        // Members' own avoidance turns the block early, so the head passes
+        // 390-405 m from the edge; a 500 m sensor leaves it in no doubt.
+        cfg.sensing.obstacle_range_m = 500.0;
     }
     let init = InitialState::from_config(&cfg).unwrap();
     std::fs::remove_file(file).unwrap();

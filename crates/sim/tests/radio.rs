@@ -1,8 +1,9 @@
-//! The channel as nodes see it: collisions, half duplex, airtime, and
-//! neighbour tables built from beacons.
+//! The channel as nodes see it, without a MAC (`radio.mac = "none"`, so
+//! that frames go on air when sent): collisions, half duplex, airtime, and
+//! neighbour tables built from beacons. The DCF is tested in mac.rs.
 
 use binc_proto::{Channel, Kinematics, NeighbourTable, Outgoing, Protocol, ProtocolStats, Received, SimTime};
-use binc_sim::config::{LinkModel, Mobility, ScenarioKind};
+use binc_sim::config::{LinkModel, MacKind, Mobility, ScenarioKind};
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
 use binc_wire::{BeaconRepr, MessageBody, MessageRepr, PacketRepr, node_to_addr};
 use glam::DVec2;
@@ -63,6 +64,7 @@ fn static_disk(positions: &[(f64, f64)]) -> (Config, InitialState) {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
     cfg.swarm.n = positions.len() as u32;
     cfg.swarm.mobility = Mobility::Static;
+    cfg.radio.mac = MacKind::None;
     cfg.radio.short.model = LinkModel::Disk;
     cfg.radio.long.model = LinkModel::Disk;
     cfg.sim.duration_s = 3.0;
@@ -167,6 +169,7 @@ fn with_collisions_tables_never_invent_neighbours() {
     cfg.swarm.n = 300;
     cfg.swarm.area_side_m = 1000.0;
     cfg.swarm.mobility = Mobility::Static;
+    cfg.radio.mac = MacKind::None;
     cfg.radio.short.model = LinkModel::Disk;
     cfg.sim.duration_s = 7.0;
     cfg.output.trajectory_interval_s = 0.0;

@@ -3,7 +3,7 @@
 
 use binc_proto::SimTime;
 use binc_proto::{Channel, Kinematics, NeighbourTable, NextHop, NodeId, Outgoing, Protocol, ProtocolStats, Received};
-use binc_sim::config::{LinkModel, Mobility, ScenarioKind};
+use binc_sim::config::{LinkModel, MacKind, Mobility, ScenarioKind};
 use binc_sim::{Config, ConfigError, InitialState, NullObserver, Overrides, Simulation};
 use glam::DVec2;
 
@@ -89,10 +89,17 @@ fn data_dropped_at_a_switched_off_long_radio_is_counted() {
 
 #[test]
 fn sent_is_delivered_plus_drops_plus_in_flight() {
-    // BINC on a fading channel, loaded enough that packets are delivered,
-    // dropped for several causes, and some are still queued at the end;
-    // what is in flight is counted from the interfaces themselves.
+    for mac in [MacKind::Csma, MacKind::None] {
+        conservation(mac);
+    }
+}
+
+/// BINC on a fading channel, loaded enough that packets are delivered,
+/// dropped for several causes, and some are still queued at the end; what
+/// is in flight is counted from the interfaces themselves.
+fn conservation(mac: MacKind) {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.radio.mac = mac;
     cfg.swarm.n = 120;
     cfg.network.protocol = binc_sim::config::ProtocolKind::Binc;
     cfg.sim.duration_s = 60.0;
@@ -157,4 +164,33 @@ fn the_connected_share_and_connected_delivery_count_only_connected_endpoints() {
     assert_eq!(d.sent_connected, d.sent / flows.len() as u64 * connected_flows as u64, "{d:?}");
     assert!(d.delivered > 0, "{d:?}");
     assert_eq!(d.delivered, d.delivered_connected, "{d:?}");
+}
+
+#[test]
+fn reachability_and_the_connected_share_count_a_hop_only_above_the_link_probability() {
+    // Two static nodes 190 m apart on the fading 200 m channel: a packet
+    // crosses with probability exp(-1.805)(1 + 1.805) = 0.461 (m = 2).
+    let run = |p: f64| {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 2;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.sim.duration_s = 2.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        cfg.traffic.flows = 0;
+        cfg.output.reach_min_link_probability = p;
+        let init =
+            InitialState { positions: vec![DVec2::ZERO, DVec2::new(190.0, 0.0)], velocities: vec![DVec2::ZERO; 2] };
+        let protos: Vec<Box<dyn Protocol>> = (0..2)
+            .map(|_| {
+                Box::new(Direct { channel: Channel::Short, long_on: false, table: NeighbourTable::new() })
+                    as Box<dyn Protocol>
+            })
+            .collect();
+        let mut sim = Simulation::with_protocols(cfg, init, protos);
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        let s = sim.summary(0.0);
+        (s.final_route_reachability, s.final_route_connected_share)
+    };
+    assert_eq!(run(0.5), (0.0, 0.0));
+    assert_eq!(run(0.45), (1.0, 1.0));
 }

@@ -284,7 +284,7 @@ pub struct RadioConfig {
     /// A node cannot receive on a channel while it transmits on it.
     /// Default true.
     pub half_duplex: bool,
-    /// Medium access on both channels. Default none.
+    /// Medium access on both channels. Default csma.
     pub mac: MacKind,
     /// The DCF's timing and limits (with `mac = "csma"`).
     pub dcf: DcfConfig,
@@ -350,7 +350,7 @@ pub struct NetworkConfig {
     pub olsr_interfaces: OlsrInterfaces,
     /// RFC 3626 section 14 link hysteresis in every protocol's link
     /// sensing: `off`, `on`, or `auto` (on for each channel whose model is
-    /// `fading`). Default off.
+    /// `fading`). Default auto.
     pub link_hysteresis: HysteresisMode,
     /// HYST_THRESHOLD_HIGH. Default 0.8.
     pub hyst_threshold_high: f64,
@@ -440,6 +440,10 @@ pub struct OutputConfig {
     /// Ordered node pairs on which route reachability is measured at each
     /// sample. Default 256.
     pub reachability_pairs: u32,
+    /// A hop counts towards route reachability (and towards the connected
+    /// share) only where the channel model's reception probability at that
+    /// moment is at least this. Default 0.5.
+    pub reach_min_link_probability: f64,
 }
 
 impl Config {
@@ -482,7 +486,7 @@ impl Config {
             radio: RadioConfig {
                 collisions: true,
                 half_duplex: true,
-                mac: MacKind::None,
+                mac: MacKind::Csma,
                 dcf: DcfConfig::default(),
                 short: channel(200.0),
                 long: channel(1000.0),
@@ -505,7 +509,7 @@ impl Config {
                     duplicate_hold_s: t.dup_hold.as_secs_f64(),
                     willingness: t.willingness,
                     olsr_interfaces: OlsrInterfaces::Short,
-                    link_hysteresis: HysteresisMode::Off,
+                    link_hysteresis: HysteresisMode::Auto,
                     hyst_threshold_high: 0.8,
                     hyst_threshold_low: 0.3,
                     hyst_scaling: 0.5,
@@ -526,7 +530,12 @@ impl Config {
                 pigeon: PigeonParams::default(),
                 starling: StarlingParams::default(),
             },
-            output: OutputConfig { sample_interval_s: 1.0, trajectory_interval_s: 5.0, reachability_pairs: 256 },
+            output: OutputConfig {
+                sample_interval_s: 1.0,
+                trajectory_interval_s: 5.0,
+                reachability_pairs: 256,
+                reach_min_link_probability: 0.5,
+            },
         }
     }
 

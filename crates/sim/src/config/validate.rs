@@ -276,6 +276,10 @@ impl Config {
         if self.output.reachability_pairs > 1_000_000 {
             c.fail("output.reachability_pairs", self.output.reachability_pairs, "must be between 0 and 1000000");
         }
+        let p = self.output.reach_min_link_probability;
+        if !(p > 0.0 && p <= 1.0) {
+            c.fail("output.reach_min_link_probability", p, "must be in (0, 1]");
+        }
         match c.first {
             Some(e) => Err(e),
             None => Ok(()),

@@ -66,6 +66,11 @@ impl Dcf {
     pub fn awaiting_ack(&self) -> bool {
         self.awaiting.is_some()
     }
+
+    /// The frame sent and waiting for its ACK, if any.
+    pub fn awaited(&self) -> Option<&Frame> {
+        self.awaiting.as_ref()
+    }
 }
 
 impl Simulation {

@@ -157,6 +157,10 @@ pub(super) struct Medium {
     pub csma: bool,
     /// Carrier-sense range of each channel, m.
     cs_range: [f64; 2],
+    /// The longest link of each channel that route reachability and the
+    /// connected share count: reception probability at least
+    /// `output.reach_min_link_probability`, m.
+    pub link_range: [f64; 2],
     /// Whether each node's long radio is on (read in phase index).
     pub long_on: Vec<bool>,
     /// Transmissions on air, by id; `None`: a free slot.
@@ -179,8 +183,11 @@ pub(super) struct Medium {
 impl Medium {
     /// Idle radios for `n` nodes, long radios off.
     pub fn new(cfg: &Config, n: usize) -> Medium {
+        let channels = [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)];
+        let p = cfg.output.reach_min_link_probability;
         Medium {
-            channels: [ChannelModel::new(&cfg.radio.short), ChannelModel::new(&cfg.radio.long)],
+            link_range: [channels[0].range_for_probability(p), channels[1].range_for_probability(p)],
+            channels,
             ifaces: (0..n).map(|_| Default::default()).collect(),
             chan_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Channel)).collect(),
             mac_rng: (0..n as u32).map(|i| node_stream(cfg.seed, i, Stream::Mac)).collect(),
@@ -203,9 +210,13 @@ impl Medium {
 
     /// Data frames queued at an interface or on air now.
     pub fn data_frames(&self) -> u64 {
-        let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| f.kind == FrameKind::Data).count();
-        let on_air = self.txs.iter().flatten().filter(|t| t.frame.kind == FrameKind::Data).count();
-        let unacked = self.ifaces.iter().flatten().filter(|i| i.dcf.awaiting_ack()).count();
+        // A unicast frame its next hop has taken is that node's (queued there
+        // or delivered), even while its sender still waits for the ACK or
+        // queues it to send again.
+        let untaken = |f: &Frame| f.kind == FrameKind::Data && !f.taken;
+        let queued = self.ifaces.iter().flatten().flat_map(|i| &i.queue).filter(|f| untaken(f)).count();
+        let on_air = self.txs.iter().flatten().filter(|t| untaken(&t.frame)).count();
+        let unacked = self.ifaces.iter().flatten().filter(|i| i.dcf.awaited().is_some_and(untaken)).count();
         (queued + on_air + unacked) as u64
     }
 }
@@ -283,8 +294,10 @@ impl Simulation {
         let Some(mut frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
         if channel == Channel::Long && !self.medium.long_on[i as usize] {
             // The long radio was switched off (a head stepped down) with
-            // frames still queued: they never go on air.
+            // frames still queued: they never go on air. A retry of a data
+            // frame its next hop already took is not lost.
             match frame.kind {
+                FrameKind::Data if frame.taken => {}
                 FrameKind::Data => self.traffic.data.dropped_radio_off += 1,
                 _ => self.recorder.net.dropped_radio_off += 1,
             }

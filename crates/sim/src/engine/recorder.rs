@@ -124,17 +124,24 @@ impl Simulation {
         let cl = rec.clusters.sample((pos, vel), &world.grids[0], short_range, medium.channels[1].range(), destination);
         rec.last_clusters = cl;
         let mut uf = UnionFind::new(n);
+        // The graph of the radios that are on, over links whose reception
+        // probability is at least `output.reach_min_link_probability`: short
+        // links, and long links between nodes whose long radio is on (grid 1
+        // holds only those).
+        let mut usable = UnionFind::new(n);
+        let link_range = medium.link_range;
         let mut links = 0u64;
-        world.grids[0].for_each_pair_within(short_range, |a, b, _| {
+        world.grids[0].for_each_pair_within(short_range, |a, b, d| {
             links += 1;
             uf.union(a, b);
+            if d <= link_range[0] {
+                usable.union(a, b);
+            }
         });
         let (components, largest) = uf.components();
-        // The graph of the radios that are on: short links, and long links
-        // between nodes whose long radio is on (grid 1 holds only those).
-        world.grids[1].for_each_pair_within(medium.channels[1].range(), |a, b, _| uf.union(a, b));
+        world.grids[1].for_each_pair_within(link_range[1], |a, b, _| usable.union(a, b));
         rec.component.clear();
-        rec.component.extend((0..n as u32).map(|i| uf.find(i)));
+        rec.component.extend((0..n as u32).map(|i| usable.find(i)));
         let pairs = &self.traffic.reach_pairs;
         let connected = pairs.iter().filter(|(a, b)| rec.component[*a as usize] == rec.component[*b as usize]).count();
         let connected_share = if pairs.is_empty() { 0.0 } else { connected as f64 / pairs.len() as f64 };

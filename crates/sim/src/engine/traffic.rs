@@ -134,7 +134,8 @@ impl Simulation {
 
     /// The fraction of the sampled pairs (a, b) for which following each
     /// node's own next hop from a reaches b, loop-free within 64 hops, over
-    /// links no longer than the channel's nominal range.
+    /// links whose reception probability is at least
+    /// `output.reach_min_link_probability`.
     pub(super) fn reachability(&mut self) -> f64 {
         let pairs = &self.traffic.reach_pairs;
         if pairs.is_empty() {
@@ -160,7 +161,7 @@ impl Simulation {
                 let c = h.channel.index();
                 let d = pos[at as usize].distance(pos[h.node as usize]);
                 let radios = c == 0 || (long_on[at as usize] && long_on[h.node as usize]);
-                if d > self.medium.channels[c].range() || !radios || path.contains(&h.node) {
+                if d > self.medium.link_range[c] || !radios || path.contains(&h.node) {
                     break;
                 }
                 at = h.node;
