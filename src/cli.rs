@@ -261,7 +261,9 @@ fn run(a: RunArgs) -> Result<()> {
         let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
         binc_sim::output::register_temporary(&tmp);
         pcap_tmp = Some(tmp);
-        let tap = PcapTap::create(p).with_context(|| format!("creating {}", p.display()))?;
+        let tap = PcapTap::create(p)
+            .with_context(|| format!("creating {}", p.display()))?
+            .with_second_interfaces(binc_sim::network::second_interfaces(sim.config()));
         sim.set_packet_tap(Box::new(tap));
     }
     let result = simulate(&mut sim, out, a.quiet, a.dump_routing, &dir);

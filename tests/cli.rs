@@ -36,11 +36,19 @@ fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
 #[test]
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let d = scratch("det");
+    // Every protocol with the MAC (the default); BINC control; flat OLSR
+    // on both radios; and without a MAC.
     let protocols = ["beacon", "olsr", "binc", "holsr", "clsr"];
-    let mut cases: Vec<(&str, &str, &str)> = protocols.iter().map(|p| (*p, "boids", "none")).collect();
-    cases.extend([("binc", "binc", "none"), ("olsr", "boids", "csma"), ("binc", "binc", "csma")]);
-    for (protocol, control, mac) in cases {
-        let name = format!("{protocol}-{control}-{mac}");
+    let mut cases: Vec<(&str, &str, &str, &str)> =
+        protocols.iter().map(|p| (*p, "boids", "csma", "network.olsr_interfaces=short")).collect();
+    cases.extend([
+        ("binc", "binc", "csma", "network.olsr_interfaces=short"),
+        ("olsr", "boids", "csma", "network.olsr_interfaces=both"),
+        ("olsr", "boids", "none", "network.olsr_interfaces=short"),
+        ("binc", "binc", "none", "network.olsr_interfaces=short"),
+    ]);
+    for (protocol, control, mac, iface) in cases {
+        let name = format!("{protocol}-{control}-{mac}-{}", &iface[24..]);
         for (out, threads) in [("a", "1"), ("b", "2")] {
             let out = format!("{name}-{out}");
             let p = format!("network.protocol={protocol}");
@@ -51,7 +59,7 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
             let mut args = vec!["--threads", threads, "run", "--quiet", "--out", &out, "--pcap", "x.pcap"];
             args.extend_from_slice(SMALL);
             args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p, "--set", &c, "--set", &m]);
-            args.extend_from_slice(&["--set", h]);
+            args.extend_from_slice(&["--set", h, "--set", iface]);
             args.extend_from_slice(&["--set", "traffic.flows=4", "--set", "traffic.start_s=5", "--dump-routing"]);
             let o = binc(&args, &d);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -73,7 +81,7 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
         }
         assert_eq!(summary_without_wall_time(&a), summary_without_wall_time(&b), "{name}");
     }
-    fs::rename(d.join("beacon-boids-none-a"), d.join("a")).unwrap();
+    fs::rename(d.join("beacon-boids-csma-short-a"), d.join("a")).unwrap();
 
     // A different seed gives a different run.
     let o = run_small(&d, "c", &["--set", "seed=2", "--set", "swarm.initial_velocity=random"]);

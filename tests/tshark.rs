@@ -32,7 +32,12 @@ impl Capture {
 
 /// Runs 50 UAVs with `protocol`, captures, and dissects.
 fn capture(protocol: &str) -> Capture {
-    let dir = std::env::temp_dir().join(format!("binc-tshark-{protocol}-{}", std::process::id()));
+    capture_with(protocol, protocol, &[])
+}
+
+/// [`capture`] with extra settings, in a directory named after `name`.
+fn capture_with(name: &str, protocol: &str, set: &[&str]) -> Capture {
+    let dir = std::env::temp_dir().join(format!("binc-tshark-{name}-{}", std::process::id()));
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_binc"))
@@ -40,6 +45,7 @@ fn capture(protocol: &str) -> Capture {
         .args(["--set", "swarm.n=50", "--set", "swarm.area_side_m=800", "--set", "sim.duration_s=60"])
         .args(["--set", &format!("network.protocol={protocol}")])
         .args(["--set", "traffic.flows=5", "--set", "traffic.start_s=20"])
+        .args(set.iter().flat_map(|s| ["--set", s]))
         .current_dir(&dir)
         .output()
         .unwrap();
@@ -77,6 +83,56 @@ fn tshark_dissects_a_50_node_olsr_capture() {
     // Data packets are in the capture too, as UDP to port 5001.
     let data = tshark(&["-r", &c.pcap, "-Y", "udp.dstport == 5001", "-T", "fields", "-e", "frame.number"]);
     assert!(data.lines().count() as u64 >= c.summary["data"]["delivered"].as_u64().unwrap());
+    fs::remove_dir_all(&c.dir).unwrap();
+}
+
+#[test]
+#[ignore = "needs tshark; .ci/run runs it"]
+fn tshark_dissects_olsr_on_both_radios_with_mid() {
+    let c = capture_with("olsr-both", "olsr", &["network.olsr_interfaces=both"]);
+    assert!(c.ours("MID") > 100 && c.ours("HELLO") > 1000, "{}", c.summary["messages_by_type"]);
+    for (t, name) in [(1, "HELLO"), (2, "TC"), (3, "MID"), (128, "BEACON")] {
+        assert_eq!(c.theirs(t), c.ours(name), "{name}");
+    }
+    // Each interface sends its own HELLOs, from its own address: the short
+    // radio's from main addresses (10/8), the long radio's from
+    // second-interface addresses (100.64/10).
+    let hello_sources = tshark(&["-r", &c.pcap, "-Y", "olsr.message_type == 1", "-T", "fields", "-e", "ip.src"]);
+    let from = |prefix: &str| hello_sources.lines().filter(|a| a.starts_with(prefix)).count();
+    assert!(from("10.0.") > 100 && from("100.64.") > 100, "{} {}", from("10.0."), from("100.64."));
+    assert_eq!(from("10.0.") + from("100.64."), hello_sources.lines().count());
+    // A MID from a main address declares that node's second interface.
+    let mids = tshark(&[
+        "-r",
+        &c.pcap,
+        "-Y",
+        "olsr.message_type == 3",
+        "-T",
+        "fields",
+        "-e",
+        "olsr.origin_addr",
+        "-e",
+        "olsr.interface_addr",
+    ]);
+    let mut checked = 0;
+    for line in mids.lines() {
+        // Several messages a packet: tshark lists each field's values in
+        // order; a packet whose MIDs are its only messages with those
+        // fields pairs them up.
+        let mut cols = line.split('\t');
+        let (origins, ifaces) = (cols.next().unwrap_or(""), cols.next().unwrap_or(""));
+        let (origins, ifaces): (Vec<&str>, Vec<&str>) = (origins.split(',').collect(), ifaces.split(',').collect());
+        if origins.len() != ifaces.len() {
+            continue;
+        }
+        for (o, i) in origins.iter().zip(&ifaces) {
+            let o: std::net::Ipv4Addr = o.parse().unwrap();
+            let i: std::net::Ipv4Addr = i.parse().unwrap();
+            assert_eq!(u32::from(i) - 0x6440_0000, u32::from(o) - 0x0a00_0000, "{o} declares {i}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked} MIDs checked");
     fs::remove_dir_all(&c.dir).unwrap();
 }
 

@@ -5,8 +5,9 @@ use std::sync::Arc;
 use binc_control::starling::StarlingLaw;
 use binc_proto::binc::Variant;
 use binc_proto::law::{GroupLaw, NoGroupLaw};
+use binc_proto::olsr::Interfaces;
 use binc_proto::olsr::state::Hysteresis;
-use binc_proto::{BeaconProtocol, Binc, BincParams, Channel, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
+use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
 use crate::config::{Config, HysteresisMode, LinkModel, OlsrInterfaces, ProtocolKind};
 use crate::rng::{Stream, node_stream};
@@ -57,11 +58,18 @@ pub fn olsr_timing(cfg: &Config) -> OlsrTiming {
 
 /// Flat OLSR from the `[network]` section.
 pub fn olsr_params(cfg: &Config) -> OlsrParams {
-    let channel = match cfg.network.olsr_interfaces {
-        OlsrInterfaces::Short => Channel::Short,
-        OlsrInterfaces::Long => Channel::Long,
+    let interfaces = match cfg.network.olsr_interfaces {
+        OlsrInterfaces::Short => Interfaces::Short,
+        OlsrInterfaces::Long => Interfaces::Long,
+        OlsrInterfaces::Both => Interfaces::Both,
     };
-    OlsrParams { timing: olsr_timing(cfg), channel, ..OlsrParams::default() }
+    OlsrParams { timing: olsr_timing(cfg), interfaces, ..OlsrParams::default() }
+}
+
+/// Whether nodes have a second OLSR interface on the long radio, with its
+/// own address (flat OLSR on both radios).
+pub fn second_interfaces(cfg: &Config) -> bool {
+    cfg.network.protocol == ProtocolKind::Olsr && cfg.network.olsr_interfaces == OlsrInterfaces::Both
 }
 
 /// BINC timing from the `[network]` section (Table I).

@@ -24,6 +24,23 @@ pub(crate) fn checked_node_to_addr(id: NodeId) -> Option<Ipv4Addr> {
     (id < MAX_NODES).then(|| Ipv4Addr::from(BASE + id + 1))
 }
 
+/// Node ids that have a second-interface address: 100.64.0.0/10 (RFC 6598)
+/// holds 2^22 - 2 of them.
+pub const MAX_SECOND_IFACE_NODES: u32 = (1 << 22) - 2;
+
+const SECOND_BASE: u32 = 0x6440_0000;
+
+/// The address of node `id`'s second OLSR interface (its long radio, when
+/// flat OLSR runs on both radios): `100.64.0.0 + id + 1`, in the shared
+/// address space of RFC 6598, so that it can never be a main address.
+///
+/// # Panics
+/// If `id` is not below [`MAX_SECOND_IFACE_NODES`].
+pub fn second_iface_addr(id: NodeId) -> Ipv4Addr {
+    assert!(id < MAX_SECOND_IFACE_NODES, "node id {id} has no address in 100.64.0.0/10");
+    Ipv4Addr::from(SECOND_BASE + id + 1)
+}
+
 /// The node whose main address this is, if it is one.
 pub fn addr_to_node(addr: Ipv4Addr) -> Option<NodeId> {
     let a = u32::from(addr);
@@ -43,5 +60,8 @@ mod tests {
         }
         assert_eq!(addr_to_node(Ipv4Addr::new(10, 0, 0, 0)), None);
         assert_eq!(addr_to_node(Ipv4Addr::new(192, 168, 0, 1)), None);
+        assert_eq!(second_iface_addr(0), Ipv4Addr::new(100, 64, 0, 1));
+        assert_eq!(second_iface_addr(MAX_SECOND_IFACE_NODES - 1), Ipv4Addr::new(100, 127, 255, 254));
+        assert_eq!(addr_to_node(second_iface_addr(7)), None, "never a main address");
     }
 }

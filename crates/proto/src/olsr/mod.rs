@@ -1,5 +1,6 @@
 //! OLSR (RFC 3626) for a node with one OLSR interface, on the short channel
-//! or (`OlsrParams::channel`) the long one:
+//! or the long one, or with an interface on each (`OlsrParams::interfaces`,
+//! [`interfaces`]: MID messages and the interface association set):
 //! link sensing, neighbour detection, the 2-hop set, MPR selection, MPR
 //! selectors, TC generation and the topology set, the duplicate set with the
 //! default forwarding algorithm, and the routing table. Control data (the
@@ -12,6 +13,7 @@
 
 mod advertised;
 mod emitter;
+pub mod interfaces;
 mod mpr;
 mod routing;
 pub mod state;
@@ -22,12 +24,15 @@ pub use emitter::{Emitter, ttl};
 pub use mpr::select_mprs;
 pub use routing::{RouteTable, Search, route_to, routes_from};
 pub use state::{DuplicateSet, Neighbourhood, TopologySet};
+
+use self::interfaces::SecondInterface;
 pub use timing::OlsrTiming;
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::net::Ipv4Addr;
 
 use binc_wire::{
-    HelloRepr, LinkBlock, LinkCode, Message, MessageBody, MessageRepr, Tc, TcRepr, addr_to_node, decode_vtime,
+    HelloRepr, LinkBlock, LinkCode, Message, MessageBody, MessageRepr, MidRepr, Tc, TcRepr, addr_to_node, decode_vtime,
     encode_vtime, node_to_addr,
 };
 use rand_pcg::Pcg64Mcg;
@@ -51,13 +56,41 @@ pub struct OlsrParams {
     /// Apply the optional redundant-MPR elimination of section 8.3.1.
     /// Default true.
     pub remove_redundant_mprs: bool,
-    /// The radio of the node's one OLSR interface. Default the short one.
-    pub channel: Channel,
+    /// The radios the node runs OLSR on. Default the short one.
+    pub interfaces: Interfaces,
 }
 
 impl Default for OlsrParams {
     fn default() -> Self {
-        OlsrParams { timing: OlsrTiming::default(), beacon: true, remove_redundant_mprs: true, channel: Channel::Short }
+        OlsrParams {
+            timing: OlsrTiming::default(),
+            beacon: true,
+            remove_redundant_mprs: true,
+            interfaces: Interfaces::Short,
+        }
+    }
+}
+
+/// The OLSR interfaces of a node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interfaces {
+    /// One, on the short radio.
+    Short,
+    /// One, on the long radio.
+    Long,
+    /// One on each: the short one with the main address, the long one with
+    /// the second-interface address, declared in MID messages.
+    Both,
+}
+
+impl Interfaces {
+    /// The radio of the first (or only) interface, whose neighbourhood is
+    /// the repositories' `nb`.
+    pub fn first(self) -> Channel {
+        match self {
+            Interfaces::Long => Channel::Long,
+            Interfaces::Short | Interfaces::Both => Channel::Short,
+        }
     }
 }
 
@@ -74,15 +107,20 @@ pub fn plain_hello_body(t: &OlsrTiming, entries: &[(NodeId, LinkCode)]) -> Messa
 /// The link blocks of a HELLO: one block per link code, codes and addresses
 /// in increasing order.
 pub fn link_blocks(entries: &[(NodeId, LinkCode)]) -> Vec<LinkBlock> {
-    let mut blocks: BTreeMap<LinkCode, Vec<NodeId>> = BTreeMap::new();
-    for &(n, code) in entries {
-        blocks.entry(code).or_default().push(n);
+    link_blocks_of(entries.iter().map(|&(n, code)| (node_to_addr(n), code)))
+}
+
+/// [`link_blocks`] of (interface address, link code) entries.
+pub fn link_blocks_of(entries: impl Iterator<Item = (Ipv4Addr, LinkCode)>) -> Vec<LinkBlock> {
+    let mut blocks: BTreeMap<LinkCode, Vec<Ipv4Addr>> = BTreeMap::new();
+    for (a, code) in entries {
+        blocks.entry(code).or_default().push(a);
     }
     blocks
         .into_iter()
-        .map(|(code, mut ns)| {
-            ns.sort_unstable();
-            LinkBlock { code, addrs: ns.into_iter().map(node_to_addr).collect() }
+        .map(|(code, mut addrs)| {
+            addrs.sort_unstable();
+            LinkBlock { code, addrs }
         })
         .collect()
 }
@@ -90,10 +128,16 @@ pub fn link_blocks(entries: &[(NodeId, LinkCode)]) -> Vec<LinkBlock> {
 /// The (neighbour, code) entries of a received HELLO, invalid codes and
 /// addresses that are no node dropped.
 pub fn hello_entries(h: &HelloRepr) -> Vec<(NodeId, LinkCode)> {
+    hello_entries_with(h, addr_to_node)
+}
+
+/// The entries of a received HELLO, each listed address mapped to a node by
+/// `node` (`None`: dropped), invalid codes dropped.
+pub fn hello_entries_with(h: &HelloRepr, node: impl Fn(Ipv4Addr) -> Option<NodeId>) -> Vec<(NodeId, LinkCode)> {
     h.blocks
         .iter()
         .filter(|b| b.code.is_valid())
-        .flat_map(|b| b.addrs.iter().filter_map(|a| addr_to_node(*a)).map(move |n| (n, b.code)))
+        .flat_map(|b| b.addrs.iter().filter_map(|a| node(*a)).map(move |n| (n, b.code)))
         .collect()
 }
 
@@ -110,6 +154,8 @@ pub struct Olsr {
     /// The MPR selectors last advertised in a TC (section 9.3).
     advertised: AdvertisedSet<BTreeSet<NodeId>>,
     routes: RouteTable,
+    /// The second interface (`Interfaces::Both`).
+    second: Option<Box<SecondInterface>>,
     /// A message changed the repositories since the table (or the search
     /// under way) read them.
     routes_dirty: bool,
@@ -139,6 +185,8 @@ impl Olsr {
         let mut emitter = Emitter::new(id, rng, t.max_jitter, t.max_packet_bytes);
         let next_hello = emitter.first(t.hello_interval);
         let next_tc = emitter.first(t.tc_interval);
+        let second = (params.interfaces == Interfaces::Both)
+            .then(|| Box::new(SecondInterface { next_mid: emitter.first(t.tc_interval), ..Default::default() }));
         Olsr {
             id,
             params,
@@ -149,6 +197,7 @@ impl Olsr {
             next_tc,
             advertised: AdvertisedSet::default(),
             routes: RouteTable::default(),
+            second,
             routes_dirty: false,
             routes_valid_until: SimTime::NEVER,
             search: None,
@@ -161,9 +210,36 @@ impl Olsr {
         &self.repo
     }
 
+    /// The second interface's state (`Interfaces::Both`), for tests and
+    /// inspection.
+    pub fn second_interface(&self) -> Option<&SecondInterface> {
+        self.second.as_deref()
+    }
+
     /// The MPR set as the next HELLO would advertise it.
     pub fn mpr_set(&self, now: SimTime) -> BTreeSet<NodeId> {
-        self.repo.nb.compute_mprs(self.id, now, self.params.remove_redundant_mprs)
+        let rr = self.params.remove_redundant_mprs;
+        match &self.second {
+            None => self.repo.nb.compute_mprs(self.id, now, rr),
+            Some(s) => interfaces::joint_mprs(self.id, now, [&self.repo.nb, &s.nb], rr),
+        }
+    }
+
+    /// The neighbourhood of the interface on `channel`.
+    fn nb(&self, channel: Channel) -> &Neighbourhood {
+        match &self.second {
+            Some(s) if channel == Channel::Long => &s.nb,
+            _ => &self.repo.nb,
+        }
+    }
+
+    /// The radios the node's interfaces are on.
+    fn channels(&self) -> &'static [Channel] {
+        match self.params.interfaces {
+            Interfaces::Short => &[Channel::Short],
+            Interfaces::Long => &[Channel::Long],
+            Interfaces::Both => &Channel::ALL,
+        }
     }
 
     // ---- section 6.2: HELLO generation ------------------------------------
@@ -174,10 +250,39 @@ impl Olsr {
         self.emitter.message(ttl::ONE_HOP, t.neighb_hold, plain_hello_body(&t, &entries))
     }
 
+    /// With two interfaces, the HELLO of each (section 6.2), from the MPR
+    /// set over both.
+    fn hello_messages(&mut self, now: SimTime, s: &SecondInterface) -> [MessageRepr; 2] {
+        let t = self.params.timing;
+        let nbs = [&self.repo.nb, &s.nb];
+        let mprs = interfaces::joint_mprs(self.id, now, nbs, self.params.remove_redundant_mprs);
+        Channel::ALL.map(|c| {
+            let entries = interfaces::iface_hello_entries(now, c, nbs, &mprs);
+            let body = MessageBody::Hello(HelloRepr {
+                htime: encode_vtime(t.hello_interval.as_secs_f64()),
+                willingness: t.willingness,
+                blocks: link_blocks_of(entries.into_iter()),
+            });
+            self.emitter.message(ttl::ONE_HOP, t.neighb_hold, body)
+        })
+    }
+
+    // ---- section 5.2: MID generation --------------------------------------
+
+    /// The MID declaring the second interface, flooded like a TC
+    /// (MID_INTERVAL = TC_INTERVAL, MID_HOLD_TIME = TOP_HOLD_TIME).
+    fn mid_message(&mut self) -> MessageRepr {
+        let body = MessageBody::Mid(MidRepr { interfaces: vec![interfaces::iface_addr(self.id, Channel::Long)] });
+        self.emitter.message(ttl::NETWORK, self.params.timing.top_hold, body)
+    }
+
     // ---- section 9.3: TC generation ---------------------------------------
 
     fn tc_message(&mut self, now: SimTime) -> Option<MessageRepr> {
-        let selectors: BTreeSet<NodeId> = self.repo.nb.selectors(now).collect();
+        let mut selectors: BTreeSet<NodeId> = self.repo.nb.selectors(now).collect();
+        if let Some(s) = &self.second {
+            selectors.extend(s.nb.selectors(now));
+        }
         let hold = self.params.timing.top_hold;
         let empty = selectors.is_empty();
         self.advertised.update(now, selectors, empty, hold);
@@ -193,13 +298,19 @@ impl Olsr {
 
     // ---- HELLO (7.1.1, 8.1.1, 8.2.1, 8.4.1) and TC (9.5) processing -------
 
-    fn process_hello(&mut self, now: SimTime, from: NodeId, vtime: u8, hello: &HelloRepr) {
+    fn process_hello(&mut self, now: SimTime, channel: Channel, from: NodeId, vtime: u8, hello: &HelloRepr) {
         let validity = SimDuration::from_secs_f64(decode_vtime(vtime));
-        let entries = hello_entries(hello);
-        let nb = &mut self.repo.nb;
+        let me = self.id;
+        let (entries, nb) = match &mut self.second {
+            None => (hello_entries(hello), &mut self.repo.nb),
+            Some(s) => {
+                let entries = hello_entries_with(hello, |a| interfaces::listed_node(me, now, &s.associations, a));
+                (entries, if channel == Channel::Long { &mut s.nb } else { &mut self.repo.nb })
+            }
+        };
         let htime = SimDuration::from_secs_f64(decode_vtime(hello.htime));
-        let timing = self.params.timing.hello_timing(self.params.channel, htime);
-        let changed = nb.process_hello(self.id, now, from, validity, timing, hello.willingness, &entries);
+        let timing = self.params.timing.hello_timing(channel, htime);
+        let changed = nb.process_hello(me, now, from, validity, timing, hello.willingness, &entries);
         // Refreshed times alone do not change routes; expiry is caught by
         // `routes_valid_until`.
         self.routes_dirty |= changed;
@@ -217,19 +328,47 @@ impl Olsr {
         self.routes_dirty |= self.repo.topology.process_tc(now, origin, tc.ansn(), advertised, validity);
     }
 
+    /// Section 5.4: a MID from a symmetric neighbour updates the interface
+    /// association set (only a node with two interfaces keeps one).
+    fn process_mid(&mut self, now: SimTime, sender: Sender, origin: NodeId, m: &Message<&[u8]>, mid: &MidRepr) {
+        let Some(s) = self.second.as_mut().filter(|_| sender.symmetric) else { return };
+        self.repo.duplicates.record_processed(now, origin, m.sequence(), self.params.timing.dup_hold);
+        let validity = SimDuration::from_secs_f64(decode_vtime(m.vtime()));
+        s.associations.process_mid(now, origin, &mid.interfaces, validity);
+    }
+
     // ---- section 3.4.1: default forwarding --------------------------------
 
-    fn consider_forwarding(&mut self, now: SimTime, sender: Sender, origin: NodeId, m: &Message<&[u8]>) {
+    /// A message received on `channel` is retransmitted on every
+    /// interface.
+    fn consider_forwarding(
+        &mut self,
+        now: SimTime,
+        channel: Channel,
+        sender: Sender,
+        origin: NodeId,
+        m: &Message<&[u8]>,
+    ) {
         if !sender.symmetric {
             return;
         }
         let from_selector = sender.selector;
         let hold = self.params.timing.dup_hold;
         let (seq, ttl) = (m.sequence(), m.ttl());
-        let channel = self.params.channel;
         if self.repo.duplicates.consider(now, origin, seq, channel, from_selector, ttl, hold) {
-            self.emitter.forward_raw(now, channel, m.as_bytes());
+            for &c in self.channels() {
+                self.emitter.forward_raw(now, c, m.as_bytes());
+            }
         }
+    }
+
+    /// What the link set of the interface on `channel` says of `source`,
+    /// and whether it selects this node as MPR (on either interface).
+    fn sender(&self, now: SimTime, channel: Channel, source: NodeId) -> Sender {
+        let nb = self.nb(channel);
+        let selector =
+            nb.is_selector(source, now) || self.second.as_ref().is_some_and(|s| s.nb.is_selector(source, now));
+        Sender { symmetric: nb.is_sym_neighbour(source, now), selector }
     }
 
     /// Brings the duplicate and topology tuples of a packet's TCs into the
@@ -273,7 +412,10 @@ impl Olsr {
         let s = self.search.get_or_insert_with(Search::default);
         let found = match dest.and_then(|d| s.find(d)) {
             Some(r) => Some(r),
-            None => s.run(self.id, now, &self.repo.nb, &self.repo.topology, false, dest),
+            None => match &self.second {
+                None => s.run(self.id, now, &[&self.repo.nb], &self.repo.topology, false, dest),
+                Some(second) => s.run(self.id, now, &[&self.repo.nb, &second.nb], &self.repo.topology, false, dest),
+            },
         };
         if s.is_done()
             && let Some(s) = self.search.take()
@@ -287,32 +429,54 @@ impl Olsr {
 
 impl Protocol for Olsr {
     fn on_timer(&mut self, now: SimTime, own: &Kinematics, out: &mut Vec<Outgoing>) {
-        let mut messages = Vec::new();
+        let t = self.params.timing;
+        // Messages for each radio; flooded ones go on every interface.
+        let mut msgs: [Vec<MessageRepr>; 2] = [Vec::new(), Vec::new()];
+        let channels = self.channels();
         if now >= self.next_hello {
             // Expired tuples are ignored by every query; dropping them once
             // per HELLO interval bounds the memory they hold.
-            if self.repo.purge(now, &self.params.timing) {
+            if self.repo.purge(now, &t) {
                 self.routes_dirty = true;
             }
-            messages.push(self.hello_message(now));
+            match self.second.take() {
+                None => msgs[self.params.interfaces.first().index()].push(self.hello_message(now)),
+                Some(mut s) => {
+                    if s.nb.purge(now, t.neighb_hold) {
+                        self.routes_dirty = true;
+                    }
+                    s.associations.purge(now, t.top_hold);
+                    let [short, long] = self.hello_messages(now, &s);
+                    msgs[0].push(short);
+                    msgs[1].push(long);
+                    self.second = Some(s);
+                }
+            }
             if self.params.beacon {
-                messages.push(self.emitter.message(ttl::ONE_HOP, self.params.timing.neighb_hold, beacon_body(own)));
+                let beacon = self.emitter.message(ttl::ONE_HOP, t.neighb_hold, beacon_body(own));
+                channels.iter().for_each(|c| msgs[c.index()].push(beacon.clone()));
             }
             self.motion.expire(now);
-            self.next_hello = self.emitter.next_after(now, self.params.timing.hello_interval);
+            self.next_hello = self.emitter.next_after(now, t.hello_interval);
         }
         if now >= self.next_tc {
-            messages.extend(self.tc_message(now));
-            self.next_tc = self.emitter.next_after(now, self.params.timing.tc_interval);
+            if let Some(tc) = self.tc_message(now) {
+                channels.iter().for_each(|c| msgs[c.index()].push(tc.clone()));
+            }
+            self.next_tc = self.emitter.next_after(now, t.tc_interval);
         }
-        let mut own = [Vec::new(), Vec::new()];
-        own[self.params.channel.index()] = messages;
-        self.emitter.flush(now, own, out);
+        if self.second.as_ref().is_some_and(|s| now >= s.next_mid) {
+            let mid = self.mid_message();
+            channels.iter().for_each(|c| msgs[c.index()].push(mid.clone()));
+            let next = self.emitter.next_after(now, t.tc_interval);
+            self.second.as_mut().expect("checked").next_mid = next;
+        }
+        self.emitter.flush(now, msgs, out);
     }
 
     fn on_receive(&mut self, now: SimTime, rx: Received<'_>, _own: &Kinematics, _out: &mut Vec<Outgoing>) {
-        if rx.channel != self.params.channel {
-            return; // not the radio of its OLSR interface
+        if !self.channels().contains(&rx.channel) {
+            return; // not the radio of an OLSR interface
         }
         // What the link set says of the sender, looked up once a packet
         // (again after a HELLO, which may change it).
@@ -323,39 +487,49 @@ impl Protocol for Olsr {
                 self.stats.rx_malformed += 1;
                 return;
             };
+            let mut mid = None;
             let tc = match body {
                 IncomingBody::Tc(tc) => Some(tc),
-                IncomingBody::Decoded(m) => match &m.body {
+                IncomingBody::Decoded(m) => match m.body {
                     // One-hop messages: never forwarded, no duplicate
                     // record. A HELLO comes from its originator, or it is
                     // not one.
                     MessageBody::Hello(h) if origin == rx.source => {
-                        self.process_hello(now, origin, m.vtime, h);
+                        self.process_hello(now, rx.channel, origin, m.vtime, &h);
                         sender = None;
                         continue;
                     }
                     MessageBody::Hello(_) => continue,
-                    MessageBody::Beacon(b) => {
+                    MessageBody::Beacon(ref b) => {
                         if self.motion.accept_beacon(now, self.id, &m, b) == BeaconOutcome::Stale {
                             self.stats.rx_stale += 1;
                         }
                         continue;
                     }
+                    MessageBody::Mid(x) => {
+                        mid = Some(x);
+                        None
+                    }
                     _ => None,
                 },
             };
-            // Flooded messages: processed once (TCs), forwarded as received.
-            let nb = &self.repo.nb;
-            let from = *sender.get_or_insert_with(|| Sender {
-                symmetric: nb.is_sym_neighbour(rx.source, now),
-                selector: nb.is_selector(rx.source, now),
-            });
+            // Flooded messages: processed once (TCs, MIDs), forwarded as
+            // received.
+            let from = match sender {
+                Some(s) => s,
+                None => {
+                    let s = self.sender(now, rx.channel, rx.source);
+                    *sender.insert(s)
+                }
+            };
             if self.repo.duplicates.processed(now, origin, message.sequence()) {
                 self.stats.rx_stale += 1;
             } else if let Some(tc) = tc {
                 self.process_tc(now, from, origin, &message, &tc);
+            } else if let Some(mid) = &mid {
+                self.process_mid(now, from, origin, &message, mid);
             }
-            self.consider_forwarding(now, from, origin, &message);
+            self.consider_forwarding(now, rx.channel, from, origin, &message);
         }
     }
 
@@ -368,7 +542,7 @@ impl Protocol for Olsr {
     }
 
     fn long_channel_enabled(&self) -> bool {
-        self.params.channel == Channel::Long
+        self.params.interfaces != Interfaces::Short
     }
 
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
@@ -377,7 +551,13 @@ impl Protocol for Olsr {
         // farthest of them.
         let route =
             if self.routes_fresh(now) { self.routes.get(dest).copied() } else { self.search_for(now, Some(dest)) };
-        route.map(|r| NextHop { node: r.next_hop, channel: self.params.channel })
+        // With two interfaces, the one that has the next hop as a
+        // symmetric neighbour, the short one first.
+        let channel = |n: NodeId| match self.params.interfaces {
+            Interfaces::Both if !self.repo.nb.is_sym_neighbour(n, now) => Channel::Long,
+            i => i.first(),
+        };
+        route.map(|r| NextHop { node: r.next_hop, channel: channel(r.next_hop) })
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

@@ -115,7 +115,7 @@ pub fn routes_from(
     both_ways: bool,
 ) -> (RouteTable, SimTime) {
     let mut s = Search::default();
-    s.run(me, now, nb, topology, both_ways, None);
+    s.run(me, now, &[nb], topology, both_ways, None);
     let valid_until = s.valid_until;
     (s.into_table(), valid_until)
 }
@@ -131,7 +131,7 @@ pub fn route_to(
     both_ways: bool,
     dest: NodeId,
 ) -> Option<Route> {
-    Search::default().run(me, now, nb, topology, both_ways, Some(dest))
+    Search::default().run(me, now, &[nb], topology, both_ways, Some(dest))
 }
 
 /// The search of [`routes_from`], done as far as it was asked: it can stop
@@ -176,12 +176,15 @@ impl Search {
 
     /// Runs rounds until the one that reaches `stop` is done (returning
     /// its route) or every round is. `stop` must not be among the routes
-    /// found already.
+    /// found already. `nbs` are the neighbourhoods of the node's OLSR
+    /// interfaces (one, or the short then the long one), read in that
+    /// order: a neighbour or 2-hop neighbour that several of them reach
+    /// takes the first one's route.
     pub fn run(
         &mut self,
         me: NodeId,
         now: SimTime,
-        nb: &Neighbourhood,
+        nbs: &[&Neighbourhood],
         topology: &TopologySet,
         both_ways: bool,
         stop: Option<NodeId>,
@@ -209,7 +212,7 @@ impl Search {
             } else {
                 self.started = true;
                 self.valid_until = if both_ways { topology.first_expiry(now) } else { SimTime::NEVER };
-                self.first_two_rounds(me, now, nb, marks);
+                self.first_two_rounds(me, now, nbs, marks);
                 if let Some(r) = stop.and_then(|d| self.find(d)) {
                     return Some(r);
                 }
@@ -270,26 +273,30 @@ impl Search {
 
     /// The symmetric neighbours, then the 2-hop neighbours through
     /// neighbours that are not WILL_NEVER (the lowest-id neighbour wins).
-    fn first_two_rounds(&mut self, me: NodeId, now: SimTime, nb: &Neighbourhood, marks: &mut Marks) {
-        for (n, l) in nb.links.iter().filter(|(_, l)| l.is_sym(now)) {
-            self.valid_until = self.valid_until.min(l.sym_until());
-            if marks.visit(*n) {
-                self.routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
+    fn first_two_rounds(&mut self, me: NodeId, now: SimTime, nbs: &[&Neighbourhood], marks: &mut Marks) {
+        for nb in nbs {
+            for (n, l) in nb.links.iter().filter(|(_, l)| l.is_sym(now)) {
+                self.valid_until = self.valid_until.min(l.sym_until());
+                if marks.visit(*n) {
+                    self.routes.push(Route { destination: *n, next_hop: *n, hops: 1 });
+                }
             }
         }
         // Section 10 step 3 extends routes from h = 2: a TC edge from a
         // 1-hop neighbour never overrides what the 2-hop set says.
         self.round = self.routes.len();
-        for ((via, z), t) in nb.two_hop.iter() {
-            let usable = t >= now
-                && nb.links.get(&via).is_some_and(|l| l.is_sym(now))
-                && nb.neighbours.get(&via) != Some(&willingness::NEVER);
-            if !usable {
-                continue;
-            }
-            self.valid_until = self.valid_until.min(t);
-            if via != me && marks.visit(z) {
-                self.routes.push(Route { destination: z, next_hop: via, hops: 2 });
+        for nb in nbs {
+            for ((via, z), t) in nb.two_hop.iter() {
+                let usable = t >= now
+                    && nb.links.get(&via).is_some_and(|l| l.is_sym(now))
+                    && nb.neighbours.get(&via) != Some(&willingness::NEVER);
+                if !usable {
+                    continue;
+                }
+                self.valid_until = self.valid_until.min(t);
+                if via != me && marks.visit(z) {
+                    self.routes.push(Route { destination: z, next_hop: via, hops: 2 });
+                }
             }
         }
     }
@@ -457,12 +464,12 @@ mod tests {
             for &d in &asks {
                 let got = match resumed.find(d) {
                     Some(r) => Some(r),
-                    None => resumed.run(0, at, &nb, &topo, both_ways, Some(d)),
+                    None => resumed.run(0, at, &[&nb], &topo, both_ways, Some(d)),
                 };
                 proptest::prop_assert_eq!(got, route_to(0, at, &nb, &topo, both_ways, d));
                 at = SimTime((at.0 + 700_000).min(resumed.valid_until().0));
             }
-            resumed.run(0, at, &nb, &topo, both_ways, None);
+            resumed.run(0, at, &[&nb], &topo, both_ways, None);
             proptest::prop_assert!(resumed.is_done());
             proptest::prop_assert_eq!(resumed.into_table(), routes_from(0, at, &nb, &topo, both_ways).0);
             // The table stays right until the expiry it names, and that

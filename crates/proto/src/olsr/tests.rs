@@ -260,3 +260,91 @@ fn a_motion_report_and_the_link_it_came_with_expire_at_the_same_instant() {
         assert_eq!((heard, reported), (valid, valid), "at {t:?}");
     }
 }
+
+fn both_net(n: u32, seed: u64) -> Net {
+    let params = OlsrParams { interfaces: Interfaces::Both, ..OlsrParams::default() };
+    TestNet::new((0..n).map(|i| Olsr::new(i, params, Pcg64Mcg::seed_from_u64(seed * 1000 + u64::from(i)))).collect())
+}
+
+#[test]
+fn two_interface_nodes_declare_their_long_address_and_route_over_either_radio() {
+    use binc_wire::second_iface_addr;
+    // 0 - 1 and 2 - 3 on the short radio; 1 - 2 and 1 - 4 on the long one.
+    let links = Links::short(&[(0, 1), (2, 3)]).with_long(&[(1, 2), (1, 4)]);
+    for seed in 1..=3 {
+        let mut net = both_net(5, seed);
+        net.run(40.0, &links);
+        let now = net.now;
+        // Every node floods MIDs declaring exactly its second interface,
+        // on both radios.
+        let mut declared = BTreeSet::new();
+        for (_, m) in net.messages(msg_type::MID) {
+            let MessageBody::Mid(mid) = &m.body else { panic!("a MID body") };
+            let origin = binc_wire::addr_to_node(m.originator).unwrap();
+            assert_eq!(mid.interfaces, vec![second_iface_addr(origin)]);
+            declared.insert(origin);
+        }
+        assert_eq!(declared, (0..5).collect::<BTreeSet<_>>());
+        let mid_channels: BTreeSet<Channel> = net
+            .log
+            .iter()
+            .filter(|s| s.from == 1 && s.packet.messages.iter().any(|m| m.msg_type() == msg_type::MID))
+            .map(|s| s.channel)
+            .collect();
+        assert_eq!(mid_channels.len(), 2, "sent on both interfaces");
+        // Node 0 knows every long address from the MIDs.
+        let assoc = &net.nodes[0].second_interface().unwrap().associations;
+        for k in 1..5 {
+            assert_eq!(assoc.main_of(now, second_iface_addr(k)), Some(k), "seed {seed}");
+        }
+        // 1's long HELLOs list 4 under its long address only: 2 has 4 as a
+        // 2-hop neighbour through 1 because the MID said whose it is.
+        let nb2 = &net.nodes[2].second_interface().unwrap().nb;
+        assert!(nb2.two_hop_pairs(now).any(|p| p == (1, 4)), "seed {seed}");
+        // 1's short HELLOs list 0 as a short link and 2 and 4, linked on
+        // the other radio, under their main addresses as UNSPEC_LINK.
+        let last_short_hello = net
+            .log
+            .iter()
+            .rev()
+            .filter(|s| s.from == 1 && s.channel == Channel::Short)
+            .find_map(|s| {
+                s.packet
+                    .messages
+                    .iter()
+                    .find_map(|m| if let MessageBody::Hello(h) = &m.body { Some(h.clone()) } else { None })
+            })
+            .unwrap();
+        let code_of = |a| last_short_hello.blocks.iter().find(|b| b.addrs.contains(&a)).map(|b| b.code.link_type());
+        assert_eq!(code_of(node_to_addr(0)), Some(LinkType::Sym));
+        assert_eq!(code_of(node_to_addr(2)), Some(LinkType::Unspec));
+        assert_eq!(code_of(node_to_addr(4)), Some(LinkType::Unspec));
+        assert_eq!(code_of(second_iface_addr(2)), None, "long addresses stay on the long radio");
+        // Routes take the radio that reaches the next hop.
+        let hop = |net: &mut Net, a: NodeId, d: NodeId| net.nodes[a as usize].next_hop(now, d);
+        let via = |node, channel| Some(NextHop { node, channel });
+        assert_eq!(hop(&mut net, 0, 3), via(1, Channel::Short));
+        assert_eq!(hop(&mut net, 1, 3), via(2, Channel::Long));
+        assert_eq!(hop(&mut net, 2, 0), via(1, Channel::Long));
+        assert_eq!(hop(&mut net, 3, 4), via(2, Channel::Short));
+        assert_eq!(hop(&mut net, 4, 0), via(1, Channel::Long));
+        let r = net.nodes[3].routing_snapshot(now).routes;
+        assert_eq!(r.iter().find(|r| r.destination == 4).map(|r| r.hops), Some(3));
+    }
+}
+
+#[test]
+fn a_listed_interface_address_is_read_through_the_association_set() {
+    use super::interfaces::{InterfaceAssociationSet, listed_node};
+    use binc_wire::second_iface_addr;
+    let mut assoc = InterfaceAssociationSet::default();
+    let t = secs(1.0);
+    assert_eq!(listed_node(0, t, &assoc, second_iface_addr(0)), Some(0), "own addresses are the node");
+    assert_eq!(listed_node(0, t, &assoc, node_to_addr(0)), Some(0));
+    assert_eq!(listed_node(0, t, &assoc, node_to_addr(4)), Some(4), "a main address");
+    assert_eq!(listed_node(0, t, &assoc, second_iface_addr(4)), None, "not declared yet");
+    assoc.process_mid(t, 4, &[second_iface_addr(4)], SimDuration::from_secs_f64(15.0));
+    assert_eq!(listed_node(0, t, &assoc, second_iface_addr(4)), Some(4));
+    assert_eq!(listed_node(0, secs(16.0), &assoc, second_iface_addr(4)), Some(4), "valid until and at its time");
+    assert_eq!(listed_node(0, secs(16.000001), &assoc, second_iface_addr(4)), None, "then expired");
+}

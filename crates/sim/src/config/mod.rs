@@ -345,8 +345,8 @@ pub struct NetworkConfig {
     pub duplicate_hold_s: f64,
     /// Willingness advertised in HELLOs, 0 (never) to 7 (always). Default 3.
     pub willingness: u8,
-    /// The radio of flat OLSR's one interface (`network.protocol =
-    /// "olsr"`): `short` or `long`. Default short.
+    /// The radios flat OLSR runs on (`network.protocol = "olsr"`): `short`,
+    /// `long`, or `both` (an interface on each). Default short.
     pub olsr_interfaces: OlsrInterfaces,
     /// RFC 3626 section 14 link hysteresis in every protocol's link
     /// sensing: `off`, `on`, or `auto` (on for each channel whose model is
@@ -368,6 +368,9 @@ pub enum OlsrInterfaces {
     Short,
     /// One interface on the long radio (1000 m).
     Long,
+    /// One interface on each radio, with two addresses and MID messages
+    /// (RFC 3626 section 5).
+    Both,
 }
 
 /// `network.link_hysteresis`.

@@ -149,6 +149,13 @@ impl Config {
         if self.swarm.n == 0 || self.swarm.n > 10_000_000 {
             c.fail("swarm.n", self.swarm.n, "must be between 1 and 10000000");
         }
+        if crate::network::second_interfaces(self) && self.swarm.n > binc_wire::MAX_SECOND_IFACE_NODES {
+            c.fail(
+                "swarm.n",
+                self.swarm.n,
+                "must be at most 4194302 with network.olsr_interfaces = \"both\" (second-interface addresses are 100.64.0.0/10)",
+            );
+        }
         c.positive("swarm.area_side_m", self.swarm.area_side_m);
         c.finite("swarm.area_center_m", &self.swarm.area_center_m);
         let (v0, v_max) = (self.swarm.initial_speed_mps, self.swarm.v_max_mps);

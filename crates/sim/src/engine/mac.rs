@@ -62,11 +62,6 @@ impl Dcf {
         self.slots.saturating_sub(u32::try_from(elapsed).unwrap_or(u32::MAX))
     }
 
-    /// Whether a unicast (data) frame awaits its ACK.
-    pub fn awaiting_ack(&self) -> bool {
-        self.awaiting.is_some()
-    }
-
     /// The frame sent and waiting for its ACK, if any.
     pub fn awaited(&self) -> Option<&Frame> {
         self.awaiting.as_ref()

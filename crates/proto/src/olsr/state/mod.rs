@@ -263,21 +263,31 @@ impl Neighbourhood {
             let until = sym_until.chain(two_hop_until).min().unwrap_or(SimTime::NEVER);
             self.mprs_for = Some((self.generation, remove_redundant, until));
         }
-        self.links
-            .iter()
-            .filter(|(_, l)| l.time >= now)
-            .filter_map(|(&n, l)| {
-                let link = l.advertised_type(now)?;
-                let neighbour = if self.mprs.contains(&n) {
-                    NeighborType::MprNeigh
-                } else if l.is_sym(now) {
-                    NeighborType::SymNeigh
-                } else {
-                    NeighborType::NotNeigh
-                };
-                Some((n, LinkCode::new(link, neighbour)))
-            })
-            .collect()
+        self.link_entries(now, &self.mprs, |_, l| l.is_sym(now)).collect()
+    }
+
+    /// The (neighbour, link code) entries of this interface's links in a
+    /// HELLO (section 6.2): each unexpired link with its advertised link
+    /// type, and the neighbour type from the node's MPR set `mprs` and
+    /// `sym(neighbour, link)`, whether the node has the neighbour as
+    /// symmetric (on some interface).
+    pub fn link_entries<'a>(
+        &'a self,
+        now: SimTime,
+        mprs: &'a BTreeSet<NodeId>,
+        sym: impl Fn(NodeId, &LinkTuple) -> bool + 'a,
+    ) -> impl Iterator<Item = (NodeId, LinkCode)> + 'a {
+        self.links.iter().filter(move |(_, l)| l.time >= now).filter_map(move |(&n, l)| {
+            let link = l.advertised_type(now)?;
+            let neighbour = if mprs.contains(&n) {
+                NeighborType::MprNeigh
+            } else if sym(n, l) {
+                NeighborType::SymNeigh
+            } else {
+                NeighborType::NotNeigh
+            };
+            Some((n, LinkCode::new(link, neighbour)))
+        })
     }
 
     /// Removes expired tuples, at most once per `hold` (every query
