@@ -59,6 +59,7 @@ impl Plan {
             let mut refs = Vec::new();
             for s in &e.series {
                 let scenario = s.scenario.clone().unwrap_or_else(|| e.scenario.clone());
+                let seeds = s.seeds.map_or(seeds, |k| k.min(seeds));
                 for &n in &sizes {
                     for seed in 1..=seeds {
                         let mut set = vec![format!("swarm.n={n}"), format!("seed={seed}")];

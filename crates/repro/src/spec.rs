@@ -58,6 +58,10 @@ pub struct Series {
     /// `KEY=VALUE` settings, after the experiment's.
     #[serde(default)]
     pub set: Vec<String>,
+    /// Fewer seeds than the experiment's for this series (1..=seeds, at
+    /// most the experiment's or `--quick`'s), for a costly configuration.
+    #[serde(default)]
+    pub seeds: Option<u64>,
 }
 
 /// What `--quick` changes.
@@ -128,6 +132,9 @@ impl Experiment {
         if e.n.is_empty() || e.seeds == 0 || e.series.is_empty() || e.plot.is_empty() {
             return fail("`n`, `seeds`, `series` and `plot` must not be empty".into());
         }
+        if let Some(s) = e.series.iter().find(|s| s.seeds == Some(0)) {
+            return fail(format!("series `{}`: `seeds` must be at least 1", s.label));
+        }
         let mut labels: Vec<&str> = e.series.iter().map(|s| s.label.as_str()).collect();
         labels.sort_unstable();
         if let Some(w) = labels.windows(2).find(|w| w[0] == w[1]) {
@@ -194,5 +201,19 @@ y = ["collisions"]
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("two series"));
         let bad = format!("{MIN}[[plot]]\nfile = \"x\"\nkind = \"time\"\ny = [\"clusters\"]\n");
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("two plots"));
+        let bad = MIN.replace("label = \"A\"", "label = \"A\"\nseeds = 0");
+        assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("series `A`: `seeds`"));
+    }
+
+    #[test]
+    fn a_series_may_run_fewer_seeds_than_the_experiment() {
+        let two =
+            MIN.replace("seeds = 2", "seeds = 3").replace("[[plot]]", "[[series]]\nlabel = \"B\"\nseeds = 1\n[[plot]]");
+        let e = Experiment::parse("x.toml", &two).unwrap();
+        let plan = crate::runs::Plan::new(vec![e], false).unwrap();
+        let refs = &plan.experiments[0].1;
+        let count = |l: &str| refs.iter().filter(|r| r.series == l).count();
+        assert_eq!((count("A"), count("B")), (3, 1));
+        assert_eq!(refs.iter().filter(|r| r.series == "B").map(|r| r.seed).collect::<Vec<_>>(), vec![1]);
     }
 }

@@ -75,6 +75,31 @@ pub struct PacketCounts {
     pub malformed_rx: u64,
 }
 
+/// How the route reachability walks ended, summed over every sample (each
+/// sample walks every sampled pair once), so that a shortfall has causes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct RouteWalks {
+    /// The walk reached the destination.
+    pub reached: u64,
+    /// It did not, and the pair was not connected at all in the graph of
+    /// the radios that were on (no routing could have reached it).
+    pub unconnected: u64,
+    /// Connected, but the source had no route.
+    pub no_route_at_source: u64,
+    /// Connected, but a node on the way had no route.
+    pub no_route_on_the_way: u64,
+    /// Connected, but the next hop was out of reach: the reception
+    /// probability of the hop below `output.reach_min_link_probability`
+    /// (a link that has faded or moved away since the routes were made).
+    pub weak_link: u64,
+    /// Connected, but the long radio of the node or its next hop was off.
+    pub radio_off: u64,
+    /// Connected, but the walk came back to a node it had passed (a loop).
+    pub looped: u64,
+    /// Connected, but 64 hops did not reach the destination.
+    pub too_long: u64,
+}
+
 /// Lost receptions by cause.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LostCounts {
@@ -155,6 +180,8 @@ pub struct Summary {
     pub final_route_reachability: f64,
     /// The share of the sampled pairs connected at all, at the end.
     pub final_route_connected_share: f64,
+    /// How every sample's reachability walks ended.
+    pub route_walks: RouteWalks,
     /// Cluster statistics (null for protocols without clusters).
     pub clustering: Option<ClusterSummary>,
     /// Smallest distance of any UAV to the obstacle centre over the run, m

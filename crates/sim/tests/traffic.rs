@@ -194,3 +194,61 @@ fn reachability_and_the_connected_share_count_a_hop_only_above_the_link_probabil
     assert_eq!(run(0.5), (0.0, 0.0));
     assert_eq!(run(0.45), (1.0, 1.0));
 }
+
+/// Routes to every destination straight, or (`none`) to none.
+struct Straight(bool, NeighbourTable);
+
+impl Protocol for Straight {
+    fn on_timer(&mut self, _: SimTime, _: &Kinematics, _: &mut Vec<Outgoing>) {}
+    fn on_receive(&mut self, _: SimTime, _: Received<'_>, _: &Kinematics, _: &mut Vec<Outgoing>) {}
+    fn poll_at(&self) -> SimTime {
+        SimTime::NEVER
+    }
+    fn neighbours(&self) -> &NeighbourTable {
+        &self.1
+    }
+    fn next_hop(&mut self, _: SimTime, dest: NodeId) -> Option<NextHop> {
+        self.0.then_some(NextHop { node: dest, channel: Channel::Short })
+    }
+    fn stats(&self) -> ProtocolStats {
+        ProtocolStats::default()
+    }
+}
+
+#[test]
+fn every_reachability_walk_ends_under_one_cause() {
+    // 0, 1, 2 in a line 150 m apart on the disk 200 m channel: connected,
+    // but a hop straight from 0 to 2 (300 m) is out of reach; 3 is 5 km off.
+    let xs = [0.0, 150.0, 300.0, 5000.0];
+    let run = |routes: bool| {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 4;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.radio.short.model = LinkModel::Disk;
+        cfg.sim.duration_s = 3.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        cfg.traffic.flows = 0;
+        let init = InitialState {
+            positions: xs.iter().map(|&x| DVec2::new(x, 0.0)).collect(),
+            velocities: vec![DVec2::ZERO; 4],
+        };
+        let pairs = binc_sim::traffic::reach_pairs(&cfg);
+        let protos: Vec<Box<dyn Protocol>> =
+            (0..4).map(|_| Box::new(Straight(routes, NeighbourTable::new())) as Box<dyn Protocol>).collect();
+        let mut sim = Simulation::with_protocols(cfg, init, protos);
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        (pairs, sim.summary(0.0).route_walks)
+    };
+    let (pairs, w) = run(true);
+    let count = |f: &dyn Fn(u32, u32) -> bool| pairs.iter().filter(|(a, b)| f(*a, *b)).count() as u64;
+    let total = w.reached + w.unconnected + w.weak_link;
+    assert_eq!(total % pairs.len() as u64, 0, "{w:?}");
+    let samples = total / pairs.len() as u64;
+    assert!(samples >= 3, "{w:?}");
+    assert_eq!(w.unconnected, samples * count(&|a, b| a == 3 || b == 3), "{w:?}");
+    assert_eq!(w.weak_link, samples * count(&|a, b| a + b == 2 && a != b), "{w:?}");
+    assert_eq!(w.reached, samples * count(&|a, b| a != 3 && b != 3 && a.abs_diff(b) == 1), "{w:?}");
+    let (_, w) = run(false);
+    assert_eq!(w.no_route_at_source, samples * count(&|a, b| a != 3 && b != 3), "{w:?}");
+    assert_eq!(w.unconnected + w.no_route_at_source, total, "{w:?}");
+}

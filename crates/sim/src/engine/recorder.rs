@@ -7,10 +7,11 @@ use std::collections::HashSet;
 use binc_proto::{ClusterRole, SimDuration, SimTime};
 use glam::DVec2;
 
+use super::traffic::Walk;
 use super::{Observer, SimError, Simulation};
 use crate::clusters::{ClusterSample, ClusterTracker};
 use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
-use crate::summary::{LostCounts, MacSummary, PacketCounts, RunTotals, Summary};
+use crate::summary::{LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
 
 /// What the run has measured so far.
 pub(super) struct Recorder {
@@ -36,6 +37,8 @@ pub(super) struct Recorder {
     /// Every node's component in the graph of the radios on, as of the
     /// last sample (a data packet's endpoints are connected if equal).
     pub component: Vec<u32>,
+    /// How the reachability walks of every sample so far ended.
+    pub walks: RouteWalks,
 }
 
 impl Recorder {
@@ -52,6 +55,7 @@ impl Recorder {
             last_clusters: None,
             heads: Vec::with_capacity(n),
             component: (0..n as u32).collect(),
+            walks: RouteWalks::default(),
         }
     }
 }
@@ -115,7 +119,7 @@ impl Simulation {
 
     /// One timeseries row, now.
     fn sample(&mut self) -> Sample {
-        let reachability = self.reachability();
+        let walks = self.reachability_walks();
         let (world, medium, rec, cfg) = (&self.world, &self.medium, &mut self.recorder, &self.cfg);
         let n = world.len();
         let (pos, vel) = (&world.pos, &world.vel);
@@ -144,7 +148,23 @@ impl Simulation {
         rec.component.extend((0..n as u32).map(|i| usable.find(i)));
         let pairs = &self.traffic.reach_pairs;
         let connected = pairs.iter().filter(|(a, b)| rec.component[*a as usize] == rec.component[*b as usize]).count();
-        let connected_share = if pairs.is_empty() { 0.0 } else { connected as f64 / pairs.len() as f64 };
+        let share = |k: usize| if pairs.is_empty() { 0.0 } else { k as f64 / pairs.len() as f64 };
+        let connected_share = share(connected);
+        let w = &mut rec.walks;
+        for (&(a, b), end) in pairs.iter().zip(&walks) {
+            let counter = match end {
+                Walk::Reached => &mut w.reached,
+                _ if rec.component[a as usize] != rec.component[b as usize] => &mut w.unconnected,
+                Walk::NoRouteAtSource => &mut w.no_route_at_source,
+                Walk::NoRouteOnTheWay => &mut w.no_route_on_the_way,
+                Walk::WeakLink => &mut w.weak_link,
+                Walk::RadioOff => &mut w.radio_off,
+                Walk::Looped => &mut w.looped,
+                Walk::TooLong => &mut w.too_long,
+            };
+            *counter += 1;
+        }
+        let reachability = share(walks.iter().filter(|e| **e == Walk::Reached).count());
         let (var, pol) = velocity_stats(vel);
         let centroid = pos.iter().copied().sum::<DVec2>() / n as f64;
         let min_obstacle_distance_m = cfg.obstacle.enabled.then(|| {
@@ -222,6 +242,7 @@ impl Simulation {
             data: self.traffic.data.summary(self.cfg.traffic.flows),
             final_route_reachability: last.route_reachability,
             final_route_connected_share: last.route_connected_share,
+            route_walks: rec.walks,
             clustering: rec.clusters.summary(rec.last_clusters.as_ref()),
             min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(rec.totals.min_obstacle_distance_m),
             obstacle_intrusions: rec.totals.intrusion_uav_s,

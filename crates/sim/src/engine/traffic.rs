@@ -132,43 +132,63 @@ impl Simulation {
         }
     }
 
-    /// The fraction of the sampled pairs (a, b) for which following each
-    /// node's own next hop from a reaches b, loop-free within 64 hops, over
-    /// links whose reception probability is at least
-    /// `output.reach_min_link_probability`.
-    pub(super) fn reachability(&mut self) -> f64 {
+    /// Walks every sampled pair (a, b): following each node's own next hop
+    /// from a reaches b, loop-free within 64 hops, over links whose
+    /// reception probability is at least
+    /// `output.reach_min_link_probability`. Returns how each walk ended, in
+    /// pair order.
+    pub(super) fn reachability_walks(&mut self) -> Vec<Walk> {
         let pairs = &self.traffic.reach_pairs;
-        if pairs.is_empty() {
-            return 0.0;
-        }
         let now = self.now;
         let (pos, long_on) = (&self.world.pos, &self.medium.long_on);
-        let mut ok = 0usize;
         let mut path = Vec::with_capacity(64);
+        let mut walks = Vec::with_capacity(pairs.len());
         for &(src, dst) in pairs {
             path.clear();
             let mut at = src;
+            let mut end = Walk::TooLong;
             for _ in 0..64 {
                 if at == dst {
-                    ok += 1;
+                    end = Walk::Reached;
                     break;
                 }
                 path.push(at);
-                let Some(h) = self.protocols[at as usize].next_hop(now, dst) else { break };
-                if h.node as usize >= pos.len() {
+                let hop = self.protocols[at as usize].next_hop(now, dst).filter(|h| (h.node as usize) < pos.len());
+                let Some(h) = hop else {
+                    end = if at == src { Walk::NoRouteAtSource } else { Walk::NoRouteOnTheWay };
                     break;
-                }
+                };
                 let c = h.channel.index();
                 let d = pos[at as usize].distance(pos[h.node as usize]);
                 let radios = c == 0 || (long_on[at as usize] && long_on[h.node as usize]);
-                if d > self.medium.link_range[c] || !radios || path.contains(&h.node) {
-                    break;
-                }
-                at = h.node;
+                end = if !radios {
+                    Walk::RadioOff
+                } else if d > self.medium.link_range[c] {
+                    Walk::WeakLink
+                } else if path.contains(&h.node) {
+                    Walk::Looped
+                } else {
+                    at = h.node;
+                    continue;
+                };
+                break;
             }
+            walks.push(end);
         }
-        ok as f64 / pairs.len() as f64
+        walks
     }
+}
+
+/// How one reachability walk ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Walk {
+    Reached,
+    NoRouteAtSource,
+    NoRouteOnTheWay,
+    WeakLink,
+    RadioOff,
+    Looped,
+    TooLong,
 }
 
 #[cfg(test)]
