@@ -107,6 +107,24 @@ pub struct NextHop {
     pub channel: Channel,
 }
 
+/// Why a clustered protocol's node has no route to a destination.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoRouteCause {
+    /// A head (or a node that keeps the backbone view) knows no cluster
+    /// for the destination: it is in no member list it has received.
+    DestinationClusterUnknown,
+    /// The destination's head is known but not reachable over the
+    /// backbone topology the node knows.
+    DestinationHeadUnreachable,
+    /// A member has no route to its own head.
+    OwnHeadUnreachable,
+    /// A member's head stepped down and the head it names is not reachable.
+    HeadSteppedDown,
+    /// The node is in no cluster and the destination is not within its
+    /// 2-hop neighbourhood.
+    Unclustered,
+}
+
 /// A node's role in a cluster hierarchy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum ClusterRole {
@@ -221,6 +239,13 @@ pub trait Protocol: Send + Sync {
 
     /// The node's place in a cluster hierarchy, for protocols that have one.
     fn cluster(&self) -> Option<ClusterView> {
+        None
+    }
+
+    /// Why `next_hop(now, dest)` has no route, for protocols with a
+    /// hierarchy (inspection: the reachability metric explains its
+    /// shortfall with it). `None`: not known, or there is a route.
+    fn no_route_cause(&mut self, _now: SimTime, _dest: NodeId) -> Option<NoRouteCause> {
         None
     }
 

@@ -98,6 +98,40 @@ pub struct RouteWalks {
     pub looped: u64,
     /// Connected, but 64 hops did not reach the destination.
     pub too_long: u64,
+    /// The two no-route cases by the role of the node that had no route.
+    pub no_route_by_role: RoleCounts,
+    /// The two no-route cases by the cause a clustered protocol gives.
+    pub no_route_cause: NoRouteCounts,
+}
+
+/// No-route failures by cause (docs/outputs.md, `route_walks`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct NoRouteCounts {
+    /// The destination is in no member list the node has.
+    pub destination_cluster_unknown: u64,
+    /// The destination's head is not reachable over the known backbone.
+    pub destination_head_unreachable: u64,
+    /// A member has no route to its head.
+    pub own_head_unreachable: u64,
+    /// A member's head stepped down; the head it names is out of reach.
+    pub head_stepped_down: u64,
+    /// An unclustered node, the destination beyond its 2-hop neighbourhood.
+    pub unclustered: u64,
+    /// No cause given (flat protocols).
+    pub not_given: u64,
+}
+
+/// Counts by a node's cluster role (`flat`: a protocol without clusters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct RoleCounts {
+    /// Protocols without clusters.
+    pub flat: u64,
+    /// Nodes in no cluster.
+    pub unclustered: u64,
+    /// Cluster members.
+    pub member: u64,
+    /// Cluster heads.
+    pub head: u64,
 }
 
 /// Lost receptions by cause.

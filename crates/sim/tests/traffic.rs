@@ -251,4 +251,5 @@ fn every_reachability_walk_ends_under_one_cause() {
     let (_, w) = run(false);
     assert_eq!(w.no_route_at_source, samples * count(&|a, b| a != 3 && b != 3), "{w:?}");
     assert_eq!(w.unconnected + w.no_route_at_source, total, "{w:?}");
+    assert_eq!(w.no_route_by_role.flat, w.no_route_at_source, "a protocol without clusters: {w:?}");
 }

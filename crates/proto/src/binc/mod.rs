@@ -260,6 +260,10 @@ impl Protocol for Binc {
         self.route(now, dest)
     }
 
+    fn no_route_cause(&mut self, now: SimTime, dest: NodeId) -> Option<crate::NoRouteCause> {
+        self.route_failure(now, dest)
+    }
+
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {
         self.snapshot(now)
     }

@@ -8,7 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use super::Binc;
 use super::cluster::Role;
 use crate::olsr::{RouteTable, routes_from};
-use crate::{Channel, NextHop, NodeId, Route, RoutingSnapshot, SimTime};
+use crate::{Channel, NextHop, NoRouteCause, NodeId, Route, RoutingSnapshot, SimTime};
 
 /// How clusters are linked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,6 +154,38 @@ impl Binc {
                     _ => head,
                 };
                 self.routes.intra.get(via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
+            }
+        }
+    }
+
+    /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
+    /// next hop), following the same steps.
+    pub(super) fn route_failure(&mut self, now: SimTime, dest: NodeId) -> Option<NoRouteCause> {
+        self.refresh_routes(now);
+        if self.routes.intra.contains(dest) {
+            return None;
+        }
+        if self.knows_backbone(now) {
+            let cause = match self.topology.clusters.cluster_of(dest, now) {
+                None => NoRouteCause::DestinationClusterUnknown,
+                Some(t) if !self.routes.heads.contains(t) => NoRouteCause::DestinationHeadUnreachable,
+                Some(_) => return None,
+            };
+            if self.role.is_head() {
+                return Some(cause);
+            }
+        }
+        match self.role {
+            Role::Unclustered { .. } => Some(NoRouteCause::Unclustered),
+            Role::Head { .. } => None,
+            Role::Member { head, .. } => {
+                let stepped_down = self.info_of(head, now).filter(|i| !i.state.is_head());
+                match stepped_down.and_then(|i| i.head) {
+                    Some(h) if self.routes.intra.contains(h) => None,
+                    _ if stepped_down.is_some() => Some(NoRouteCause::HeadSteppedDown),
+                    _ if self.routes.intra.contains(head) => None,
+                    _ => Some(NoRouteCause::OwnHeadUnreachable),
+                }
             }
         }
     }

@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 
-use binc_proto::{ClusterRole, SimDuration, SimTime};
+use binc_proto::{ClusterRole, NoRouteCause, SimDuration, SimTime};
 use glam::DVec2;
 
 use super::traffic::Walk;
@@ -151,7 +151,28 @@ impl Simulation {
         let share = |k: usize| if pairs.is_empty() { 0.0 } else { k as f64 / pairs.len() as f64 };
         let connected_share = share(connected);
         let w = &mut rec.walks;
-        for (&(a, b), end) in pairs.iter().zip(&walks) {
+        for (&(a, b), &(end, at)) in pairs.iter().zip(&walks) {
+            if matches!(end, Walk::NoRouteAtSource | Walk::NoRouteOnTheWay)
+                && rec.component[a as usize] == rec.component[b as usize]
+            {
+                let p = &mut self.protocols[at as usize];
+                let roles = &mut w.no_route_by_role;
+                *match p.cluster().map(|v| v.role) {
+                    None => &mut roles.flat,
+                    Some(ClusterRole::Unclustered) => &mut roles.unclustered,
+                    Some(ClusterRole::Member) => &mut roles.member,
+                    Some(ClusterRole::Head) => &mut roles.head,
+                } += 1;
+                let causes = &mut w.no_route_cause;
+                *match p.no_route_cause(self.now, b) {
+                    None => &mut causes.not_given,
+                    Some(NoRouteCause::DestinationClusterUnknown) => &mut causes.destination_cluster_unknown,
+                    Some(NoRouteCause::DestinationHeadUnreachable) => &mut causes.destination_head_unreachable,
+                    Some(NoRouteCause::OwnHeadUnreachable) => &mut causes.own_head_unreachable,
+                    Some(NoRouteCause::HeadSteppedDown) => &mut causes.head_stepped_down,
+                    Some(NoRouteCause::Unclustered) => &mut causes.unclustered,
+                } += 1;
+            }
             let counter = match end {
                 Walk::Reached => &mut w.reached,
                 _ if rec.component[a as usize] != rec.component[b as usize] => &mut w.unconnected,
@@ -164,7 +185,7 @@ impl Simulation {
             };
             *counter += 1;
         }
-        let reachability = share(walks.iter().filter(|e| **e == Walk::Reached).count());
+        let reachability = share(walks.iter().filter(|e| e.0 == Walk::Reached).count());
         let (var, pol) = velocity_stats(vel);
         let centroid = pos.iter().copied().sum::<DVec2>() / n as f64;
         let min_obstacle_distance_m = cfg.obstacle.enabled.then(|| {

@@ -135,9 +135,9 @@ impl Simulation {
     /// Walks every sampled pair (a, b): following each node's own next hop
     /// from a reaches b, loop-free within 64 hops, over links whose
     /// reception probability is at least
-    /// `output.reach_min_link_probability`. Returns how each walk ended, in
-    /// pair order.
-    pub(super) fn reachability_walks(&mut self) -> Vec<Walk> {
+    /// `output.reach_min_link_probability`. Returns how each walk ended and
+    /// at which node, in pair order.
+    pub(super) fn reachability_walks(&mut self) -> Vec<(Walk, u32)> {
         let pairs = &self.traffic.reach_pairs;
         let now = self.now;
         let (pos, long_on) = (&self.world.pos, &self.medium.long_on);
@@ -173,7 +173,7 @@ impl Simulation {
                 };
                 break;
             }
-            walks.push(end);
+            walks.push((end, at));
         }
         walks
     }
