@@ -38,7 +38,8 @@ pub struct Case {
     /// Flat OLSR on static nodes with the disk short radio (else BINC on
     /// the default straight-sailing scenario).
     pub static_olsr: bool,
-    /// With the IEEE 802.11 DCF (`radio.mac = "csma"`).
+    /// With the IEEE 802.11 DCF (`radio.mac = "csma"`); else without a MAC
+    /// (`none`). Link hysteresis is off in every case.
     pub csma: bool,
 }
 
@@ -159,9 +160,11 @@ impl Case {
         } else {
             set.push("network.protocol=binc".to_string());
         }
-        if self.csma {
-            set.push("radio.mac=csma".to_string());
-        }
+        // Each case names its link layer, so that its figures stay
+        // comparable whatever the defaults: the DCF or no MAC, and link
+        // hysteresis off, as the suite was first measured.
+        set.push(format!("radio.mac={}", if self.csma { "csma" } else { "none" }));
+        set.push("network.link_hysteresis=off".to_string());
         set
     }
 
