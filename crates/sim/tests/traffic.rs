@@ -7,12 +7,25 @@ use binc_sim::config::{LinkModel, MacKind, Mobility, ScenarioKind};
 use binc_sim::{Config, ConfigError, InitialState, NullObserver, Overrides, Simulation};
 use glam::DVec2;
 
-/// Routes every data packet straight to its destination on `channel`,
-/// with the long radio `long_on`; sends nothing itself.
+/// Routes every data packet straight to its destination on `channel`
+/// (or, without `routes`, nowhere), with the long radio `long_on`; sends
+/// nothing itself.
 struct Direct {
     channel: Channel,
     long_on: bool,
+    routes: bool,
     table: NeighbourTable,
+}
+
+/// `n` nodes that route straight to the destination on the short radio
+/// (`routes`), or have no route.
+fn direct(n: usize, routes: bool) -> Vec<Box<dyn Protocol>> {
+    (0..n)
+        .map(|_| {
+            Box::new(Direct { channel: Channel::Short, long_on: false, routes, table: NeighbourTable::new() })
+                as Box<dyn Protocol>
+        })
+        .collect()
 }
 
 impl Protocol for Direct {
@@ -28,7 +41,7 @@ impl Protocol for Direct {
         self.long_on
     }
     fn next_hop(&mut self, _: SimTime, dest: NodeId) -> Option<NextHop> {
-        Some(NextHop { node: dest, channel: self.channel })
+        self.routes.then_some(NextHop { node: dest, channel: self.channel })
     }
     fn stats(&self) -> ProtocolStats {
         ProtocolStats::default()
@@ -49,7 +62,7 @@ fn pair(channel: Channel, long_on: bool) -> Simulation {
     cfg.traffic.start_s = 1.0;
     let init = InitialState { positions: vec![DVec2::ZERO, DVec2::new(100.0, 0.0)], velocities: vec![DVec2::ZERO; 2] };
     let protos: Vec<Box<dyn Protocol>> = (0..2)
-        .map(|_| Box::new(Direct { channel, long_on, table: NeighbourTable::new() }) as Box<dyn Protocol>)
+        .map(|_| Box::new(Direct { channel, long_on, routes: true, table: NeighbourTable::new() }) as Box<dyn Protocol>)
         .collect();
     let mut sim = Simulation::with_protocols(cfg, init, protos);
     sim.run(&mut NullObserver, |_| {}).unwrap();
@@ -146,13 +159,7 @@ fn the_connected_share_and_connected_delivery_count_only_connected_endpoints() {
     let flows = binc_sim::traffic::flows(&cfg);
     let connected_flows = flows.iter().filter(|f| group(f.source) == group(f.destination)).count();
     assert!(connected_flows > 0 && connected_flows < flows.len(), "the seed gives both kinds of flow");
-    let protos: Vec<Box<dyn Protocol>> = (0..4)
-        .map(|_| {
-            Box::new(Direct { channel: Channel::Short, long_on: false, table: NeighbourTable::new() })
-                as Box<dyn Protocol>
-        })
-        .collect();
-    let mut sim = Simulation::with_protocols(cfg, init, protos);
+    let mut sim = Simulation::with_protocols(cfg, init, direct(4, true));
     sim.run(&mut NullObserver, |_| {}).unwrap();
     let summary = sim.summary(0.0);
     assert_eq!(summary.final_route_connected_share, expected);
@@ -180,39 +187,13 @@ fn reachability_and_the_connected_share_count_a_hop_only_above_the_link_probabil
         cfg.output.reach_min_link_probability = p;
         let init =
             InitialState { positions: vec![DVec2::ZERO, DVec2::new(190.0, 0.0)], velocities: vec![DVec2::ZERO; 2] };
-        let protos: Vec<Box<dyn Protocol>> = (0..2)
-            .map(|_| {
-                Box::new(Direct { channel: Channel::Short, long_on: false, table: NeighbourTable::new() })
-                    as Box<dyn Protocol>
-            })
-            .collect();
-        let mut sim = Simulation::with_protocols(cfg, init, protos);
+        let mut sim = Simulation::with_protocols(cfg, init, direct(2, true));
         sim.run(&mut NullObserver, |_| {}).unwrap();
         let s = sim.summary(0.0);
         (s.final_route_reachability, s.final_route_connected_share)
     };
     assert_eq!(run(0.5), (0.0, 0.0));
     assert_eq!(run(0.45), (1.0, 1.0));
-}
-
-/// Routes to every destination straight, or (`none`) to none.
-struct Straight(bool, NeighbourTable);
-
-impl Protocol for Straight {
-    fn on_timer(&mut self, _: SimTime, _: &Kinematics, _: &mut Vec<Outgoing>) {}
-    fn on_receive(&mut self, _: SimTime, _: Received<'_>, _: &Kinematics, _: &mut Vec<Outgoing>) {}
-    fn poll_at(&self) -> SimTime {
-        SimTime::NEVER
-    }
-    fn neighbours(&self) -> &NeighbourTable {
-        &self.1
-    }
-    fn next_hop(&mut self, _: SimTime, dest: NodeId) -> Option<NextHop> {
-        self.0.then_some(NextHop { node: dest, channel: Channel::Short })
-    }
-    fn stats(&self) -> ProtocolStats {
-        ProtocolStats::default()
-    }
 }
 
 #[test]
@@ -233,9 +214,7 @@ fn every_reachability_walk_ends_under_one_cause() {
             velocities: vec![DVec2::ZERO; 4],
         };
         let pairs = binc_sim::traffic::reach_pairs(&cfg);
-        let protos: Vec<Box<dyn Protocol>> =
-            (0..4).map(|_| Box::new(Straight(routes, NeighbourTable::new())) as Box<dyn Protocol>).collect();
-        let mut sim = Simulation::with_protocols(cfg, init, protos);
+        let mut sim = Simulation::with_protocols(cfg, init, direct(4, routes));
         sim.run(&mut NullObserver, |_| {}).unwrap();
         (pairs, sim.summary(0.0).route_walks)
     };
