@@ -9,7 +9,8 @@ use std::net::Ipv4Addr;
 pub type NodeId = u32;
 
 const BASE: u32 = 0x0a00_0000;
-const MAX_NODES: u32 = (1 << 24) - 2;
+/// Node ids below this have a main address (ids are `0..MAX_NODES`).
+pub const MAX_NODES: u32 = (1 << 24) - 2;
 
 /// The IPv4 main address of a node.
 ///

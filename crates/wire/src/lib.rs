@@ -25,7 +25,7 @@ mod packet;
 mod tc;
 mod vtime;
 
-pub use addr::{MAX_SECOND_IFACE_NODES, NodeId, addr_to_node, node_to_addr, second_iface_addr};
+pub use addr::{MAX_NODES, MAX_SECOND_IFACE_NODES, NodeId, addr_to_node, node_to_addr, second_iface_addr};
 pub use beacon::BeaconRepr;
 pub use binc::{
     BincHello, BincHelloRepr, CHello, CHelloRepr, Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry,

@@ -89,13 +89,23 @@ pub struct SecondInterface {
 /// The node that `addr`, listed in a HELLO received by `me` at `now`,
 /// belongs to: `me` for either of its own addresses, a main address's
 /// node, or the main address a MID associated with it. An interface
-/// address no valid MID has declared yet is `None` (docs/model.md, "Flat
-/// OLSR on both radios").
+/// address no valid MID has declared yet stands for itself, as the RFC
+/// treats it (as if it were a main address): its key is the address's
+/// value, above every node id ([`is_node`]), so that MPR selection covers
+/// it until the MID comes; routes are never made to it. Addresses in
+/// 0.0.0.0/8 are no one's.
 pub fn listed_node(me: NodeId, now: SimTime, assoc: &InterfaceAssociationSet, addr: Ipv4Addr) -> Option<NodeId> {
     if addr == node_to_addr(me) || addr == second_iface_addr(me) {
         return Some(me);
     }
-    addr_to_node(addr).or_else(|| assoc.main_of(now, addr))
+    let undeclared = || Some(u32::from(addr)).filter(|&a| a >= 1 << 24);
+    addr_to_node(addr).or_else(|| assoc.main_of(now, addr)).or_else(undeclared)
+}
+
+/// Whether a key of the neighbourhood sets is a node (not an undeclared
+/// interface address, see [`listed_node`]).
+pub fn is_node(key: NodeId) -> bool {
+    key < binc_wire::MAX_NODES
 }
 
 /// Whether `n` is a symmetric neighbour on either interface.
@@ -131,8 +141,11 @@ pub fn iface_hello_entries(
     let mut entries: Vec<(Ipv4Addr, LinkCode)> =
         here.link_entries(now, mprs, sym).map(|(n, code)| (iface_addr(n, on), code)).collect();
     for (&n, _) in other.neighbours.iter() {
-        let listed_here = here.links.get(&n).is_some_and(|l| l.time >= now && l.advertised_type(now).is_some());
-        if listed_here || other.links.get(&n).is_none_or(|l| l.time < now) {
+        let advertised =
+            |nb: &Neighbourhood| nb.links.get(&n).is_some_and(|l| l.time >= now && l.advertised_type(now).is_some());
+        // Listed here already, or not a neighbour the other radio would
+        // advertise (expired, or pending under hysteresis).
+        if advertised(here) || !advertised(other) {
             continue;
         }
         let neighbour = if mprs.contains(&n) {

@@ -534,7 +534,8 @@ impl Protocol for Olsr {
     }
 
     fn poll_at(&self) -> SimTime {
-        self.next_hello.min(self.next_tc).min(self.emitter.forward_at())
+        let mid = self.second.as_ref().map_or(SimTime::NEVER, |s| s.next_mid);
+        self.next_hello.min(self.next_tc).min(self.emitter.forward_at()).min(mid)
     }
 
     fn neighbours(&self) -> &NeighbourTable {

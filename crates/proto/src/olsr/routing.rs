@@ -294,7 +294,9 @@ impl Search {
                     continue;
                 }
                 self.valid_until = self.valid_until.min(t);
-                if via != me && marks.visit(z) {
+                // A 2-hop key that is no node (an interface address no MID
+                // has declared yet) gets no route.
+                if via != me && super::interfaces::is_node(z) && marks.visit(z) {
                     self.routes.push(Route { destination: z, next_hop: via, hops: 2 });
                 }
             }

@@ -285,10 +285,11 @@ fn two_interface_nodes_declare_their_long_address_and_route_over_either_radio() 
             declared.insert(origin);
         }
         assert_eq!(declared, (0..5).collect::<BTreeSet<_>>());
+        let own_mid = |m: &MessageRepr| m.msg_type() == msg_type::MID && m.originator == node_to_addr(1);
         let mid_channels: BTreeSet<Channel> = net
             .log
             .iter()
-            .filter(|s| s.from == 1 && s.packet.messages.iter().any(|m| m.msg_type() == msg_type::MID))
+            .filter(|s| s.from == 1 && s.packet.messages.iter().any(own_mid))
             .map(|s| s.channel)
             .collect();
         assert_eq!(mid_channels.len(), 2, "sent on both interfaces");
@@ -342,9 +343,49 @@ fn a_listed_interface_address_is_read_through_the_association_set() {
     assert_eq!(listed_node(0, t, &assoc, second_iface_addr(0)), Some(0), "own addresses are the node");
     assert_eq!(listed_node(0, t, &assoc, node_to_addr(0)), Some(0));
     assert_eq!(listed_node(0, t, &assoc, node_to_addr(4)), Some(4), "a main address");
-    assert_eq!(listed_node(0, t, &assoc, second_iface_addr(4)), None, "not declared yet");
+    let undeclared = listed_node(0, t, &assoc, second_iface_addr(4));
+    assert_eq!(undeclared, Some(u32::from(second_iface_addr(4))), "not declared yet: stands for itself");
+    assert!(!super::interfaces::is_node(undeclared.unwrap()));
+    assert_eq!(listed_node(0, t, &assoc, std::net::Ipv4Addr::new(0, 0, 0, 9)), None, "no one's");
     assoc.process_mid(t, 4, &[second_iface_addr(4)], SimDuration::from_secs_f64(15.0));
     assert_eq!(listed_node(0, t, &assoc, second_iface_addr(4)), Some(4));
     assert_eq!(listed_node(0, secs(16.0), &assoc, second_iface_addr(4)), Some(4), "valid until and at its time");
-    assert_eq!(listed_node(0, secs(16.000001), &assoc, second_iface_addr(4)), None, "then expired");
+    assert_eq!(listed_node(0, secs(16.000001), &assoc, second_iface_addr(4)), undeclared, "then expired");
+}
+
+#[test]
+fn a_chain_on_the_long_radio_alone_routes_before_and_after_the_mids() {
+    // 0 ~ 1 ~ 2 on the long radio only: 1's HELLOs list 0 and 2 under
+    // their long addresses. Until a MID declares them, each end still has
+    // the other as a strict 2-hop neighbour to cover, so it selects 1 as
+    // MPR, and 1 relays the MIDs and TCs that give the routes.
+    let links = Links::short(&[]).with_long(&[(0, 1), (1, 2)]);
+    for seed in 1..=3 {
+        let mut net = both_net(3, seed);
+        net.run(30.0, &links);
+        let now = net.now;
+        assert_eq!(net.nodes[0].mpr_set(now), BTreeSet::from([1]), "seed {seed}");
+        let via = Some(NextHop { node: 1, channel: Channel::Long });
+        assert_eq!(net.nodes[0].next_hop(now, 2), via, "seed {seed}");
+        assert_eq!(net.nodes[2].next_hop(now, 0), via, "seed {seed}");
+        let assoc = &net.nodes[0].second_interface().unwrap().associations;
+        assert_eq!(assoc.main_of(now, binc_wire::second_iface_addr(2)), Some(2), "2's MID came through 1");
+        // 0's own MIDs keep MID_INTERVAL (5 s), up to MAXJITTER (0.5 s) early.
+        let t = OlsrTiming::default();
+        let mut sent: Vec<SimTime> = net
+            .log
+            .iter()
+            .filter(|s| s.from == 0 && s.channel == Channel::Long)
+            .filter(|s| {
+                s.packet.messages.iter().any(|m| m.msg_type() == msg_type::MID && m.originator == node_to_addr(0))
+            })
+            .map(|s| s.at)
+            .collect();
+        sent.dedup();
+        assert!(sent.len() >= 5, "seed {seed}: {sent:?}");
+        for w in sent.windows(2) {
+            let gap = SimDuration(w[1].0 - w[0].0);
+            assert!(gap >= t.tc_interval - t.max_jitter && gap <= t.tc_interval, "seed {seed}: gap {gap:?}");
+        }
+    }
 }
