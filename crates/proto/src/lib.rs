@@ -111,8 +111,14 @@ pub struct NextHop {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NoRouteCause {
     /// A head (or a node that keeps the backbone view) knows no cluster
-    /// for the destination: it is in no member list it has received.
-    DestinationClusterUnknown,
+    /// for the destination: it is in no member list it has received,
+    /// though a valid list from the destination's own head is held (the
+    /// list predates the destination's joining).
+    DestinationNotInItsHeadsList,
+    /// The same, and no valid list from the destination's own head is
+    /// held (that head's HTCs have not arrived, or the destination is in
+    /// no cluster).
+    NoListFromDestinationsHead,
     /// The destination's head is known but not reachable over the
     /// backbone topology the node knows.
     DestinationHeadUnreachable,
@@ -244,8 +250,11 @@ pub trait Protocol: Send + Sync {
 
     /// Why `next_hop(now, dest)` has no route, for protocols with a
     /// hierarchy (inspection: the reachability metric explains its
-    /// shortfall with it). `None`: not known, or there is a route.
-    fn no_route_cause(&mut self, _now: SimTime, _dest: NodeId) -> Option<NoRouteCause> {
+    /// shortfall with it). `dest_head` is the head the destination itself
+    /// believes it has, which the inspection may compare with what this
+    /// node knows; routing never sees it. `None`: not known, or there is a
+    /// route.
+    fn no_route_cause(&mut self, _now: SimTime, _dest: NodeId, _dest_head: Option<NodeId>) -> Option<NoRouteCause> {
         None
     }
 

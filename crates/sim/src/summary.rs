@@ -107,8 +107,15 @@ pub struct RouteWalks {
 /// No-route failures by cause (docs/outputs.md, `route_walks`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct NoRouteCounts {
-    /// The destination is in no member list the node has.
-    pub destination_cluster_unknown: u64,
+    /// The destination is in no member list the node has, though it holds
+    /// a valid list from the destination's own head.
+    pub destination_not_in_its_heads_list: u64,
+    /// The destination is in no member list the node has, and it holds no
+    /// valid list from the destination's own head.
+    pub no_list_from_destinations_head: u64,
+    /// Of the two, the destination was in no cluster at that moment (so
+    /// no list could have named it).
+    pub destination_unclustered: u64,
     /// The destination's head is not reachable over the known backbone.
     pub destination_head_unreachable: u64,
     /// A member has no route to its head.

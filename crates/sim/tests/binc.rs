@@ -428,3 +428,34 @@ fn after_a_merge_members_do_not_bounce_traffic_off_their_old_head() {
     assert!(moved >= 4, "5, 6, 7, 8 end up with 0: {after:?}");
     assert!(switches >= moved, "{switches} switches counted, {moved} nodes changed head");
 }
+
+#[test]
+fn the_no_route_cause_is_given_exactly_when_there_is_no_route() {
+    // BINC, HOLSR and CLSR on the default fading world, mid-churn: for
+    // every (node, destination), the inspection names a cause if and only
+    // if routing finds no next hop.
+    for protocol in [ProtocolKind::Binc, ProtocolKind::Holsr, ProtocolKind::Clsr] {
+        let mut cfg = Config::builtin(ScenarioKind::Straight);
+        cfg.swarm.n = 150;
+        cfg.swarm.area_side_m = 2500.0;
+        cfg.network.protocol = protocol;
+        cfg.output.trajectory_interval_s = 0.0;
+        let init = InitialState::from_config(&cfg).unwrap();
+        let mut sim = Simulation::new(cfg, init);
+        run_until(&mut sim, 40.0);
+        let now = sim.now();
+        let n = sim.positions().len() as u32;
+        let heads: Vec<Option<u32>> = (0..n).map(|i| sim.protocol(i).cluster().and_then(|v| v.head)).collect();
+        let (mut with, mut without) = (0, 0);
+        for i in 0..n {
+            for d in (0..n).filter(|&d| d != i) {
+                let p = sim.protocol_mut(i);
+                let hop = p.next_hop(now, d);
+                let cause = p.no_route_cause(now, d, heads[d as usize]);
+                assert_eq!(hop.is_none(), cause.is_some(), "{protocol:?} {i} -> {d}: {hop:?} {cause:?}");
+                if hop.is_some() { with += 1 } else { without += 1 }
+            }
+        }
+        assert!(with > 1000 && without > 1000, "{protocol:?}: both cases occur ({with} with, {without} without)");
+    }
+}

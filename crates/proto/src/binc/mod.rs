@@ -260,8 +260,8 @@ impl Protocol for Binc {
         self.route(now, dest)
     }
 
-    fn no_route_cause(&mut self, now: SimTime, dest: NodeId) -> Option<crate::NoRouteCause> {
-        self.route_failure(now, dest)
+    fn no_route_cause(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Option<crate::NoRouteCause> {
+        self.route_failure(now, dest, dest_head)
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

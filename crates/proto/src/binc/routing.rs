@@ -159,15 +159,24 @@ impl Binc {
     }
 
     /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
-    /// next hop), following the same steps.
-    pub(super) fn route_failure(&mut self, now: SimTime, dest: NodeId) -> Option<NoRouteCause> {
+    /// next hop), following the same steps; `dest_head` is the head the
+    /// destination believes it has (inspection only).
+    pub(super) fn route_failure(
+        &mut self,
+        now: SimTime,
+        dest: NodeId,
+        dest_head: Option<NodeId>,
+    ) -> Option<NoRouteCause> {
         self.refresh_routes(now);
         if self.routes.intra.contains(dest) {
             return None;
         }
         if self.knows_backbone(now) {
             let cause = match self.topology.clusters.cluster_of(dest, now) {
-                None => NoRouteCause::DestinationClusterUnknown,
+                None if dest_head.is_some_and(|h| self.topology.clusters.has_list(h, now)) => {
+                    NoRouteCause::DestinationNotInItsHeadsList
+                }
+                None => NoRouteCause::NoListFromDestinationsHead,
                 Some(t) if !self.routes.heads.contains(t) => NoRouteCause::DestinationHeadUnreachable,
                 Some(_) => return None,
             };

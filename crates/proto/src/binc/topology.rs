@@ -151,6 +151,11 @@ impl ClusterDirectory {
         }
     }
 
+    /// Whether a valid member list from `head` is held.
+    pub fn has_list(&self, head: NodeId, now: SimTime) -> bool {
+        self.lists.get(&head).is_some_and(|(_, t, _)| *t >= now)
+    }
+
     /// The cluster head of `node`: of the heads whose valid lists claim
     /// it, the highest id.
     pub fn cluster_of(&self, node: NodeId, now: SimTime) -> Option<NodeId> {

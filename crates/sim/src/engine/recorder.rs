@@ -155,18 +155,28 @@ impl Simulation {
             if matches!(end, Walk::NoRouteAtSource | Walk::NoRouteOnTheWay)
                 && rec.component[a as usize] == rec.component[b as usize]
             {
-                let p = &mut self.protocols[at as usize];
                 let roles = &mut w.no_route_by_role;
-                *match p.cluster().map(|v| v.role) {
+                *match self.protocols[at as usize].cluster().map(|v| v.role) {
                     None => &mut roles.flat,
                     Some(ClusterRole::Unclustered) => &mut roles.unclustered,
                     Some(ClusterRole::Member) => &mut roles.member,
                     Some(ClusterRole::Head) => &mut roles.head,
                 } += 1;
+                let dest = self.protocols[b as usize].cluster();
+                let dest_head = dest.filter(|v| v.role != ClusterRole::Unclustered).and_then(|v| v.head);
+                let cause = self.protocols[at as usize].no_route_cause(self.now, b, dest_head);
                 let causes = &mut w.no_route_cause;
-                *match p.no_route_cause(self.now, b) {
+                let unknown = matches!(
+                    cause,
+                    Some(NoRouteCause::DestinationNotInItsHeadsList | NoRouteCause::NoListFromDestinationsHead)
+                );
+                if unknown && dest_head.is_none() {
+                    causes.destination_unclustered += 1;
+                }
+                *match cause {
                     None => &mut causes.not_given,
-                    Some(NoRouteCause::DestinationClusterUnknown) => &mut causes.destination_cluster_unknown,
+                    Some(NoRouteCause::DestinationNotInItsHeadsList) => &mut causes.destination_not_in_its_heads_list,
+                    Some(NoRouteCause::NoListFromDestinationsHead) => &mut causes.no_list_from_destinations_head,
                     Some(NoRouteCause::DestinationHeadUnreachable) => &mut causes.destination_head_unreachable,
                     Some(NoRouteCause::OwnHeadUnreachable) => &mut causes.own_head_unreachable,
                     Some(NoRouteCause::HeadSteppedDown) => &mut causes.head_stepped_down,
