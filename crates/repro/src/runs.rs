@@ -119,13 +119,14 @@ pub fn execute(
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let error: Mutex<Option<ReproError>> = Mutex::new(None);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| ReproError::Io { path: "thread pool".into(), source: std::io::Error::other(e) })?;
-    pool.scope(|s| {
+    // Plain threads, not a rayon pool: a rayon worker that waits for a
+    // run's `install` steals work from its own pool meanwhile, so one
+    // worker could take a second job loop and run it nested inside the
+    // first run's wait. The other worker then idles, and the first run's
+    // outputs wait for the whole nested loop.
+    std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
-            s.spawn(|_| {
+            s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     if k >= total || error.lock().unwrap().is_some() {
@@ -148,6 +149,9 @@ pub fn execute(
 }
 
 fn run_one(out: &Path, id: &str, cfg: &Config) -> Result<(), ReproError> {
+    // `install` from a rayon worker would steal other jobs while it waits
+    // (see `execute`).
+    assert!(rayon::current_thread_index().is_none(), "a run starts from a plain thread");
     let dir = run_dir(out, id);
     let io = |source| ReproError::Io { path: dir.display().to_string(), source };
     let init = InitialState::from_config(cfg).map_err(|e| ReproError::Io {
