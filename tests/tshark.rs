@@ -128,7 +128,8 @@ fn tshark_dissects_olsr_on_both_radios_with_mid() {
         for (o, i) in origins.iter().zip(&ifaces) {
             let o: std::net::Ipv4Addr = o.parse().unwrap();
             let i: std::net::Ipv4Addr = i.parse().unwrap();
-            assert_eq!(u32::from(i) - 0x6440_0000, u32::from(o) - 0x0a00_0000, "{o} declares {i}");
+            let main = u32::from(o).checked_sub(0x0a00_0000);
+            assert_eq!(u32::from(i).checked_sub(0x6440_0000), main, "{o} declares {i}");
             checked += 1;
         }
     }

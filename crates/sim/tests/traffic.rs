@@ -175,9 +175,10 @@ fn the_connected_share_and_connected_delivery_count_only_connected_endpoints() {
 
 #[test]
 fn reachability_and_the_connected_share_count_a_hop_only_above_the_link_probability() {
-    // Two static nodes 190 m apart on the fading 200 m channel: a packet
-    // crosses with probability exp(-1.805)(1 + 1.805) = 0.461 (m = 2).
-    let run = |p: f64| {
+    // Two static nodes d apart on the fading 200 m channel (m = 2): at
+    // 190 m a packet crosses with probability exp(-1.805)(1 + 1.805) =
+    // 0.461, at 210 m (beyond R) with exp(-2.205)(1 + 2.205) = 0.353.
+    let run = |p: f64, d: f64| {
         let mut cfg = Config::builtin(ScenarioKind::Straight);
         cfg.swarm.n = 2;
         cfg.swarm.mobility = Mobility::Static;
@@ -185,15 +186,18 @@ fn reachability_and_the_connected_share_count_a_hop_only_above_the_link_probabil
         cfg.output.trajectory_interval_s = 0.0;
         cfg.traffic.flows = 0;
         cfg.output.reach_min_link_probability = p;
-        let init =
-            InitialState { positions: vec![DVec2::ZERO, DVec2::new(190.0, 0.0)], velocities: vec![DVec2::ZERO; 2] };
+        let init = InitialState { positions: vec![DVec2::ZERO, DVec2::new(d, 0.0)], velocities: vec![DVec2::ZERO; 2] };
         let mut sim = Simulation::with_protocols(cfg, init, direct(2, true));
         sim.run(&mut NullObserver, |_| {}).unwrap();
         let s = sim.summary(0.0);
         (s.final_route_reachability, s.final_route_connected_share)
     };
-    assert_eq!(run(0.5), (0.0, 0.0));
-    assert_eq!(run(0.45), (1.0, 1.0));
+    assert_eq!(run(0.5, 190.0), (0.0, 0.0));
+    assert_eq!(run(0.45, 190.0), (1.0, 1.0));
+    // A threshold below the probability at R reaches past R: the connected
+    // share must follow the walk there.
+    assert_eq!(run(0.35, 210.0), (1.0, 1.0));
+    assert_eq!(run(0.36, 210.0), (0.0, 0.0));
 }
 
 #[test]
@@ -220,7 +224,15 @@ fn every_reachability_walk_ends_under_one_cause() {
     };
     let (pairs, w) = run(true);
     let count = |f: &dyn Fn(u32, u32) -> bool| pairs.iter().filter(|(a, b)| f(*a, *b)).count() as u64;
-    let total = w.reached + w.unconnected + w.weak_link;
+    let total = w.reached
+        + w.unconnected
+        + w.no_route_at_source
+        + w.no_route_on_the_way
+        + w.weak_link
+        + w.radio_off
+        + w.looped
+        + w.too_long;
+    assert_eq!(w.reached + w.unconnected + w.weak_link, total, "no other ending here: {w:?}");
     assert_eq!(total % pairs.len() as u64, 0, "{w:?}");
     let samples = total / pairs.len() as u64;
     assert!(samples >= 3, "{w:?}");

@@ -180,7 +180,8 @@ impl Simulation {
     /// The MAC sequence number of a frame going on air for the first time.
     pub(super) fn mac_sequence(&mut self, i: u32, c: usize) -> u16 {
         let d = self.dcf(i, c);
-        d.next_seq = d.next_seq.wrapping_add(1);
+        // 0 marks a frame not yet sent: the count wraps from 65535 to 1.
+        d.next_seq = d.next_seq.checked_add(1).unwrap_or(1);
         d.next_seq
     }
 

@@ -135,9 +135,14 @@ impl Simulation {
         let mut usable = UnionFind::new(n);
         let link_range = medium.link_range;
         let mut links = 0u64;
-        world.grids[0].for_each_pair_within(short_range, |a, b, d| {
-            links += 1;
-            uf.union(a, b);
+        // A low probability threshold can reach beyond R (on the fading
+        // channel below p = 0.41 for m = 2): the usable graph looks that far,
+        // the degree and components stay those of the nominal disk.
+        world.grids[0].for_each_pair_within(short_range.max(link_range[0]), |a, b, d| {
+            if d <= short_range {
+                links += 1;
+                uf.union(a, b);
+            }
             if d <= link_range[0] {
                 usable.union(a, b);
             }
