@@ -216,3 +216,42 @@ fn flat_olsr_on_the_long_radio_routes_over_it() {
     assert_eq!(hop, None);
     assert!(sent[0] > 0 && sent[1] == 0, "{sent:?}");
 }
+
+#[test]
+fn flat_olsr_on_both_radios_routes_across_them_in_the_simulator() {
+    // Two short-radio chains (100 m steps) 600 m apart: only the long radio
+    // joins them. With both interfaces, every pair routes, data included;
+    // with the short radio only, no pair across the gap does.
+    let xs = [0.0, 100.0, 200.0, 800.0, 900.0, 1000.0];
+    let run = |interfaces: binc_sim::config::OlsrInterfaces| {
+        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
+        cfg.swarm.n = xs.len() as u32;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
+        cfg.radio.long.model = binc_sim::config::LinkModel::Disk;
+        cfg.network.protocol = ProtocolKind::Olsr;
+        cfg.network.olsr_interfaces = interfaces;
+        cfg.sim.duration_s = 40.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        cfg.traffic.flows = 6;
+        cfg.traffic.start_s = 20.0;
+        let positions = xs.iter().map(|&x| DVec2::new(x, 0.0)).collect();
+        let init = InitialState { positions, velocities: vec![DVec2::ZERO; xs.len()] };
+        let mut sim = Simulation::new(cfg, init);
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        let now = sim.now();
+        let hop = sim.protocol_mut(0).next_hop(now, 5);
+        let s = sim.summary(0.0);
+        (hop, s.final_route_reachability, s.data, s.messages_by_type.get("MID").copied().unwrap_or(0))
+    };
+    let (hop, reach, data, mids) = run(binc_sim::config::OlsrInterfaces::Both);
+    // 0 reaches 5 through 1 or 2 on the short radio or straight to a far
+    // node's neighbour on the long one; its first hop is a neighbour.
+    assert!(hop.is_some(), "a route from 0 to 5");
+    assert_eq!(reach, 1.0);
+    assert!(mids > 0);
+    assert!(data.sent > 50 && data.delivered == data.sent - data.in_flight, "{data:?}");
+    let (hop, reach, _, mids) = run(binc_sim::config::OlsrInterfaces::Short);
+    assert_eq!((hop, mids), (None, 0));
+    assert!(reach < 1.0, "pairs across the gap have no route: {reach}");
+}
