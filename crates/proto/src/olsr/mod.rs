@@ -378,10 +378,14 @@ impl Olsr {
         let Ok(p) = binc_wire::Packet::new_checked(bytes) else { return };
         let mut sink = 0u64;
         for m in p.messages().map_while(Result::ok) {
-            if m.message_type() == binc_wire::msg_type::TC
-                && let Some(origin) = addr_to_node(m.originator())
-            {
-                sink ^= self.repo.duplicates.warm(origin, m.sequence()) ^ self.repo.topology.warm(origin) as u64;
+            let Some(origin) = addr_to_node(m.originator()) else { continue };
+            match m.message_type() {
+                binc_wire::msg_type::TC => {
+                    sink ^= self.repo.duplicates.warm(origin, m.sequence()) ^ self.repo.topology.warm(origin) as u64;
+                }
+                // Flooded as often as TCs with two interfaces.
+                binc_wire::msg_type::MID => sink ^= self.repo.duplicates.warm(origin, m.sequence()),
+                _ => {}
             }
         }
         std::hint::black_box(sink);
