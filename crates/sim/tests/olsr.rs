@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::path::Path;
 
 use binc_proto::Route;
-use binc_sim::config::{Mobility, ProtocolKind};
+use binc_sim::config::{HysteresisMode, Mobility, ProtocolKind};
 mod common;
 
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
@@ -254,4 +254,35 @@ fn flat_olsr_on_both_radios_routes_across_them_in_the_simulator() {
     let (hop, reach, _, mids) = run(binc_sim::config::OlsrInterfaces::Short);
     assert_eq!((hop, mids), (None, 0));
     assert!(reach < 1.0, "pairs across the gap have no route: {reach}");
+}
+
+#[test]
+fn with_both_radios_a_neighbour_on_both_is_reached_over_the_better_link() {
+    // Two static nodes 120 m apart, link hysteresis on. On the fading
+    // channels the 200 m radio carries 84 % of packets, enough for a
+    // symmetric link, and the 1000 m radio nearly all, so the long link's
+    // quality is the higher and data goes over it. On disk channels both
+    // links are perfect: a tie, and the short radio is used.
+    let run = |model: binc_sim::config::LinkModel| {
+        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
+        cfg.swarm.n = 2;
+        cfg.swarm.mobility = Mobility::Static;
+        cfg.radio.short.model = model;
+        cfg.radio.long.model = model;
+        cfg.network.protocol = ProtocolKind::Olsr;
+        cfg.network.olsr_interfaces = binc_sim::config::OlsrInterfaces::Both;
+        cfg.network.link_hysteresis = HysteresisMode::On;
+        cfg.sim.duration_s = 60.0;
+        cfg.output.trajectory_interval_s = 0.0;
+        cfg.traffic.flows = 0;
+        let positions = vec![DVec2::ZERO, DVec2::new(120.0, 0.0)];
+        let init = InitialState { positions, velocities: vec![DVec2::ZERO; 2] };
+        let mut sim = Simulation::new(cfg, init);
+        sim.run(&mut NullObserver, |_| {}).unwrap();
+        let now = sim.now();
+        let p = sim.protocol_mut(0);
+        (p.next_hop(now, 1).map(|h| h.channel), p.routing_snapshot(now).routes.len())
+    };
+    assert_eq!(run(binc_sim::config::LinkModel::Fading), (Some(binc_proto::Channel::Long), 1));
+    assert_eq!(run(binc_sim::config::LinkModel::Disk), (Some(binc_proto::Channel::Short), 1));
 }

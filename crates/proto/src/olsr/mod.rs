@@ -362,6 +362,28 @@ impl Olsr {
         }
     }
 
+    /// The radio to reach neighbour `n` on: the only one with a single
+    /// interface; with two, the one on which `n` is a symmetric neighbour,
+    /// and where it is on both, the link of higher L_link_quality (link
+    /// hysteresis' estimate of the share of HELLOs that arrive), the short
+    /// radio on a tie or without hysteresis.
+    fn radio_to(&self, now: SimTime, n: NodeId) -> Channel {
+        let Some(second) = &self.second else { return self.params.interfaces.first() };
+        fn sym(nb: &Neighbourhood, n: NodeId, now: SimTime) -> Option<&state::LinkTuple> {
+            nb.links.get(&n).filter(|l| l.is_sym(now))
+        }
+        let (short, long) = match (sym(&self.repo.nb, n, now), sym(&second.nb, n, now)) {
+            (Some(s), Some(l)) => (s, l),
+            (None, Some(_)) => return Channel::Long,
+            _ => return Channel::Short,
+        };
+        let quality = |l: &state::LinkTuple, c: Channel| {
+            let h = self.params.timing.hysteresis[c.index()];
+            l.quality.as_ref().zip(h.as_ref()).map_or(1.0, |(q, h)| q.quality_at(now, h))
+        };
+        if quality(long, Channel::Long) > quality(short, Channel::Short) { Channel::Long } else { Channel::Short }
+    }
+
     /// What the link set of the interface on `channel` says of `source`,
     /// and whether it selects this node as MPR (on either interface).
     fn sender(&self, now: SimTime, channel: Channel, source: NodeId) -> Sender {
@@ -556,13 +578,7 @@ impl Protocol for Olsr {
         // farthest of them.
         let route =
             if self.routes_fresh(now) { self.routes.get(dest).copied() } else { self.search_for(now, Some(dest)) };
-        // With two interfaces, the one that has the next hop as a
-        // symmetric neighbour, the short one first.
-        let channel = |n: NodeId| match self.params.interfaces {
-            Interfaces::Both if !self.repo.nb.is_sym_neighbour(n, now) => Channel::Long,
-            i => i.first(),
-        };
-        route.map(|r| NextHop { node: r.next_hop, channel: channel(r.next_hop) })
+        route.map(|r| NextHop { node: r.next_hop, channel: self.radio_to(now, r.next_hop) })
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

@@ -77,6 +77,13 @@ impl LinkQuality {
         self.quality
     }
 
+    /// L_link_quality at `now`: the value after the last HELLO, with the
+    /// instability rule applied once per HELLO missed since.
+    pub fn quality_at(&self, now: SimTime, h: &Hysteresis) -> f64 {
+        let misses = i32::try_from(self.missed(now)).unwrap_or(i32::MAX);
+        self.quality * (1.0 - h.scaling).powi(misses)
+    }
+
     /// HELLOs missed by `now`: the k-th after the last one is missed once
     /// `now` is past `last + k * interval`.
     fn missed(&self, now: SimTime) -> u64 {
