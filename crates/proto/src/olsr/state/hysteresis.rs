@@ -181,6 +181,10 @@ mod tests {
             assert_eq!(q.pending(at(t)), k < 2, "after HELLO {k}");
         }
         assert_eq!(q.quality(), 0.875);
+        // The quality now, with the misses since the last HELLO applied.
+        assert_eq!(q.quality_at(at(6.0), &h), 0.875);
+        assert_eq!(q.quality_at(SimTime(at(6.0).0 + 1), &h), 0.4375);
+        assert_eq!(q.quality_at(at(10.5), &h), 0.875 / 8.0);
         // 0.4375 after one miss, 0.21875 after two (< 0.3): pending just
         // after the second expected HELLO is overdue.
         assert_eq!(q.pending_from(), SimTime(at(8.0).0 + 1));
