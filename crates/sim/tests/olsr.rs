@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::path::Path;
 
 use binc_proto::Route;
-use binc_sim::config::{HysteresisMode, Mobility, ProtocolKind};
+use binc_sim::config::{HysteresisMode, LinkModel, Mobility, OlsrInterfaces, ProtocolKind};
 mod common;
 
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
@@ -187,32 +187,46 @@ fn link_hysteresis_is_local_once_links_are_established_the_bytes_are_the_same() 
     assert_eq!(on, off);
 }
 
+/// Flat OLSR on static nodes along the x axis at `xs`, on `interfaces`,
+/// with the given channel model on both radios, run for `duration_s`.
+fn olsr_line(
+    xs: &[f64],
+    interfaces: OlsrInterfaces,
+    model: LinkModel,
+    duration_s: f64,
+    tweak: impl FnOnce(&mut Config),
+) -> Simulation {
+    let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
+    cfg.swarm.n = xs.len() as u32;
+    cfg.swarm.mobility = Mobility::Static;
+    cfg.radio.short.model = model;
+    cfg.radio.long.model = model;
+    cfg.network.protocol = ProtocolKind::Olsr;
+    cfg.network.olsr_interfaces = interfaces;
+    cfg.sim.duration_s = duration_s;
+    cfg.output.trajectory_interval_s = 0.0;
+    tweak(&mut cfg);
+    let positions = xs.iter().map(|&x| DVec2::new(x, 0.0)).collect();
+    let init = InitialState { positions, velocities: vec![DVec2::ZERO; xs.len()] };
+    let mut sim = Simulation::new(cfg, init);
+    sim.run(&mut NullObserver, |_| {}).unwrap();
+    sim
+}
+
 #[test]
 fn flat_olsr_on_the_long_radio_routes_over_it() {
     // Three nodes 600 m apart: out of the short radio's 200 m, within the
     // long radio's 1000 m.
-    let run = |interfaces: binc_sim::config::OlsrInterfaces| {
-        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
-        cfg.swarm.n = 3;
-        cfg.swarm.mobility = Mobility::Static;
-        cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
-        cfg.radio.long.model = binc_sim::config::LinkModel::Disk;
-        cfg.network.protocol = ProtocolKind::Olsr;
-        cfg.network.olsr_interfaces = interfaces;
-        cfg.sim.duration_s = 30.0;
-        cfg.output.trajectory_interval_s = 0.0;
-        let positions = vec![DVec2::ZERO, DVec2::new(600.0, 0.0), DVec2::new(1200.0, 0.0)];
-        let init = InitialState { positions, velocities: vec![DVec2::ZERO; 3] };
-        let mut sim = Simulation::new(cfg, init);
-        sim.run(&mut NullObserver, |_| {}).unwrap();
+    let run = |interfaces| {
+        let mut sim = olsr_line(&[0.0, 600.0, 1200.0], interfaces, LinkModel::Disk, 30.0, |_| {});
         let now = sim.now();
         let hop = sim.protocol_mut(0).next_hop(now, 2);
         (hop, sim.net_stats().packets_sent)
     };
-    let (hop, sent) = run(binc_sim::config::OlsrInterfaces::Long);
+    let (hop, sent) = run(OlsrInterfaces::Long);
     assert_eq!(hop, Some(binc_proto::NextHop { node: 1, channel: binc_proto::Channel::Long }));
     assert!(sent[0] == 0 && sent[1] > 0, "{sent:?}");
-    let (hop, sent) = run(binc_sim::config::OlsrInterfaces::Short);
+    let (hop, sent) = run(OlsrInterfaces::Short);
     assert_eq!(hop, None);
     assert!(sent[0] > 0 && sent[1] == 0, "{sent:?}");
 }
@@ -223,35 +237,22 @@ fn flat_olsr_on_both_radios_routes_across_them_in_the_simulator() {
     // joins them. With both interfaces, every pair routes, data included;
     // with the short radio only, no pair across the gap does.
     let xs = [0.0, 100.0, 200.0, 800.0, 900.0, 1000.0];
-    let run = |interfaces: binc_sim::config::OlsrInterfaces| {
-        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
-        cfg.swarm.n = xs.len() as u32;
-        cfg.swarm.mobility = Mobility::Static;
-        cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
-        cfg.radio.long.model = binc_sim::config::LinkModel::Disk;
-        cfg.network.protocol = ProtocolKind::Olsr;
-        cfg.network.olsr_interfaces = interfaces;
-        cfg.sim.duration_s = 40.0;
-        cfg.output.trajectory_interval_s = 0.0;
-        cfg.traffic.flows = 6;
-        cfg.traffic.start_s = 20.0;
-        let positions = xs.iter().map(|&x| DVec2::new(x, 0.0)).collect();
-        let init = InitialState { positions, velocities: vec![DVec2::ZERO; xs.len()] };
-        let mut sim = Simulation::new(cfg, init);
-        sim.run(&mut NullObserver, |_| {}).unwrap();
+    let run = |interfaces| {
+        let mut sim = olsr_line(&xs, interfaces, LinkModel::Disk, 40.0, |cfg| {
+            cfg.traffic.flows = 6;
+            cfg.traffic.start_s = 20.0;
+        });
         let now = sim.now();
         let hop = sim.protocol_mut(0).next_hop(now, 5);
         let s = sim.summary(0.0);
         (hop, s.final_route_reachability, s.data, s.messages_by_type.get("MID").copied().unwrap_or(0))
     };
-    let (hop, reach, data, mids) = run(binc_sim::config::OlsrInterfaces::Both);
-    // 0 reaches 5 through 1 or 2 on the short radio or straight to a far
-    // node's neighbour on the long one; its first hop is a neighbour.
+    let (hop, reach, data, mids) = run(OlsrInterfaces::Both);
     assert!(hop.is_some(), "a route from 0 to 5");
     assert_eq!(reach, 1.0);
     assert!(mids > 0);
     assert!(data.sent > 50 && data.delivered == data.sent - data.in_flight, "{data:?}");
-    let (hop, reach, _, mids) = run(binc_sim::config::OlsrInterfaces::Short);
+    let (hop, reach, _, mids) = run(OlsrInterfaces::Short);
     assert_eq!((hop, mids), (None, 0));
     assert!(reach < 1.0, "pairs across the gap have no route: {reach}");
 }
@@ -263,26 +264,15 @@ fn with_both_radios_a_neighbour_on_both_is_reached_over_the_better_link() {
     // symmetric link, and the 1000 m radio nearly all, so the long link's
     // quality is the higher and data goes over it. On disk channels both
     // links are perfect: a tie, and the short radio is used.
-    let run = |model: binc_sim::config::LinkModel| {
-        let mut cfg = Config::builtin(binc_sim::config::ScenarioKind::Straight);
-        cfg.swarm.n = 2;
-        cfg.swarm.mobility = Mobility::Static;
-        cfg.radio.short.model = model;
-        cfg.radio.long.model = model;
-        cfg.network.protocol = ProtocolKind::Olsr;
-        cfg.network.olsr_interfaces = binc_sim::config::OlsrInterfaces::Both;
-        cfg.network.link_hysteresis = HysteresisMode::On;
-        cfg.sim.duration_s = 60.0;
-        cfg.output.trajectory_interval_s = 0.0;
-        cfg.traffic.flows = 0;
-        let positions = vec![DVec2::ZERO, DVec2::new(120.0, 0.0)];
-        let init = InitialState { positions, velocities: vec![DVec2::ZERO; 2] };
-        let mut sim = Simulation::new(cfg, init);
-        sim.run(&mut NullObserver, |_| {}).unwrap();
+    let run = |model| {
+        let mut sim = olsr_line(&[0.0, 120.0], OlsrInterfaces::Both, model, 60.0, |cfg| {
+            cfg.network.link_hysteresis = HysteresisMode::On;
+            cfg.traffic.flows = 0;
+        });
         let now = sim.now();
         let p = sim.protocol_mut(0);
         (p.next_hop(now, 1).map(|h| h.channel), p.routing_snapshot(now).routes.len())
     };
-    assert_eq!(run(binc_sim::config::LinkModel::Fading), (Some(binc_proto::Channel::Long), 1));
-    assert_eq!(run(binc_sim::config::LinkModel::Disk), (Some(binc_proto::Channel::Short), 1));
+    assert_eq!(run(LinkModel::Fading), (Some(binc_proto::Channel::Long), 1));
+    assert_eq!(run(LinkModel::Disk), (Some(binc_proto::Channel::Short), 1));
 }
