@@ -125,24 +125,51 @@ impl Binc {
     /// a head looks the destination's cluster up in the HTC member lists
     /// and routes to its head over the backbone.
     pub(super) fn route(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
+        self.decide(now, dest, None).ok()
+    }
+
+    /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
+    /// next hop); `dest_head` is the head the destination believes it has
+    /// (inspection only).
+    pub(super) fn route_failure(
+        &mut self,
+        now: SimTime,
+        dest: NodeId,
+        dest_head: Option<NodeId>,
+    ) -> Option<NoRouteCause> {
+        self.decide(now, dest, dest_head).err()
+    }
+
+    /// The next hop of [`Binc::route`], or why there is none; `dest_head`
+    /// only refines the cause.
+    fn decide(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Result<NextHop, NoRouteCause> {
         self.refresh_routes(now);
+        let short = |r: &Route| NextHop { node: r.next_hop, channel: Channel::Short };
         if let Some(r) = self.routes.intra.get(dest) {
-            return Some(NextHop { node: r.next_hop, channel: Channel::Short });
+            return Ok(short(r));
         }
         if self.knows_backbone(now) {
             let upper = self.backbone.channel();
-            let hop = self
-                .topology
-                .clusters
-                .cluster_of(dest, now)
-                .and_then(|t| self.routes.heads.get(t))
-                .map(|r| NextHop { node: r.next_hop, channel: upper });
-            if hop.is_some() || self.role.is_head() {
+            let hop = match self.topology.clusters.cluster_of(dest, now) {
+                None if dest_head.is_some_and(|h| self.topology.clusters.has_list(h, now)) => {
+                    Err(NoRouteCause::DestinationNotInItsHeadsList)
+                }
+                None => Err(NoRouteCause::NoListFromDestinationsHead),
+                Some(t) => self
+                    .routes
+                    .heads
+                    .get(t)
+                    .map(|r| NextHop { node: r.next_hop, channel: upper })
+                    .ok_or(NoRouteCause::DestinationHeadUnreachable),
+            };
+            if hop.is_ok() || self.role.is_head() {
                 return hop;
             }
         }
         match self.role {
-            Role::Unclustered { .. } | Role::Head { .. } => None,
+            Role::Unclustered { .. } => Err(NoRouteCause::Unclustered),
+            // A head knows the backbone, so it has returned above.
+            Role::Head { .. } => Err(NoRouteCause::DestinationHeadUnreachable),
             Role::Member { head, .. } => {
                 // A head that stepped down says so in its HELLO: while the
                 // member waits out MAX_WAITING_TIME, traffic goes to the
@@ -150,51 +177,10 @@ impl Binc {
                 let stepped_down = self.info_of(head, now).filter(|i| !i.state.is_head());
                 let via = match stepped_down.and_then(|i| i.head) {
                     Some(h) if self.routes.intra.contains(h) => h,
-                    _ if stepped_down.is_some() => return None,
+                    _ if stepped_down.is_some() => return Err(NoRouteCause::HeadSteppedDown),
                     _ => head,
                 };
-                self.routes.intra.get(via).map(|r| NextHop { node: r.next_hop, channel: Channel::Short })
-            }
-        }
-    }
-
-    /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
-    /// next hop), following the same steps; `dest_head` is the head the
-    /// destination believes it has (inspection only).
-    pub(super) fn route_failure(
-        &mut self,
-        now: SimTime,
-        dest: NodeId,
-        dest_head: Option<NodeId>,
-    ) -> Option<NoRouteCause> {
-        self.refresh_routes(now);
-        if self.routes.intra.contains(dest) {
-            return None;
-        }
-        if self.knows_backbone(now) {
-            let cause = match self.topology.clusters.cluster_of(dest, now) {
-                None if dest_head.is_some_and(|h| self.topology.clusters.has_list(h, now)) => {
-                    NoRouteCause::DestinationNotInItsHeadsList
-                }
-                None => NoRouteCause::NoListFromDestinationsHead,
-                Some(t) if !self.routes.heads.contains(t) => NoRouteCause::DestinationHeadUnreachable,
-                Some(_) => return None,
-            };
-            if self.role.is_head() {
-                return Some(cause);
-            }
-        }
-        match self.role {
-            Role::Unclustered { .. } => Some(NoRouteCause::Unclustered),
-            Role::Head { .. } => None,
-            Role::Member { head, .. } => {
-                let stepped_down = self.info_of(head, now).filter(|i| !i.state.is_head());
-                match stepped_down.and_then(|i| i.head) {
-                    Some(h) if self.routes.intra.contains(h) => None,
-                    _ if stepped_down.is_some() => Some(NoRouteCause::HeadSteppedDown),
-                    _ if self.routes.intra.contains(head) => None,
-                    _ => Some(NoRouteCause::OwnHeadUnreachable),
-                }
+                self.routes.intra.get(via).map(short).ok_or(NoRouteCause::OwnHeadUnreachable)
             }
         }
     }
