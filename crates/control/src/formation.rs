@@ -9,9 +9,10 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use crate::guard::{GuardParams, guard_force, with_priority};
 use crate::pigeon::{Flockmate, PigeonParams, neighbour_force, pigeon_force};
 use crate::starling::Hazard;
-use crate::{Mission, OwnState};
+use crate::{Mission, Neighbour, OwnState};
 
 /// Gains of the BINC controller that the paper leaves open.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -30,11 +31,31 @@ pub struct FormationParams {
     /// heard, not only on the same formation's. Default true: the paper's
     /// same-group f^N lets UAVs of two formations pressed together collide.
     pub repel_all: bool,
+    /// The collision guard ([`crate::guard`]) brakes approaches and is
+    /// served first from the acceleration budget. Default true: the law
+    /// alone lets squeezed formations collide (docs/model.md, "Collision
+    /// guard").
+    pub guard: bool,
+    /// The guard's keep-out distance d_g, m. Default 20: four times the
+    /// 5 m safety distance, which leaves room for the error of a neighbour
+    /// position extrapolated from a HELLO up to 2 s old.
+    pub guard_distance_m: f64,
+    /// The guard ignores neighbours further than this, m. Default 200 (the
+    /// short channel's range: every neighbour heard).
+    pub guard_range_m: f64,
 }
 
 impl Default for FormationParams {
     fn default() -> Self {
-        FormationParams { migration_gain: 0.2, group_force_gain: 1.0, leader_margin_m: 20.0, repel_all: true }
+        FormationParams {
+            migration_gain: 0.2,
+            group_force_gain: 1.0,
+            leader_margin_m: 20.0,
+            repel_all: true,
+            guard: true,
+            guard_distance_m: 20.0,
+            guard_range_m: 200.0,
+        }
     }
 }
 
@@ -115,12 +136,17 @@ pub struct Inputs<'a> {
     /// Same-formation neighbours (every neighbour heard, for
     /// [`Place::Alone`]), as their last HELLOs describe them.
     pub mates: &'a [Flockmate],
-    /// Positions of the other neighbours heard (other formations).
-    pub strangers: &'a [DVec2],
+    /// The other neighbours heard (other formations).
+    pub strangers: &'a [Neighbour],
     /// Obstacles its own sensor sees.
     pub hazards: &'a [Hazard],
     /// The mission.
     pub mission: &'a Mission,
+    /// What the collision guard acts on: the UAVs the own proximity
+    /// sensor sees, and the neighbour reports of every other UAV heard.
+    pub guarded: &'a [Neighbour],
+    /// The acceleration limit a_max, m/s^2 (the guard's budget).
+    pub accel_limit: f64,
 }
 
 /// The force (m/s^2) on one UAV under BINC control.
@@ -135,12 +161,28 @@ pub struct Inputs<'a> {
 ///
 /// With `repel_all`, the repulsion zone of f^N also acts on the
 /// neighbours of other formations. The migration term is routed around
-/// the sensed obstacles ([`route_around`]).
+/// the sensed obstacles ([`route_around`]). With `guard`, the collision
+/// guard over `guarded` comes first and the law gets what is left of
+/// `accel_limit` ([`with_priority`]).
 pub fn binc_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &Inputs<'_>) -> DVec2 {
-    let Inputs { own, mates, strangers, hazards, mission } = *input;
+    let law = law_force(p, pg, place, input);
+    if !p.guard {
+        return law;
+    }
+    let Inputs { own, guarded, accel_limit, .. } = *input;
+    let gp = GuardParams { distance_m: p.guard_distance_m, range_m: p.guard_range_m, accel_limit };
+    with_priority(guard_force(&gp, own, guarded.iter().map(|n| (n.position, n.velocity))), law, accel_limit)
+}
+
+/// The paper's law (with its named repairs), without the guard.
+fn law_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &Inputs<'_>) -> DVec2 {
+    let Inputs { own, mates, strangers, hazards, mission, .. } = *input;
     // The repulsion zone of f^N alone, over neighbours of other formations.
-    let safety =
-        if p.repel_all { visible_neighbour_force(pg, own, strangers.iter().copied(), pg.r_rep_m) } else { DVec2::ZERO };
+    let safety = if p.repel_all {
+        visible_neighbour_force(pg, own, strangers.iter().map(|s| s.position), pg.r_rep_m)
+    } else {
+        DVec2::ZERO
+    };
     let mates_force = || visible_neighbour_force(pg, own, mates.iter().map(|m| m.position), f64::INFINITY);
     safety
         + match place {
@@ -171,7 +213,7 @@ mod tests {
     }
     const TO_EAST: Mission = Mission { destination: Some(DVec2::new(1e6, 0.0)), cruise_speed: 20.0 };
     fn input<'a>(own: &'a OwnState, mates: &'a [Flockmate]) -> Inputs<'a> {
-        Inputs { own, mates, strangers: &[], hazards: &[], mission: &TO_EAST }
+        Inputs { own, mates, strangers: &[], hazards: &[], mission: &TO_EAST, guarded: &[], accel_limit: 5.0 }
     }
 
     #[test]
@@ -195,7 +237,8 @@ mod tests {
         let p = FormationParams::default();
         let pg = PigeonParams::default();
         let own = OwnState { position: DVec2::ZERO, velocity: DVec2::new(20.0, 0.0) };
-        let near = [DVec2::new(0.0, 50.0), DVec2::new(0.0, -180.0)];
+        let at = |x, y| Neighbour { position: DVec2::new(x, y), velocity: DVec2::new(20.0, 0.0) };
+        let near = [at(0.0, 50.0), at(0.0, -180.0)];
         let i = Inputs { strangers: &near, ..input(&own, &[]) };
         // The stranger at 50 m repels (cos(pi/4) + 0.5); the one at 180 m,
         // in the attraction band, does not attract. No migration at v_c.
@@ -242,5 +285,36 @@ mod tests {
         // Alone: neighbour force over everyone plus migration.
         let f = binc_force(&p, &pg, Place::Alone, &input(&own, &[mate(120.0, 0.0, 14.0, u8::MAX)]));
         assert!(close(f, DVec2::new(2.0, 0.0)), "{f}");
+    }
+
+    #[test]
+    fn the_guard_comes_first_and_only_where_needed() {
+        let p = FormationParams::default();
+        let pg = PigeonParams::default();
+        let own = OwnState { position: DVec2::ZERO, velocity: DVec2::new(10.0, 0.0) };
+        // A superior 120 m ahead, flying as fast: the guard is idle and the
+        // follower's force is the law's (f^p = (1, 0), no f^v).
+        let lead = [mate(120.0, 0.0, 10.0, 0)];
+        let seen = [Neighbour { position: lead[0].position, velocity: lead[0].velocity }];
+        let i = Inputs { guarded: &seen, ..input(&own, &lead) };
+        let law = binc_force(&FormationParams { guard: false, ..p }, &pg, Place::Follower { level: 1 }, &i);
+        let f = binc_force(&p, &pg, Place::Follower { level: 1 }, &i);
+        assert!(close(f, law) && close(f, DVec2::new(1.0, 0.0)), "{f} {law}");
+        // A UAV of another formation 30 m ahead, stopped: the law alone
+        // still pushes an unclustered UAV forward (migration 2 against a
+        // repulsion of cos(0.3 pi / 2) + 0.5 = 1.39), the guard brakes at the
+        // full 5 m/s^2 (closing at 10 m/s on a 10 m gap) and leaves the law
+        // nothing.
+        let s = [Neighbour { position: DVec2::new(30.0, 0.0), velocity: DVec2::ZERO }];
+        let i = Inputs { strangers: &s, guarded: &s, ..input(&own, &[]) };
+        let law = binc_force(&FormationParams { guard: false, ..p }, &pg, Place::Alone, &i);
+        assert!(law.x > 0.5, "{law}");
+        let f = binc_force(&p, &pg, Place::Alone, &i);
+        assert!(close(f, DVec2::new(-5.0, 0.0)), "{f}");
+        // Other formations' UAVs are guarded against as well.
+        let s = [Neighbour { position: DVec2::new(0.0, 10.0), velocity: DVec2::new(10.0, 0.0) }];
+        let i = Inputs { strangers: &s, guarded: &s, ..input(&own, &[]) };
+        let f = binc_force(&p, &pg, Place::Alone, &i);
+        assert!(f.y < -2.0, "pushed south, away from the UAV 10 m north: {f}");
     }
 }

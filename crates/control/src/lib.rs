@@ -7,6 +7,7 @@
 
 mod boids;
 pub mod formation;
+pub mod guard;
 pub mod pigeon;
 pub mod starling;
 mod types;

@@ -38,22 +38,85 @@ impl InitialState {
         }
         let half = cfg.swarm.area_side_m / 2.0;
         let center = DVec2::from(cfg.swarm.area_center_m);
-        let (positions, velocities) = (0..cfg.swarm.n)
-            .map(|i| {
-                let mut rng = node_stream(cfg.seed, i, Stream::Placement);
-                let p = center + DVec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half));
-                let v = match cfg.swarm.initial_velocity {
-                    InitialVelocity::Zero => DVec2::ZERO,
-                    InitialVelocity::Random => {
-                        let a = rng.random_range(0.0..std::f64::consts::TAU);
-                        let s = rng.random_range(0.0..=cfg.swarm.initial_speed_mps);
-                        DVec2::from_angle(a) * s
-                    }
-                };
-                (p, v)
-            })
-            .unzip();
+        let mut placed = Spacing::new(cfg.swarm.safety_distance_m);
+        let mut positions = Vec::with_capacity(cfg.swarm.n as usize);
+        let mut velocities = Vec::with_capacity(cfg.swarm.n as usize);
+        for i in 0..cfg.swarm.n {
+            let mut rng = node_stream(cfg.seed, i, Stream::Placement);
+            let draw = |rng: &mut rand_pcg::Pcg64Mcg| {
+                center + DVec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half))
+            };
+            let mut p = draw(&mut rng);
+            let v = match cfg.swarm.initial_velocity {
+                InitialVelocity::Zero => DVec2::ZERO,
+                InitialVelocity::Random => {
+                    let a = rng.random_range(0.0..std::f64::consts::TAU);
+                    let s = rng.random_range(0.0..=cfg.swarm.initial_speed_mps);
+                    DVec2::from_angle(a) * s
+                }
+            };
+            // A position closer than the safety distance to an earlier
+            // node's is drawn again, further along the node's own stream
+            // (its velocity stays the one first drawn).
+            let mut tries = 0;
+            while placed.too_close(p) {
+                tries += 1;
+                if tries > MAX_PLACEMENT_TRIES {
+                    return Err(ConfigError::Key {
+                        key: "swarm.area_side_m".into(),
+                        message: format!(
+                            "{} m is too small to place {} UAVs at least swarm.safety_distance_m = {} m apart",
+                            cfg.swarm.area_side_m, cfg.swarm.n, cfg.swarm.safety_distance_m
+                        ),
+                    });
+                }
+                p = draw(&mut rng);
+            }
+            placed.insert(p);
+            positions.push(p);
+            velocities.push(v);
+        }
         Ok(InitialState { positions, velocities })
+    }
+}
+
+/// Redraws a node's position at most this many times before the area is
+/// declared too small for the swarm.
+const MAX_PLACEMENT_TRIES: u32 = 1000;
+
+/// The positions placed so far, in square cells of the minimum spacing.
+struct Spacing {
+    min: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<DVec2>>,
+}
+
+impl Spacing {
+    fn new(min: f64) -> Spacing {
+        Spacing { min, cells: std::collections::HashMap::new() }
+    }
+
+    fn cell(&self, p: DVec2) -> (i64, i64) {
+        ((p.x / self.min).floor() as i64, (p.y / self.min).floor() as i64)
+    }
+
+    /// Whether a placed position lies closer than the minimum spacing.
+    fn too_close(&self, p: DVec2) -> bool {
+        if self.min <= 0.0 {
+            return false;
+        }
+        let (cx, cy) = self.cell(p);
+        (-1..=1).any(|dx| {
+            (-1..=1).any(|dy| {
+                self.cells.get(&(cx + dx, cy + dy)).is_some_and(|v| v.iter().any(|q| q.distance(p) < self.min))
+            })
+        })
+    }
+
+    fn insert(&mut self, p: DVec2) {
+        if self.min > 0.0 {
+            let c = self.cell(p);
+            self.cells.entry(c).or_default().push(p);
+        }
     }
 }
 
@@ -110,6 +173,36 @@ pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
 mod tests {
     use super::*;
     use crate::config::ScenarioKind;
+
+    #[test]
+    fn random_placement_keeps_the_safety_distance() {
+        // 2,000 UAVs in a 1 km square: about 157 pairs would be closer
+        // than 5 m if drawn independently.
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.swarm.n = 2000;
+        c.swarm.area_side_m = 1000.0;
+        c.swarm.initial_velocity = InitialVelocity::Random;
+        let s = InitialState::from_config(&c).unwrap();
+        let g = &s.positions;
+        let close = (0..g.len())
+            .flat_map(|i| (i + 1..g.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| g[i].distance(g[j]) < 5.0)
+            .count();
+        assert_eq!(close, 0);
+        assert!(g.iter().all(|p| p.x.abs() <= 500.0 && p.y.abs() <= 500.0));
+        // Only the nodes that had to move did: with no minimum spacing the
+        // first draws are the same, and so are all velocities.
+        c.swarm.safety_distance_m = 0.0;
+        let free = InitialState::from_config(&c).unwrap();
+        let moved = (0..g.len()).filter(|&i| g[i] != free.positions[i]).count();
+        assert!(moved > 50 && moved < 400, "{moved} moved");
+        assert_eq!(s.velocities, free.velocities);
+        // A square too small for the swarm is refused, naming the key.
+        c.swarm.safety_distance_m = 5.0;
+        c.swarm.area_side_m = 100.0;
+        let e = InitialState::from_config(&c).unwrap_err().to_string();
+        assert!(e.contains("swarm.area_side_m") && e.contains("too small"), "{e}");
+    }
 
     #[test]
     fn placement_is_per_node() {

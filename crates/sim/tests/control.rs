@@ -74,3 +74,31 @@ fn a_binc_formation_goes_around_an_obstacle_it_senses() {
     assert!(min_x > 3000.0, "every UAV got past the obstacle: min x {min_x}");
     assert!(spread(&sim) < 1500.0, "and the formation kept together: spread {}", spread(&sim));
 }
+
+/// The built-in obstacle scenario with 200 UAVs, brought closer: the swarm
+/// meets the obstacle within 600 s.
+fn obstacle_run(guard: bool) -> binc_sim::Summary {
+    use binc_sim::config::{Config, ScenarioKind};
+    let mut cfg = Config::builtin(ScenarioKind::Obstacle);
+    cfg.swarm.n = 200;
+    cfg.sim.duration_s = 600.0;
+    cfg.obstacle.center_m = [9000.0, 0.0];
+    cfg.network.protocol = ProtocolKind::Binc;
+    cfg.control.algorithm = ControlAlgorithm::Binc;
+    cfg.control.binc.guard = guard;
+    cfg.output.trajectory_interval_s = 0.0;
+    let init = InitialState::from_config(&cfg).unwrap();
+    let mut sim = Simulation::new(cfg, init);
+    run_until(&mut sim, 600.0);
+    sim.summary(0.0)
+}
+
+#[test]
+fn binc_control_flies_a_seeded_obstacle_run_without_a_close_pair() {
+    let s = obstacle_run(true);
+    assert_eq!(s.collisions, 0, "UAV pairs closer than swarm.safety_distance_m");
+    assert_eq!(s.obstacle_intrusions, 0.0);
+    // The same run under the paper's law alone has close pairs: the guard,
+    // not the geometry, keeps them apart.
+    assert!(obstacle_run(false).collisions > 0);
+}

@@ -171,6 +171,10 @@ pub struct SensingConfig {
     /// A UAV senses an obstacle whose edge is within this distance, m.
     /// Default 1000.
     pub obstacle_range_m: f64,
+    /// A UAV's own proximity sensor (radar, vision) sees the position and
+    /// velocity of every other UAV within this distance, m; only BINC
+    /// control's collision guard reads it. 0 disables it. Default 50.
+    pub proximity_range_m: f64,
 }
 
 /// Link model of a channel.
@@ -485,7 +489,7 @@ impl Config {
                 radius_m: 5400.0,
                 avoid_radius_m: 6400.0,
             },
-            sensing: SensingConfig { obstacle_range_m: 1000.0 },
+            sensing: SensingConfig { obstacle_range_m: 1000.0, proximity_range_m: 50.0 },
             radio: RadioConfig {
                 collisions: true,
                 half_duplex: true,

@@ -184,6 +184,7 @@ impl Config {
         c.positive("obstacle.radius_m", self.obstacle.radius_m);
         c.non_negative("obstacle.avoid_radius_m", self.obstacle.avoid_radius_m);
         c.non_negative("sensing.obstacle_range_m", self.sensing.obstacle_range_m);
+        c.within("sensing.proximity_range_m", self.sensing.proximity_range_m, 0.0, 1000.0);
         c.channel("short", &self.radio.short);
         c.channel("long", &self.radio.long);
         c.dcf(&self.radio.dcf);
@@ -264,6 +265,8 @@ impl Config {
         c.within("control.binc.migration_gain", self.control.binc.migration_gain, 0.0, 1000.0);
         c.within("control.binc.leader_margin_m", self.control.binc.leader_margin_m, 0.0, 10_000.0);
         c.within("control.binc.group_force_gain", self.control.binc.group_force_gain, 0.0, 1000.0);
+        c.positive("control.binc.guard_distance_m", self.control.binc.guard_distance_m);
+        c.positive("control.binc.guard_range_m", self.control.binc.guard_range_m);
         if self.control.algorithm == ControlAlgorithm::Binc && self.network.protocol != ProtocolKind::Binc {
             c.fail(
                 "control.algorithm",

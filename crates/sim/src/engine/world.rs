@@ -22,6 +22,9 @@ pub(super) struct World {
     pub grids: [Grid; 2],
     /// Cells of swarm.safety_distance_m, for the close-pair count.
     pub safety_grid: Grid,
+    /// Cells of sensing.proximity_range_m, for the proximity sensors;
+    /// `None` when no controller reads them.
+    pub proximity_grid: Option<Grid>,
     /// How far two nodes can close in on each other within a step, m.
     pub margin: f64,
     /// Nodes that have been inside the obstacle body at least once.
@@ -40,6 +43,7 @@ impl World {
             vel,
             grids: [Grid::new(reach[0] + margin), Grid::new(reach[1] + margin)],
             safety_grid: Grid::new(if safety > 0.0 { safety } else { 1.0 }),
+            proximity_grid: proximity_sensed(cfg).then(|| Grid::new(cfg.sensing.proximity_range_m)),
             margin,
             ever_inside: vec![false; n],
         }
@@ -75,6 +79,9 @@ impl World {
         let pos = &self.pos;
         self.grids[0].rebuild_positions(pos, |_| true);
         self.grids[1].rebuild_positions(pos, |i| long_on[i]);
+        if let Some(g) = &mut self.proximity_grid {
+            g.rebuild_positions(pos, |_| true);
+        }
     }
 
     /// The obstacle a UAV at `position` senses: its edge within the
@@ -101,6 +108,14 @@ impl World {
         }
         (min, inside)
     }
+}
+
+/// Whether any controller reads the proximity sensors: BINC control with
+/// its collision guard and a positive sensing.proximity_range_m.
+fn proximity_sensed(cfg: &Config) -> bool {
+    cfg.control.algorithm == crate::config::ControlAlgorithm::Binc
+        && cfg.control.binc.guard
+        && cfg.sensing.proximity_range_m > 0.0
 }
 
 impl Simulation {
