@@ -43,6 +43,10 @@ pub struct FormationParams {
     /// The guard ignores neighbours further than this, m. Default 200 (the
     /// short channel's range: every neighbour heard).
     pub guard_range_m: f64,
+    /// An approach needing at least this braking is a threat, and the guard
+    /// then also cancels the law's pull toward that neighbour, m/s^2.
+    /// Default 0.5 (a tenth of the default a_max).
+    pub guard_threat_mps2: f64,
 }
 
 impl Default for FormationParams {
@@ -55,6 +59,7 @@ impl Default for FormationParams {
             guard: true,
             guard_distance_m: 20.0,
             guard_range_m: 200.0,
+            guard_threat_mps2: 0.5,
         }
     }
 }
@@ -170,8 +175,14 @@ pub fn binc_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &
         return law;
     }
     let Inputs { own, guarded, accel_limit, .. } = *input;
-    let gp = GuardParams { distance_m: p.guard_distance_m, range_m: p.guard_range_m, accel_limit };
-    with_priority(guard_force(&gp, own, guarded.iter().map(|n| (n.position, n.velocity))), law, accel_limit)
+    let gp = GuardParams {
+        distance_m: p.guard_distance_m,
+        range_m: p.guard_range_m,
+        threat_mps2: p.guard_threat_mps2,
+        accel_limit,
+    };
+    let g = guard_force(&gp, own, guarded.iter().map(|n| (n.position, n.velocity)), law);
+    with_priority(g, law, accel_limit)
 }
 
 /// The paper's law (with its named repairs), without the guard.

@@ -79,6 +79,10 @@ pub struct ClusterTracker {
     samples: u64,
     sum_clusters: f64,
     max_hops_seen: u8,
+    /// Members summed over samples, and of those, members more than two
+    /// hops from their head.
+    member_samples: u64,
+    beyond_samples: u64,
     peak_clusters: usize,
     leader_changes: u64,
 }
@@ -100,6 +104,9 @@ pub struct ClusterSample {
     /// Largest true hop distance (short-channel disk graph) of a member
     /// from its head; 5 means "more than 4".
     pub max_head_hops: u8,
+    /// Members more than two true hops from their head (the cluster
+    /// invariant broken).
+    pub members_beyond_two_hops: usize,
     /// Cluster switches so far (all nodes).
     pub cumulative_switches: u64,
     /// Times a head named a different leader, so far.
@@ -148,6 +155,9 @@ pub struct ClusterSummary {
     /// Largest true head-to-member hop distance seen at any sample (5 =
     /// more than 4).
     pub max_head_hops_seen: u8,
+    /// Share of member-samples (member-seconds at a 1 s sample interval)
+    /// spent more than two true hops from the own head.
+    pub member_time_beyond_two_hops_share: f64,
 }
 
 impl ClusterTracker {
@@ -157,10 +167,15 @@ impl ClusterTracker {
     }
 
     /// Compares every node's view with the last one; returns the changes.
-    pub fn observe(&mut self, protocols: &[Box<dyn Protocol>]) -> Vec<ClusterEvent> {
+    /// A node that is not `up` (a fault holds it down) is in no cluster.
+    pub fn observe(&mut self, protocols: &[Box<dyn Protocol>], up: &dyn Fn(u32) -> bool) -> Vec<ClusterEvent> {
         let mut events = Vec::new();
         for (i, p) in protocols.iter().enumerate() {
             let Some(v) = p.cluster() else { continue };
+            if !up(i as u32) {
+                self.prev[i] = None;
+                continue;
+            }
             let old = self.prev[i].unwrap_or(ClusterView::unclustered(binc_proto::SimTime::ZERO));
             let both_head = old.role == ClusterRole::Head && v.role == ClusterRole::Head;
             if both_head && old.leader.is_some() && v.leader != old.leader {
@@ -229,7 +244,9 @@ impl ClusterTracker {
                 _ => {}
             }
         }
-        let max_head_hops = max_member_hops(&formations, pos, grid, range);
+        let (max_head_hops, beyond) = member_hops(&formations, pos, grid, range);
+        self.member_samples += formations.values().map(|f| f.len() as u64 - 1).sum::<u64>();
+        self.beyond_samples += beyond as u64;
         self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
         let clusters = heads.len();
         self.samples += 1;
@@ -246,6 +263,7 @@ impl ClusterTracker {
             max_cluster_size: formations.values().map(Vec::len).max().unwrap_or(0),
             detached,
             max_head_hops,
+            members_beyond_two_hops: beyond,
             cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
             cumulative_leader_changes: self.leader_changes,
             collective: pattern(|p| *p == Pattern::Collective),
@@ -275,15 +293,22 @@ impl ClusterTracker {
             role_changes: self.role_changes,
             leader_changes: self.leader_changes,
             max_head_hops_seen: self.max_hops_seen,
+            member_time_beyond_two_hops_share: if self.member_samples > 0 {
+                self.beyond_samples as f64 / self.member_samples as f64
+            } else {
+                0.0
+            },
         })
     }
 }
 
 /// Breadth-first search from each head of `formations` (head first, then
 /// members), at most 4 hops deep, over the true short-channel graph;
-/// members not reached count as 5.
-fn max_member_hops(formations: &BTreeMap<u32, Vec<u32>>, pos: &[DVec2], grid: &Grid, range: f64) -> u8 {
+/// members not reached count as 5. Returns the largest hop count and the
+/// members more than two hops away.
+fn member_hops(formations: &BTreeMap<u32, Vec<u32>>, pos: &[DVec2], grid: &Grid, range: f64) -> (u8, usize) {
     let mut worst = 0u8;
+    let mut beyond = 0usize;
     let mut dist: BTreeMap<u32, u8> = BTreeMap::new();
     let mut queue = VecDeque::new();
     for (&h, f) in formations.iter().filter(|(_, f)| f.len() > 1) {
@@ -303,8 +328,10 @@ fn max_member_hops(formations: &BTreeMap<u32, Vec<u32>>, pos: &[DVec2], grid: &G
             });
         }
         for m in &f[1..] {
-            worst = worst.max(dist.get(m).copied().unwrap_or(5));
+            let hops = dist.get(m).copied().unwrap_or(5);
+            worst = worst.max(hops);
+            beyond += usize::from(hops > 2);
         }
     }
-    worst
+    (worst, beyond)
 }

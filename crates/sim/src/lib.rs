@@ -13,6 +13,7 @@ pub mod network;
 pub mod output;
 pub mod pcap;
 pub mod radio;
+pub mod recovery;
 pub mod rng;
 pub mod scenario;
 pub mod summary;

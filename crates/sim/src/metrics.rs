@@ -29,12 +29,16 @@ pub struct Losses {
     pub collision: u64,
     /// The receiver was transmitting on that channel.
     pub half_duplex: u64,
+    /// The receiver was inside a jammed disk (a `jam` fault).
+    pub jammed: u64,
+    /// The extra loss of a `packet_loss` fault.
+    pub injected: u64,
 }
 
 impl Losses {
     /// All causes together.
     pub fn total(&self) -> u64 {
-        self.fading + self.collision + self.half_duplex
+        self.fading + self.collision + self.half_duplex + self.jammed + self.injected
     }
 }
 
@@ -312,6 +316,8 @@ pub struct Sample {
     pub detached_members: Option<usize>,
     /// Largest true hop distance of a member from its head (5: more than 4).
     pub max_head_hops: Option<u8>,
+    /// Members more than two true hops from their head.
+    pub members_beyond_two_hops: Option<usize>,
     /// Cluster switches so far.
     pub cumulative_cluster_switches: Option<u64>,
     /// Times a head named a different formation leader, so far.

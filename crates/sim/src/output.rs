@@ -14,7 +14,7 @@ use binc_proto::ClusterRole;
 
 use crate::clusters::ClusterEvent;
 use crate::config::{Config, ConfigError};
-use crate::engine::{Observer, SimError};
+use crate::engine::{FaultEvent, Observer, SimError};
 use crate::metrics::Sample;
 use crate::summary::Summary;
 
@@ -30,6 +30,9 @@ pub mod files {
     pub const TRAJECTORIES: &str = "trajectories.csv";
     /// Role and head changes (clustered protocols).
     pub const CLUSTER_EVENTS: &str = "cluster_events.csv";
+    /// When each fault started and ended, and the nodes it took (only for
+    /// runs with `[[faults]]`).
+    pub const FAULTS: &str = "faults.csv";
     /// Marks a directory as a binc run's: only such a directory is ever
     /// replaced (with `--force`).
     pub const MARKER: &str = ".binc-run";
@@ -105,6 +108,7 @@ pub struct RunOutput {
     timeseries: csv::Writer<BufWriter<File>>,
     trajectories: Option<BufWriter<File>>,
     cluster_events: BufWriter<File>,
+    faults: Option<BufWriter<File>>,
     replace: bool,
     done: bool,
 }
@@ -223,12 +227,18 @@ impl RunOutput {
             timeseries: csv::Writer::from_writer(BufWriter::new(File::create(tmp_dir.join(files::TIMESERIES))?)),
             trajectories: None,
             cluster_events: BufWriter::new(File::create(tmp_dir.join(files::CLUSTER_EVENTS))?),
+            faults: None,
             tmp_dir,
             replace,
             done: false,
         };
         fs::write(out.tmp_dir.join(files::CONFIG), cfg.to_toml())?;
         writeln!(out.cluster_events, "time_s,node,old_role,new_role,old_head,new_head")?;
+        if !cfg.faults.is_empty() {
+            let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::FAULTS))?);
+            writeln!(w, "time_s,fault,kind,phase,node")?;
+            out.faults = Some(w);
+        }
         if cfg.output.trajectory_interval_s > 0.0 {
             let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::TRAJECTORIES))?);
             writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps,head")?;
@@ -250,6 +260,9 @@ impl RunOutput {
             w.flush()?;
         }
         self.cluster_events.flush()?;
+        if let Some(w) = self.faults.as_mut() {
+            w.flush()?;
+        }
         let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
         fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
         // No interrupt removes the directory while it is renamed into place.
@@ -283,6 +296,15 @@ impl Drop for RunOutput {
 impl Observer for RunOutput {
     fn sample(&mut self, s: &Sample) -> Result<(), SimError> {
         Ok(self.timeseries.serialize(s).map_err(io::Error::other)?)
+    }
+
+    fn fault_events(&mut self, events: &[FaultEvent]) -> Result<(), SimError> {
+        let Some(w) = self.faults.as_mut() else { return Ok(()) };
+        for e in events {
+            let node = e.node.map_or(String::new(), |n| n.to_string());
+            writeln!(w, "{},{},{},{},{node}", e.time_s, e.fault, e.kind.name(), e.phase)?;
+        }
+        Ok(())
     }
 
     fn cluster_events(&mut self, t: SimTime, events: &[ClusterEvent]) -> Result<(), SimError> {

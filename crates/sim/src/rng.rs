@@ -21,9 +21,12 @@ pub enum Stream {
     Reachability = 5,
     /// The node's MAC backoff draws (both interfaces).
     Mac = 6,
+    /// The targets fault `id` draws (the id is the fault's index).
+    Fault = 7,
 }
 
-fn splitmix64(mut z: u64) -> u64 {
+/// The SplitMix64 finaliser: a well-mixed 64-bit hash of `z`.
+pub fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);

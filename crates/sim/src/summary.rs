@@ -150,13 +150,24 @@ pub struct LostCounts {
     pub collision: u64,
     /// Receiver busy transmitting.
     pub half_duplex: u64,
+    /// Receiver inside a jammed disk (faults).
+    pub jammed: u64,
+    /// Extra loss injected by a packet_loss fault.
+    pub injected: u64,
     /// All causes.
     pub total: u64,
 }
 
 impl From<Losses> for LostCounts {
     fn from(l: Losses) -> Self {
-        LostCounts { fading: l.fading, collision: l.collision, half_duplex: l.half_duplex, total: l.total() }
+        LostCounts {
+            fading: l.fading,
+            collision: l.collision,
+            half_duplex: l.half_duplex,
+            jammed: l.jammed,
+            injected: l.injected,
+            total: l.total(),
+        }
     }
 }
 
@@ -244,4 +255,6 @@ pub struct Summary {
     pub initial_centroid_m: [f64; 2],
     /// Centroid at the end, m.
     pub final_centroid_m: [f64; 2],
+    /// Recovery from each `[[faults]]` entry, in order (empty without).
+    pub faults: Vec<crate::recovery::FaultSummary>,
 }

@@ -6,9 +6,11 @@
 //! `--set key=value` overrides. Key names are stable: scripts and later
 //! protocols rely on them. docs/config.md documents every key.
 
+mod faults;
 mod load;
 mod validate;
 
+pub use faults::{FaultChannel, FaultConfig, FaultKind, FaultRole};
 pub use load::{ConfigError, Overrides};
 
 use binc_control::pigeon::PigeonParams;
@@ -45,6 +47,9 @@ pub struct Config {
     pub control: ControlConfig,
     /// What is recorded.
     pub output: OutputConfig,
+    /// Failures injected during the run (`[[faults]]`), in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultConfig>,
 }
 
 /// The built-in scenarios.
@@ -173,7 +178,7 @@ pub struct SensingConfig {
     pub obstacle_range_m: f64,
     /// A UAV's own proximity sensor (radar, vision) sees the position and
     /// velocity of every other UAV within this distance, m; only BINC
-    /// control's collision guard reads it. 0 disables it. Default 50.
+    /// control's collision guard reads it. 0 disables it. Default 100: a UAV at v_max = 20 m/s braking at a_max = 5 m/s^2 needs 40 m, plus the 20 m keep-out distance, to stop short of one that hovers.
     pub proximity_range_m: f64,
 }
 
@@ -489,7 +494,7 @@ impl Config {
                 radius_m: 5400.0,
                 avoid_radius_m: 6400.0,
             },
-            sensing: SensingConfig { obstacle_range_m: 1000.0, proximity_range_m: 50.0 },
+            sensing: SensingConfig { obstacle_range_m: 1000.0, proximity_range_m: 100.0 },
             radio: RadioConfig {
                 collisions: true,
                 half_duplex: true,
@@ -543,6 +548,7 @@ impl Config {
                 reachability_pairs: 256,
                 reach_min_link_probability: 0.5,
             },
+            faults: Vec::new(),
         }
     }
 

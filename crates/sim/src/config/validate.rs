@@ -267,6 +267,7 @@ impl Config {
         c.within("control.binc.group_force_gain", self.control.binc.group_force_gain, 0.0, 1000.0);
         c.positive("control.binc.guard_distance_m", self.control.binc.guard_distance_m);
         c.positive("control.binc.guard_range_m", self.control.binc.guard_range_m);
+        c.non_negative("control.binc.guard_threat_mps2", self.control.binc.guard_threat_mps2);
         if self.control.algorithm == ControlAlgorithm::Binc && self.network.protocol != ProtocolKind::Binc {
             c.fail(
                 "control.algorithm",
@@ -289,6 +290,11 @@ impl Config {
         let p = self.output.reach_min_link_probability;
         if !(p > 0.0 && p <= 1.0) {
             c.fail("output.reach_min_link_probability", p, "must be in (0, 1]");
+        }
+        for (k, f) in self.faults.iter().enumerate() {
+            if let Err((key, value, allowed)) = f.check(&format!("faults[{k}]"), self.swarm.n, duration) {
+                c.fail(&key, value, &allowed);
+            }
         }
         match c.first {
             Some(e) => Err(e),

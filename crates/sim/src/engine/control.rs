@@ -42,7 +42,13 @@ impl Simulation {
         (0..n)
             .into_par_iter()
             .map_init(ControlBufs::default, |bufs: &mut ControlBufs, i| {
-                let own = OwnState { position: self.world.position_at(i as u32, dt), velocity: self.world.vel[i] };
+                if self.world.frozen[i] {
+                    return DVec2::ZERO; // held down by a fault
+                }
+                // The own position as the UAV's GPS gives it (faults).
+                let position =
+                    self.world.position_at(i as u32, dt) + self.faults.gps_error(self.cfg.seed, i as u32, at);
+                let own = OwnState { position, velocity: self.world.vel[i] };
                 match algorithm {
                     ControlAlgorithm::Boids => self.boids_control(i, at, &own, &mut bufs.neighbours, &mission),
                     ControlAlgorithm::Binc => self.binc_control(i as u32, at, &own, bufs, &mission),

@@ -276,9 +276,7 @@ impl Simulation {
     /// without sensing the medium.
     pub(super) fn on_ack_send(&mut self, j: u32, c: usize, to: u32, t: SimTime) {
         let channel = Channel::ALL[c];
-        if self.medium.ifaces[j as usize][c].sending.is_some()
-            || (channel == Channel::Long && !self.medium.long_on[j as usize])
-        {
+        if self.medium.ifaces[j as usize][c].sending.is_some() || !self.medium.on[c][j as usize] {
             return;
         }
         self.recorder.net.mac.acks_sent += 1;

@@ -7,6 +7,7 @@
 use std::collections::VecDeque;
 
 use binc_proto::{Channel, Outgoing, Received, SimTime};
+use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
 use super::mac::Dcf;
@@ -24,6 +25,8 @@ pub(super) enum Event {
     TxEnd(u32),
     /// Data flow f originates its next packet.
     FlowTick(u32),
+    /// Fault k starts (false) or ends (true).
+    Fault(u32, bool),
     /// The backoff of (node, channel) runs out (stale unless the tag is
     /// the interface's).
     MacAccess(u32, u8, u32),
@@ -161,8 +164,11 @@ pub(super) struct Medium {
     /// connected share count: reception probability at least
     /// `output.reach_min_link_probability`, m.
     pub link_range: [f64; 2],
-    /// Whether each node's long radio is on (read in phase index).
-    pub long_on: Vec<bool>,
+    /// Whether each node's radio is on, by channel: the short one unless a
+    /// fault took the node or the radio, the long one also only while the
+    /// protocol enables it (read in phase index, and when a fault starts or
+    /// ends).
+    pub on: [Vec<bool>; 2],
     /// Transmissions on air, by id; `None`: a free slot.
     txs: Vec<Option<Transmission>>,
     free_txs: Vec<u32>,
@@ -196,7 +202,7 @@ impl Medium {
                 cfg.radio.short.range_m * cfg.radio.short.carrier_sense_factor,
                 cfg.radio.long.range_m * cfg.radio.long.carrier_sense_factor,
             ],
-            long_on: vec![false; n],
+            on: [vec![true; n], vec![false; n]],
             txs: Vec::new(),
             free_txs: Vec::new(),
             out_buf: Vec::new(),
@@ -229,6 +235,7 @@ impl Simulation {
                 Event::Timer(i) => self.on_timer(i, t),
                 Event::TxEnd(tx) => self.on_tx_end(tx, t),
                 Event::FlowTick(f) => self.on_flow_tick(f, t),
+                Event::Fault(k, end) => self.on_fault(k, end, t),
                 Event::MacAccess(i, c, tag) => self.on_mac_access(i, c.into(), tag, t),
                 Event::AckSend(j, c, to) => self.on_ack_send(j, c.into(), to, t),
                 Event::AckTimeout(i, c, tag) => self.on_ack_timeout(i, c.into(), tag, t),
@@ -250,6 +257,9 @@ impl Simulation {
             return; // superseded by an earlier wake-up
         }
         self.wake[i as usize] = SimTime::NEVER;
+        if !self.faults.node_up(i) {
+            return; // a node held down runs no timer until it reboots
+        }
         if self.protocols[i as usize].poll_at() <= t {
             let k = self.kinematics(i, t);
             let mut out = std::mem::take(&mut self.medium.out_buf);
@@ -292,8 +302,8 @@ impl Simulation {
     pub(super) fn start_tx(&mut self, i: u32, channel: Channel, t: SimTime) {
         let c = channel.index();
         let Some(mut frame) = self.medium.ifaces[i as usize][c].queue.pop_front() else { return };
-        if channel == Channel::Long && !self.medium.long_on[i as usize] {
-            // The long radio was switched off (a head stepped down) with
+        if !self.medium.on[c][i as usize] {
+            // The radio was switched off (a head stepped down, a fault) with
             // frames still queued: they never go on air. A retry of a data
             // frame its next hop already took is not lost.
             match frame.kind {
@@ -374,12 +384,27 @@ impl Simulation {
         let mut receivers = self.medium.rx_pool.pop().unwrap_or_default();
         receivers.clear();
         for &(j, d) in &cands {
-            if channel == Channel::Long && !self.medium.long_on[j as usize] {
+            if !self.medium.on[c][j as usize] {
                 continue;
             }
             if !self.medium.channels[c].receives(d, &mut self.medium.chan_rng[j as usize]) {
                 if count_losses && d <= self.medium.channels[c].range() {
                     self.recorder.net.lost.fading += 1;
+                }
+                continue;
+            }
+            // Faults: a jammed receiver hears nothing, and an extra loss
+            // takes its share (a draw from the receiver's channel stream).
+            if self.faults.any_jam() && self.faults.jammed(c, self.world.position_at(j, age)) {
+                if count_losses {
+                    self.recorder.net.lost.jammed += 1;
+                }
+                continue;
+            }
+            let extra = self.faults.extra_loss(c);
+            if extra > 0.0 && self.medium.chan_rng[j as usize].random::<f64>() < extra {
+                if count_losses {
+                    self.recorder.net.lost.injected += 1;
                 }
                 continue;
             }
@@ -413,10 +438,9 @@ impl Simulation {
             // Every interface within carrier-sense range (its own included)
             // senses the medium busy until the end.
             let cs = self.medium.cs_range[c];
-            let (world, long_on) = (&self.world, &self.medium.long_on);
+            let (world, on) = (&self.world, &self.medium.on[c]);
             world.grids[c].for_each_within(here, cs + world.margin, |j, _, _| {
-                if (channel == Channel::Short || long_on[j as usize]) && world.position_at(j, age).distance(here) <= cs
-                {
+                if on[j as usize] && world.position_at(j, age).distance(here) <= cs {
                     sensed.push(j);
                 }
             });
@@ -545,6 +569,7 @@ impl Simulation {
             match rx.fate {
                 Fate::Collided => self.recorder.net.lost.collision += 1,
                 Fate::HalfDuplex => self.recorder.net.lost.half_duplex += 1,
+                Fate::Ok if !self.faults.node_up(rx.node) => {} // went down while it listened
                 Fate::Ok => {
                     let j = rx.node;
                     self.recorder.net.receptions += 1;

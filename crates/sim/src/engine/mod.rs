@@ -50,6 +50,7 @@ use crate::traffic::DataStats;
 
 mod control;
 mod error;
+mod faults;
 mod mac;
 mod medium;
 mod recorder;
@@ -57,6 +58,8 @@ mod traffic;
 mod world;
 
 pub use error::SimError;
+pub use faults::FaultEvent;
+use faults::Faults;
 use medium::{Event, Medium};
 pub use medium::{FrameKind, PacketTap, TxRecord};
 use recorder::Recorder;
@@ -72,6 +75,10 @@ pub trait Observer {
     fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> Result<(), SimError>;
     /// Role and head changes seen at the end of the step ending at `t`.
     fn cluster_events(&mut self, _t: SimTime, _events: &[ClusterEvent]) -> Result<(), SimError> {
+        Ok(())
+    }
+    /// Faults that started or ended during the step (faults.csv).
+    fn fault_events(&mut self, _events: &[FaultEvent]) -> Result<(), SimError> {
         Ok(())
     }
 }
@@ -105,6 +112,7 @@ pub struct Simulation {
     medium: Medium,
     traffic: Traffic,
     recorder: Recorder,
+    faults: Faults,
 }
 
 impl Simulation {
@@ -133,9 +141,11 @@ impl Simulation {
             world: World::new(&cfg, init.positions, init.velocities, reach),
             medium,
             traffic: Traffic::new(&cfg),
-            recorder: Recorder::new(n),
+            recorder: Recorder::new(n, cfg.faults.len()),
+            faults: Faults::new(&cfg.faults, n),
             cfg,
         };
+        sim.schedule_faults();
         for i in 0..n as u32 {
             sim.reschedule(i, SimTime::ZERO);
         }
@@ -174,6 +184,11 @@ impl Simulation {
     /// Node velocities now, m/s.
     pub fn velocities(&self) -> &[DVec2] {
         &self.world.vel
+    }
+
+    /// Whether node `i` is up (no `node_loss` fault holds it down).
+    pub fn node_up(&self, i: u32) -> bool {
+        self.faults.node_up(i)
     }
 
     /// Node `i`'s protocol instance.

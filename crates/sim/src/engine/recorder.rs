@@ -11,6 +11,7 @@ use super::traffic::Walk;
 use super::{Observer, SimError, Simulation};
 use crate::clusters::{ClusterSample, ClusterTracker};
 use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
+use crate::recovery::{RecoveryPoint, RecoveryTracker};
 use crate::summary::{LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
 
 /// What the run has measured so far.
@@ -39,11 +40,15 @@ pub(super) struct Recorder {
     pub component: Vec<u32>,
     /// How the reachability walks of every sample so far ended.
     pub walks: RouteWalks,
+    /// Recovery from each fault.
+    pub recovery: RecoveryTracker,
+    /// Whether the run has faults (recovery is sampled only then).
+    has_faults: bool,
 }
 
 impl Recorder {
     /// Nothing recorded yet, for `n` nodes.
-    pub fn new(n: usize) -> Recorder {
+    pub fn new(n: usize, faults: usize) -> Recorder {
         Recorder {
             net: NetStats::default(),
             totals: RunTotals::default(),
@@ -56,6 +61,17 @@ impl Recorder {
             heads: Vec::with_capacity(n),
             component: (0..n as u32).collect(),
             walks: RouteWalks::default(),
+            recovery: RecoveryTracker::new(faults),
+            has_faults: faults > 0,
+        }
+    }
+
+    /// Fault `k` started (or ended) at `t`, taking `targets`.
+    pub fn fault_phase(&mut self, k: usize, end: bool, t: SimTime, targets: &[u32]) {
+        if end {
+            self.recovery.end(k, t.as_secs_f64());
+        } else {
+            self.recovery.start(k, t.as_secs_f64(), targets.len());
         }
     }
 }
@@ -64,7 +80,7 @@ impl Simulation {
     /// Phase **observe clusters**: role and head changes the deliver phase
     /// caused, reported as of `end`.
     pub(super) fn observe_clusters(&mut self, end: SimTime, obs: &mut dyn Observer) -> Result<(), SimError> {
-        let events = self.recorder.clusters.observe(&self.protocols);
+        let events = self.recorder.clusters.observe(&self.protocols, &|i| self.faults.node_up(i));
         if !events.is_empty() {
             obs.cluster_events(end, &events)?;
         }
@@ -74,6 +90,10 @@ impl Simulation {
     /// Phase **measure**: obstacle, collision and (when due) sampled swarm
     /// metrics and snapshots.
     pub(super) fn measure(&mut self, obs: &mut dyn Observer) -> Result<(), SimError> {
+        if !self.faults.pending.is_empty() {
+            let events = std::mem::take(&mut self.faults.pending);
+            obs.fault_events(&events)?;
+        }
         let cfg = &self.cfg;
         let rec = &mut self.recorder;
         if cfg.obstacle.enabled {
@@ -86,7 +106,8 @@ impl Simulation {
         let safety = cfg.swarm.safety_distance_m;
         if safety > 0.0 {
             let g = &mut self.world.safety_grid;
-            g.rebuild_positions(&self.world.pos, |_| true);
+            let present = &self.world.present;
+            g.rebuild_positions(&self.world.pos, |i| present[i]);
             let pairs = &mut rec.close_pairs;
             g.for_each_pair_within(safety, |a, b, d| {
                 if d < safety {
@@ -151,12 +172,23 @@ impl Simulation {
         world.grids[1].for_each_pair_within(link_range[1], |a, b, _| usable.union(a, b));
         rec.component.clear();
         rec.component.extend((0..n as u32).map(|i| usable.find(i)));
+        // Pairs with an endpoint a fault holds down are left out (without
+        // faults, every pair counts).
+        let faults = &self.faults;
+        let alive = |(a, b): (u32, u32)| faults.node_up(a) && faults.node_up(b);
         let pairs = &self.traffic.reach_pairs;
-        let connected = pairs.iter().filter(|(a, b)| rec.component[*a as usize] == rec.component[*b as usize]).count();
-        let share = |k: usize| if pairs.is_empty() { 0.0 } else { k as f64 / pairs.len() as f64 };
+        let counted = pairs.iter().filter(|p| alive(**p)).count();
+        let connected = pairs
+            .iter()
+            .filter(|(a, b)| alive((*a, *b)) && rec.component[*a as usize] == rec.component[*b as usize])
+            .count();
+        let share = |k: usize| if counted == 0 { 0.0 } else { k as f64 / counted as f64 };
         let connected_share = share(connected);
         let w = &mut rec.walks;
         for (&(a, b), &(end, at)) in pairs.iter().zip(&walks) {
+            if !alive((a, b)) {
+                continue;
+            }
             if matches!(end, Walk::NoRouteAtSource | Walk::NoRouteOnTheWay)
                 && rec.component[a as usize] == rec.component[b as usize]
             {
@@ -200,7 +232,12 @@ impl Simulation {
             };
             *counter += 1;
         }
-        let reachability = share(walks.iter().filter(|e| e.0 == Walk::Reached).count());
+        let reached = pairs.iter().zip(&walks).filter(|(p, e)| alive(**p) && e.0 == Walk::Reached).count();
+        let reachability = share(reached);
+        if rec.has_faults {
+            let point = recovery_point(&self.protocols, faults, self.now.as_secs_f64(), reachability);
+            rec.recovery.sample(&point);
+        }
         let (var, pol) = velocity_stats(vel);
         let centroid = pos.iter().copied().sum::<DVec2>() / n as f64;
         let min_obstacle_distance_m = cfg.obstacle.enabled.then(|| {
@@ -229,6 +266,7 @@ impl Simulation {
             max_cluster_size: cl.map(|c| c.max_cluster_size),
             detached_members: cl.map(|c| c.detached),
             max_head_hops: cl.map(|c| c.max_head_hops),
+            members_beyond_two_hops: cl.map(|c| c.members_beyond_two_hops),
             cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
             cumulative_leader_changes: cl.map(|c| c.cumulative_leader_changes),
             pattern_collective: cl.map(|c| c.collective),
@@ -289,6 +327,31 @@ impl Simulation {
             final_mean_speed_mps: last.mean_speed_mps,
             initial_centroid_m: rec.totals.initial_centroid,
             final_centroid_m: [last.centroid_x_m, last.centroid_y_m],
+            faults: rec.recovery.summary(&self.cfg.faults, &self.traffic.by_second, self.now.as_secs_f64()),
         }
     }
+}
+
+/// What the sample says about recovery: survivors outside a cluster, and
+/// clusters whose leader is unnamed or down.
+fn recovery_point(
+    protocols: &[Box<dyn binc_proto::Protocol>],
+    faults: &super::faults::Faults,
+    time_s: f64,
+    reachability: f64,
+) -> RecoveryPoint {
+    let up = |i: u32| faults.node_up(i);
+    let view = |i: u32| protocols[i as usize].cluster();
+    let is_head = |h: u32| up(h) && view(h).is_some_and(|v| v.role == ClusterRole::Head);
+    let n = protocols.len() as u32;
+    let clustered = |i: u32| match view(i) {
+        Some(v) if v.role == ClusterRole::Head => true,
+        Some(v) if v.role == ClusterRole::Member => v.head.is_some_and(is_head),
+        _ => false,
+    };
+    let unclustered_survivors = view(0).map(|_| (0..n).filter(|&i| up(i) && !clustered(i)).count());
+    let heads: Vec<_> = (0..n).filter(|&h| is_head(h)).filter_map(view).collect();
+    let leaders_named = heads.iter().any(|v| v.leader.is_some());
+    let leaderless = unclustered_survivors.map(|_| heads.iter().filter(|v| !v.leader.is_some_and(up)).count());
+    RecoveryPoint { time_s, reachability, unclustered_survivors, leaderless, leaders_named }
 }

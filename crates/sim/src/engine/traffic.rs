@@ -23,12 +23,20 @@ pub(super) struct Traffic {
     /// Bit k: the packet with wire sequence number k was sent while its
     /// endpoints were connected (as of the last sample).
     connected: Vec<u64>,
+    /// Per second of origin: packets originated, and of those delivered.
+    pub by_second: Vec<(u64, u64)>,
 }
 
 impl Traffic {
     /// The flows and reachability pairs of `cfg`, nothing sent yet.
     pub fn new(cfg: &Config) -> Traffic {
-        Traffic { flows: flows(cfg), data: DataStats::default(), reach_pairs: reach_pairs(cfg), connected: Vec::new() }
+        Traffic {
+            flows: flows(cfg),
+            data: DataStats::default(),
+            reach_pairs: reach_pairs(cfg),
+            connected: Vec::new(),
+            by_second: vec![(0, 0); cfg.sim.duration_s.ceil() as usize + 1],
+        }
     }
 }
 
@@ -36,6 +44,14 @@ impl Simulation {
     /// Flow `f` originates its next packet at its source.
     pub(super) fn on_flow_tick(&mut self, f: u32, t: SimTime) {
         let flow = self.traffic.flows[f as usize];
+        if !self.faults.node_up(flow.source) {
+            // A source held down originates nothing.
+            self.queue.push(t + flow.interval, EventClass::Timer, Event::FlowTick(f));
+            return;
+        }
+        if let Some(b) = self.traffic.by_second.get_mut(t.as_secs_f64() as usize) {
+            b.0 += 1;
+        }
         let repr = DataRepr {
             source: node_to_addr(flow.source),
             destination: node_to_addr(flow.destination),
@@ -104,12 +120,19 @@ impl Simulation {
             return;
         };
         let r = DataRepr::parse(&p);
+        if !self.faults.node_up(node) {
+            data.dropped_radio_off += 1; // it reached a node that has just gone down
+            return;
+        }
         let Some(dest) = addr_to_node(r.destination).filter(|d| (*d as usize) < n) else {
             data.dropped_malformed += 1;
             return;
         };
         if dest == node {
             data.delivered += 1;
+            if let Some(b) = self.traffic.by_second.get_mut(SimTime(r.origin_time_us).as_secs_f64() as usize) {
+                b.1 += 1;
+            }
             let k = r.sequence as usize;
             if self.traffic.connected.get(k / 64).is_some_and(|w| w >> (k % 64) & 1 == 1) {
                 data.delivered_connected += 1;
@@ -140,7 +163,7 @@ impl Simulation {
     pub(super) fn reachability_walks(&mut self) -> Vec<(Walk, u32)> {
         let pairs = &self.traffic.reach_pairs;
         let now = self.now;
-        let (pos, long_on) = (&self.world.pos, &self.medium.long_on);
+        let (pos, on) = (&self.world.pos, &self.medium.on);
         let mut path = Vec::with_capacity(64);
         let mut walks = Vec::with_capacity(pairs.len());
         for &(src, dst) in pairs {
@@ -160,7 +183,7 @@ impl Simulation {
                 };
                 let c = h.channel.index();
                 let d = pos[at as usize].distance(pos[h.node as usize]);
-                let radios = c == 0 || (long_on[at as usize] && long_on[h.node as usize]);
+                let radios = on[c][at as usize] && on[c][h.node as usize];
                 end = if !radios {
                     Walk::RadioOff
                 } else if d > self.medium.link_range[c] {

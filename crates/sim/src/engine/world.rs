@@ -29,6 +29,11 @@ pub(super) struct World {
     pub margin: f64,
     /// Nodes that have been inside the obstacle body at least once.
     pub ever_inside: Vec<bool>,
+    /// Nodes a fault holds down: they neither move nor steer.
+    pub frozen: Vec<bool>,
+    /// Nodes still in the world (a fallen node is not: no sensor sees it,
+    /// and it counts in no collision or obstacle measure).
+    pub present: Vec<bool>,
 }
 
 impl World {
@@ -46,6 +51,8 @@ impl World {
             proximity_grid: proximity_sensed(cfg).then(|| Grid::new(cfg.sensing.proximity_range_m)),
             margin,
             ever_inside: vec![false; n],
+            frozen: vec![false; n],
+            present: vec![true; n],
         }
     }
 
@@ -67,7 +74,11 @@ impl World {
         }
         let dt = cfg.sim.dt_s;
         let (a_max, v_max) = (cfg.swarm.a_max_mps2, cfg.swarm.v_max_mps);
-        for ((p, v), f) in self.pos.iter_mut().zip(self.vel.iter_mut()).zip(forces) {
+        for (((p, v), f), frozen) in self.pos.iter_mut().zip(self.vel.iter_mut()).zip(forces).zip(&self.frozen) {
+            if *frozen {
+                *v = DVec2::ZERO;
+                continue;
+            }
             *p += *v * dt;
             *v = (*v + f.clamp_length_max(a_max) * dt).clamp_length_max(v_max);
         }
@@ -75,12 +86,12 @@ impl World {
 
     /// Phase **index**: rebuilds the channel grids (the long one holds only
     /// the nodes whose long radio is on).
-    pub fn index(&mut self, long_on: &[bool]) {
-        let pos = &self.pos;
-        self.grids[0].rebuild_positions(pos, |_| true);
-        self.grids[1].rebuild_positions(pos, |i| long_on[i]);
+    pub fn index(&mut self, on: &[Vec<bool>; 2]) {
+        let (pos, present) = (&self.pos, &self.present);
+        self.grids[0].rebuild_positions(pos, |i| on[0][i]);
+        self.grids[1].rebuild_positions(pos, |i| on[1][i]);
         if let Some(g) = &mut self.proximity_grid {
-            g.rebuild_positions(pos, |_| true);
+            g.rebuild_positions(pos, |i| present[i]);
         }
     }
 
@@ -98,7 +109,7 @@ impl World {
     pub fn obstacle_check(&mut self, center: DVec2, radius: f64) -> (f64, u64) {
         let mut min = f64::INFINITY;
         let mut inside = 0u64;
-        for (i, p) in self.pos.iter().enumerate() {
+        for (i, p) in self.pos.iter().enumerate().filter(|(i, _)| self.present[*i]) {
             let d = p.distance(center);
             min = min.min(d);
             if d < radius {
@@ -121,18 +132,30 @@ fn proximity_sensed(cfg: &Config) -> bool {
 impl Simulation {
     /// Node `i`'s own position and velocity at `t` within the current step,
     /// and the obstacle it senses there.
+    /// The position it reports and uses carries the GPS error of any
+    /// active `gps_error` fault; the obstacle sensor sees the true one.
     pub(super) fn kinematics(&self, i: u32, t: SimTime) -> Kinematics {
         let age = t.saturating_since(self.now).as_secs_f64();
-        let position = self.world.position_at(i, age);
-        Kinematics { position, velocity: self.world.vel[i as usize], hazard: World::sensed(&self.cfg, position) }
+        let truth = self.world.position_at(i, age);
+        let position = truth + self.faults.gps_error(self.cfg.seed, i, t);
+        Kinematics { position, velocity: self.world.vel[i as usize], hazard: World::sensed(&self.cfg, truth) }
     }
 
-    /// Phase **index**: reads which long radios are on, then rebuilds the
-    /// grids for the next step.
+    /// Phase **index**: reads which radios are on, then rebuilds the grids
+    /// for the next step.
     pub(super) fn index(&mut self) {
-        for (i, p) in self.protocols.iter().enumerate() {
-            self.medium.long_on[i] = p.long_channel_enabled();
+        for i in 0..self.protocols.len() {
+            self.refresh_radios(i as u32);
         }
-        self.world.index(&self.medium.long_on);
+        self.world.index(&self.medium.on);
+    }
+
+    /// Whether node `i`'s radios are on: the short one unless a fault took
+    /// the node or that radio, the long one likewise and while its protocol
+    /// enables it.
+    pub(super) fn refresh_radios(&mut self, i: u32) {
+        let u = i as usize;
+        self.medium.on[0][u] = self.faults.radio_ok(i, 0);
+        self.medium.on[1][u] = self.faults.radio_ok(i, 1) && self.protocols[u].long_channel_enabled();
     }
 }
