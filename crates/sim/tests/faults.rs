@@ -105,21 +105,23 @@ fn a_jammed_disk_partitions_routes_where_the_geometry_says() {
 
 #[test]
 fn radio_loss_silences_one_channel_and_gives_it_back() {
-    // BINC heads use the long channel; a head that loses its long radio
-    // sends nothing on it until the fault ends at 80 s.
+    // Two BINC clusters 800 m apart, joined only by the long channel
+    // between their heads 0 and 2. The long radios of the first cluster
+    // (nodes 0 and 1) fail from 40 to 90 s: the heads lose their routes to
+    // each other's clusters within the hold times, and find them again
+    // after the fault. (Members hand every packet to their head, so their
+    // next hop does not change.)
     let pts = [(0.0, 0.0), (120.0, 0.0), (800.0, 0.0), (920.0, 0.0)];
-    let faults = "[[faults]]\nkind = \"radio_loss\"\nstart_s = 40\nend_s = 80\nchannel = \"long\"\nnodes = [0, 1]";
+    let faults = "[[faults]]\nkind = \"radio_loss\"\nstart_s = 40\nend_s = 90\nchannel = \"long\"\nnodes = [0, 1]";
     let mut s = sim("radio-loss", &pts, ProtocolKind::Binc, faults);
-    run_until(&mut s, 40.0);
-    let sent = |s: &Simulation| s.net_stats().packets_sent[1];
-    let before = sent(&s);
-    assert!(before > 0, "the long channel is in use before");
-    run_until(&mut s, 79.0);
-    let during = sent(&s);
-    run_until(&mut s, 120.0);
-    // Nodes 2 and 3 (one of them a head) keep sending; 0 and 1 do not, so
-    // the long channel carries less during the fault than after it.
-    assert!(during - before < sent(&s) - during, "{before} {during} {}", sent(&s));
+    run_until(&mut s, 39.0);
+    let heads_route = |s: &mut Simulation| [(2, 0), (2, 1), (0, 2), (0, 3)].map(|(a, b)| has_route(s, a, b));
+    assert_eq!(heads_route(&mut s), [true; 4], "across the long channel before");
+    run_until(&mut s, 85.0);
+    assert_eq!(heads_route(&mut s), [false; 4], "not while cluster 0-1 is silent on it");
+    assert!(has_route(&mut s, 0, 1) && has_route(&mut s, 2, 3), "the short channel still works");
+    run_until(&mut s, 140.0);
+    assert_eq!(heads_route(&mut s), [true; 4], "across again after the fault");
 }
 
 #[test]
@@ -146,3 +148,4 @@ fn fault_entries_are_checked() {
     let e = check("[[faults]]\nkind = \"gps_error\"\nstart_s = 10").unwrap_err();
     assert!(e.contains("sigma_m"), "{e}");
 }
+
