@@ -57,9 +57,18 @@ pub struct ExperimentResult {
     pub wall_time_s: f64,
 }
 
+/// One step of a dotted path: a key of an object, or an index of an array
+/// (`faults.0.start_s`).
+fn step<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value> {
+    match v {
+        serde_json::Value::Array(a) => k.parse::<usize>().ok().and_then(|i| a.get(i)),
+        _ => v.get(k),
+    }
+}
+
 /// A value at a dotted path of summary.json; `None` for null or absent.
 pub fn lookup(v: &serde_json::Value, path: &str) -> Option<f64> {
-    path.split('.').try_fold(v, |v, k| v.get(k))?.as_f64()
+    path.split('.').try_fold(v, step)?.as_f64()
 }
 
 fn summary(out: &Path, id: &str) -> Result<serde_json::Value, ReproError> {
@@ -196,7 +205,7 @@ fn scenario_of(e: &Experiment, series: &str) -> String {
 
 /// Whether a dotted path exists in summary.json (its value may be null).
 pub(crate) fn has_path(v: &serde_json::Value, path: &str) -> bool {
-    path.split('.').try_fold(v, |v, k| v.get(k)).is_some()
+    path.split('.').try_fold(v, step).is_some()
 }
 
 fn label(series: &str, many_series: bool, y_name: Option<&str>, n: Option<u32>) -> String {

@@ -69,11 +69,16 @@ impl Plan {
                             set.extend(e.quick.iter().flat_map(|q| q.set.iter().cloned()));
                         }
                         let o = Overrides { file: None, scenario: Some(scenario.clone()), set };
-                        let cfg = Config::resolve(&o).map_err(|err| ReproError::Config {
+                        let err = |err| ReproError::Config {
                             experiment: e.name.clone(),
                             series: s.label.clone(),
                             source: err,
-                        })?;
+                        };
+                        let mut cfg = Config::resolve(&o).map_err(err)?;
+                        if !s.faults.is_empty() {
+                            cfg.faults.extend(s.faults.iter().cloned());
+                            cfg.validate().map_err(err)?;
+                        }
                         let id = config_id(&cfg);
                         plan.runs.entry(id.clone()).or_insert(cfg);
                         refs.push(RunRef { series: s.label.clone(), scenario: scenario.clone(), n, seed, id });

@@ -62,6 +62,10 @@ pub struct Series {
     /// most the experiment's or `--quick`'s), for a costly configuration.
     #[serde(default)]
     pub seeds: Option<u64>,
+    /// `[[series.faults]]`: faults injected in every run of the series
+    /// (the `[[faults]]` entries of a scenario file).
+    #[serde(default)]
+    pub faults: Vec<binc_sim::config::FaultConfig>,
 }
 
 /// What `--quick` changes.

@@ -148,4 +148,3 @@ fn fault_entries_are_checked() {
     let e = check("[[faults]]\nkind = \"gps_error\"\nstart_s = 10").unwrap_err();
     assert!(e.contains("sigma_m"), "{e}");
 }
-
