@@ -31,7 +31,10 @@ fn configs() -> Vec<Config> {
     out
 }
 
-struct Capture(Arc<Mutex<Vec<(Channel, Vec<u8>)>>>);
+/// Packets seen on air: (channel, bytes).
+type Seen = Arc<Mutex<Vec<(Channel, Vec<u8>)>>>;
+
+struct Capture(Seen);
 
 impl PacketTap for Capture {
     fn frame(&mut self, rec: &TxRecord<'_>) -> Result<(), SimError> {
@@ -53,7 +56,7 @@ fn real_packets() -> Vec<(usize, Channel, Vec<u8>)> {
         cfg.sim.duration_s = 30.0;
         let init = InitialState::from_config(&cfg).unwrap();
         let mut sim = Simulation::new(cfg, init);
-        let seen = Arc::new(Mutex::new(Vec::new()));
+        let seen: Seen = Arc::new(Mutex::new(Vec::new()));
         sim.set_packet_tap(Box::new(Capture(seen.clone())));
         while !sim.finished() {
             sim.step_once(&mut NullObserver).unwrap();
