@@ -303,6 +303,14 @@ mod tests {
         let e = with_sets(&["scenario=moon"]).unwrap_err();
         assert!(e.to_string().contains("straight, obstacle"), "{e}");
         assert!(matches!(with_sets(&["swarm.n"]).unwrap_err(), ConfigError::BadSet(_)));
+        // Outputs too large for the limit are refused before the run,
+        // naming the key that was set.
+        let big = ["swarm.n=100000", "sim.duration_s=3000"];
+        let e = with_sets(&big).unwrap_err().to_string();
+        assert!(e.contains("output.trajectory_interval_s") && e.contains("3848 MB"), "{e}");
+        let e = with_sets(&[big[0], big[1], "output.max_output_mb=100"]).unwrap_err().to_string();
+        assert!(e.starts_with("config key `output.max_output_mb`"), "{e}");
+        assert!(with_sets(&[big[0], big[1], "output.trajectory_interval_s=0"]).is_ok());
         for e in [with_sets(&["swarm.nn=3"]).unwrap_err(), with_sets(&["sim.dt_s=0"]).unwrap_err()] {
             assert!(!e.to_string().contains('\n'));
         }

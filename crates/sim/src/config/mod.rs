@@ -456,6 +456,9 @@ pub struct OutputConfig {
     /// share) only where the channel model's reception probability at that
     /// moment is at least this. Default 0.5.
     pub reach_min_link_probability: f64,
+    /// A run whose trajectories.csv and timeseries.csv would exceed this
+    /// size is refused before it starts, MB. Default 2000.
+    pub max_output_mb: f64,
 }
 
 impl Config {
@@ -547,6 +550,7 @@ impl Config {
                 trajectory_interval_s: 5.0,
                 reachability_pairs: 256,
                 reach_min_link_probability: 0.5,
+                max_output_mb: 2000.0,
             },
             faults: Vec::new(),
         }

@@ -119,6 +119,17 @@ impl Config {
     }
 
     /// Checks every value; the first offending key is reported.
+    /// The size trajectories.csv and timeseries.csv will reach, MB: 64
+    /// bytes per trajectory row (one per UAV and snapshot) and 400 per
+    /// timeseries row (a 150-UAV obstacle run measured 42 and 260).
+    pub fn predicted_output_mb(&self) -> f64 {
+        let o = &self.output;
+        let d = self.sim.duration_s;
+        let snapshots = if o.trajectory_interval_s > 0.0 { (d / o.trajectory_interval_s).floor() + 1.0 } else { 0.0 };
+        let samples = if o.sample_interval_s > 0.0 { (d / o.sample_interval_s).floor() + 2.0 } else { 0.0 };
+        (snapshots * f64::from(self.swarm.n) * 64.0 + samples * 400.0) / 1e6
+    }
+
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.validate_layers(&|_| 0)
     }
@@ -290,6 +301,26 @@ impl Config {
         let p = self.output.reach_min_link_probability;
         if !(p > 0.0 && p <= 1.0) {
             c.fail("output.reach_min_link_probability", p, "must be in (0, 1]");
+        }
+        c.positive("output.max_output_mb", self.output.max_output_mb);
+        let mb = self.predicted_output_mb();
+        if mb > self.output.max_output_mb && c.first.is_none() {
+            let every = self.output.trajectory_interval_s;
+            c.linked(
+                (
+                    "output.trajectory_interval_s",
+                    every,
+                    format!(
+                        "the run would write about {mb:.0} MB of trajectories.csv and timeseries.csv (N = {}, {} s, a snapshot every {every} s), more than output.max_output_mb = {}; snapshot less often (0: none) or raise output.max_output_mb",
+                        self.swarm.n, duration, self.output.max_output_mb
+                    ),
+                ),
+                (
+                    "output.max_output_mb",
+                    self.output.max_output_mb,
+                    format!("is below the {mb:.0} MB of trajectories.csv and timeseries.csv this run would write"),
+                ),
+            );
         }
         for (k, f) in self.faults.iter().enumerate() {
             if let Err((key, value, allowed)) = f.check(&format!("faults[{k}]"), self.swarm.n, duration) {
