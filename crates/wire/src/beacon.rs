@@ -47,10 +47,12 @@ impl BeaconRepr {
         if body.len() != field::LEN {
             return Err(WireError::BadBody { msg_type: msg_type::BEACON, len: body.len() });
         }
-        Ok(BeaconRepr {
+        let r = BeaconRepr {
             position: [f32_at(body, field::POS_X), f32_at(body, field::POS_Y)],
             velocity: [f32_at(body, field::VEL_X), f32_at(body, field::VEL_Y)],
-        })
+        };
+        crate::error::all_finite(msg_type::BEACON, r.position.into_iter().chain(r.velocity))?;
+        Ok(r)
     }
 
     /// Appends the encoded body.
@@ -71,5 +73,12 @@ mod tests {
         assert!(BeaconRepr::parse(&[0u8; 17]).is_err());
         let b = BeaconRepr::parse(&[0u8; 16]).unwrap();
         assert_eq!(b.position, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn non_finite_positions_are_refused() {
+        let mut b = Vec::new();
+        BeaconRepr { position: [1.0, f32::NAN], velocity: [0.0, 0.0] }.emit(&mut b);
+        assert_eq!(BeaconRepr::parse(&b), Err(WireError::NotFinite { msg_type: msg_type::BEACON }));
     }
 }

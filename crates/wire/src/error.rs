@@ -21,4 +21,13 @@ pub enum WireError {
     /// A value does not fit the field it must be written to.
     #[error("value does not fit its field: {0}")]
     Overflow(&'static str),
+    /// A position, velocity, radius or force field holds NaN or an
+    /// infinity (no UAV can report one; a corrupt or hostile message).
+    #[error("message type {msg_type}: a binary32 field is not finite")]
+    NotFinite { msg_type: u8 },
+}
+
+/// `Ok` when every value is finite, else [`WireError::NotFinite`].
+pub(crate) fn all_finite(msg_type: u8, values: impl IntoIterator<Item = f32>) -> Result<(), WireError> {
+    if values.into_iter().all(f32::is_finite) { Ok(()) } else { Err(WireError::NotFinite { msg_type }) }
 }

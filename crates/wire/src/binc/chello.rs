@@ -197,7 +197,7 @@ impl CHelloRepr {
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = CHello::new_checked(body)?;
         let t = msg_type::C_HELLO;
-        Ok(CHelloRepr {
+        let r = CHelloRepr {
             center: v.center(),
             radius: v.radius(),
             velocity: v.velocity(),
@@ -210,7 +210,11 @@ impl CHelloRepr {
             degree: v.degree(),
             members: v.members(),
             groups: collect_all(v.groups())?,
-        })
+        };
+        let own = r.center.into_iter().chain([r.radius]).chain(r.velocity);
+        let groups = r.groups.iter().flat_map(|g| g.center.into_iter().chain([g.radius]).chain(g.velocity));
+        crate::error::all_finite(t, own.chain(groups))?;
+        Ok(r)
     }
 
     /// Encoded body length.

@@ -124,6 +124,7 @@ impl CmnRepr {
     /// not nodes').
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = Cmn::new_checked(body)?;
+        crate::error::all_finite(msg_type::CMN, v.force())?;
         Ok(CmnRepr { force: v.force(), degree: v.degree(), round: v.round(), members: collect_all(v.members())? })
     }
 

@@ -222,7 +222,7 @@ impl BincHelloRepr {
     pub fn parse(body: &[u8]) -> Result<Self> {
         let v = BincHello::new_checked(body)?;
         let t = msg_type::BINC_HELLO;
-        Ok(BincHelloRepr {
+        let r = BincHelloRepr {
             degree: v.degree(),
             state: v.state(),
             round: v.round(),
@@ -239,7 +239,10 @@ impl BincHelloRepr {
             position: v.position(),
             velocity: v.velocity(),
             entries: collect_all(v.entries())?,
-        })
+        };
+        let entries = r.entries.iter().flat_map(|e| e.position);
+        crate::error::all_finite(t, r.position.into_iter().chain(r.velocity).chain(entries))?;
+        Ok(r)
     }
 
     /// Encoded body length.

@@ -296,4 +296,55 @@ mod tests {
             parse_every_type(&b);
         }
     }
+
+    #[test]
+    fn non_finite_floats_are_refused() {
+        let s = seeds();
+        let reparse = |emit: &dyn Fn(&mut Vec<u8>)| {
+            let mut b = Vec::new();
+            emit(&mut b);
+            b
+        };
+        // BINC HELLO: its own velocity, then an entry's position.
+        let mut h = BincHelloRepr::parse(&s[0]).unwrap();
+        h.velocity[1] = f32::NAN;
+        assert_eq!(
+            BincHelloRepr::parse(&reparse(&|b| h.emit(b).unwrap())).unwrap_err(),
+            WireError::NotFinite { msg_type: crate::msg_type::BINC_HELLO }
+        );
+        let mut h = BincHelloRepr::parse(&s[0]).unwrap();
+        h.entries[1].position[0] = f32::INFINITY;
+        assert_eq!(
+            BincHelloRepr::parse(&reparse(&|b| h.emit(b).unwrap())).unwrap_err(),
+            WireError::NotFinite { msg_type: crate::msg_type::BINC_HELLO }
+        );
+        // C-HELLO: the radius, then a neighbour group's centre.
+        let mut c = CHelloRepr::parse(&s[1]).unwrap();
+        c.radius = f32::NAN;
+        assert_eq!(
+            CHelloRepr::parse(&reparse(&|b| c.emit(b).unwrap())).unwrap_err(),
+            WireError::NotFinite { msg_type: crate::msg_type::C_HELLO }
+        );
+        let mut c = CHelloRepr::parse(&s[1]).unwrap();
+        c.groups[0].center[1] = f32::NEG_INFINITY;
+        assert_eq!(
+            CHelloRepr::parse(&reparse(&|b| c.emit(b).unwrap())).unwrap_err(),
+            WireError::NotFinite { msg_type: crate::msg_type::C_HELLO }
+        );
+        // CMN: the group force.
+        let mut m = CmnRepr::parse(&s[2]).unwrap();
+        m.force[0] = f32::NAN;
+        assert_eq!(
+            CmnRepr::parse(&reparse(&|b| m.emit(b).unwrap())).unwrap_err(),
+            WireError::NotFinite { msg_type: crate::msg_type::CMN }
+        );
+        // The body the fuzzer found (fuzz/artifacts): a C-HELLO whose radius
+        // field is a NaN, once accepted.
+        let found = [
+            0xc5, 0x2b, 0x1b, 0x50, 0xc3, 0x70, 0xa8, 0xda, 0xff, 0xff, 0xff, 0xff, 0xbe, 0x7d, 0xcf, 0x77, 0x00, 0x2b,
+            0x0a, 0x07, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00,
+            0x00, 0x00, 0x00, 0x00,
+        ];
+        assert_eq!(CHelloRepr::parse(&found).unwrap_err(), WireError::NotFinite { msg_type: crate::msg_type::C_HELLO });
+    }
 }
