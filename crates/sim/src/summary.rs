@@ -28,6 +28,8 @@ pub struct RunTotals {
     pub min_obstacle_distance_m: f64,
     /// UAV-seconds spent inside the obstacle body.
     pub intrusion_uav_s: f64,
+    /// Pair-seconds spent closer than swarm.safety_distance_m.
+    pub close_pair_s: f64,
 }
 
 impl Default for RunTotals {
@@ -41,6 +43,7 @@ impl Default for RunTotals {
             initial_centroid: [0.0; 2],
             min_obstacle_distance_m: f64::INFINITY,
             intrusion_uav_s: 0.0,
+            close_pair_s: 0.0,
         }
     }
 }
@@ -245,6 +248,8 @@ pub struct Summary {
     pub obstacle_intruders: usize,
     /// Distinct UAV pairs that came closer than swarm.safety_distance_m.
     pub collisions: usize,
+    /// Pair-seconds spent closer than it (each pair, each step it is).
+    pub collision_pair_s: f64,
     /// Velocity variance at the end, m^2/s^2.
     pub final_velocity_variance: f64,
     /// Polarization at the end.

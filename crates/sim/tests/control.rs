@@ -96,9 +96,11 @@ fn obstacle_run(guard: bool) -> binc_sim::Summary {
 #[test]
 fn binc_control_flies_a_seeded_obstacle_run_without_a_close_pair() {
     let s = obstacle_run(true);
-    assert_eq!(s.collisions, 0, "UAV pairs closer than swarm.safety_distance_m");
+    assert_eq!((s.collisions, s.collision_pair_s), (0, 0.0), "UAV pairs closer than swarm.safety_distance_m");
     assert_eq!(s.obstacle_intrusions, 0.0);
     // The same run under the paper's law alone has close pairs: the guard,
-    // not the geometry, keeps them apart.
-    assert!(obstacle_run(false).collisions > 0);
+    // not the geometry, keeps them apart. Each spends at least a step close.
+    let law = obstacle_run(false);
+    assert!(law.collisions > 0);
+    assert!(law.collision_pair_s >= law.collisions as f64 * 0.1, "{} pair-s", law.collision_pair_s);
 }

@@ -109,11 +109,16 @@ impl Simulation {
             let present = &self.world.present;
             g.rebuild_positions(&self.world.pos, |i| present[i]);
             let pairs = &mut rec.close_pairs;
+            let mut now = 0u64;
             g.for_each_pair_within(safety, |a, b, d| {
                 if d < safety {
                     pairs.insert((u64::from(a) << 32) | u64::from(b));
+                    now += 1;
                 }
             });
+            if self.step > 0 {
+                rec.totals.close_pair_s += now as f64 * cfg.sim.dt_s;
+            }
         }
         if self.now >= rec.next_snapshot && cfg.output.trajectory_interval_s > 0.0 {
             rec.heads.clear();
@@ -322,6 +327,7 @@ impl Simulation {
             obstacle_intrusions: rec.totals.intrusion_uav_s,
             obstacle_intruders: self.world.ever_inside.iter().filter(|b| **b).count(),
             collisions: rec.close_pairs.len(),
+            collision_pair_s: rec.totals.close_pair_s,
             final_velocity_variance: last.velocity_variance,
             final_polarization: last.polarization,
             final_mean_speed_mps: last.mean_speed_mps,
