@@ -148,3 +148,37 @@ fn fault_entries_are_checked() {
     let e = check("[[faults]]\nkind = \"gps_error\"\nstart_s = 10").unwrap_err();
     assert!(e.contains("sigma_m"), "{e}");
 }
+
+#[test]
+fn a_node_that_reboots_comes_back_with_empty_state_and_rejoins() {
+    // Node 2 of a 5-node OLSR line fails at 40 s and reboots at 43 s,
+    // before its neighbours' reports (held 6 s) would have expired: it
+    // comes back knowing no neighbour, learns them again, and the routes
+    // across it return.
+    let f = "[[faults]]\nkind = \"node_loss\"\nstart_s = 40\nend_s = 43\nnodes = [2]";
+    let mut s = sim("reboot", &line(5), ProtocolKind::Olsr, f);
+    run_until(&mut s, 39.0);
+    assert!(has_route(&mut s, 0, 4));
+    let known = |s: &Simulation| s.protocol(2).neighbours().valid_at(s.now()).count();
+    assert_eq!(known(&s), 2);
+    run_until(&mut s, 42.0);
+    assert!(!s.node_up(2));
+    run_until(&mut s, 43.1); // the first step after the reboot
+    assert!(s.node_up(2));
+    assert_eq!(known(&s), 0, "it came back with empty state");
+    run_until(&mut s, 80.0);
+    assert_eq!(known(&s), 2);
+    assert!(has_route(&mut s, 0, 4) && has_route(&mut s, 4, 0), "routes across it again");
+}
+
+#[test]
+fn a_fallen_node_leaves_the_world() {
+    // Two nodes 3 m apart: a close pair from the start. When node 1 falls,
+    // it counts no more, and the close pair time stops growing.
+    let f = "[[faults]]\nkind = \"node_loss\"\nstart_s = 10\nnodes = [1]\nfall = true";
+    let mut s = sim("fall", &[(0.0, 0.0), (3.0, 0.0)], ProtocolKind::Beacon, f);
+    run_until(&mut s, 20.0);
+    let sum = s.summary(0.0);
+    assert_eq!(sum.collisions, 1);
+    assert!((sum.collision_pair_s - 10.0).abs() < 0.15, "{} pair-s: only until it fell", sum.collision_pair_s);
+}
