@@ -49,8 +49,9 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
         assert!(html.contains(title) && md.contains(title), "{} in the report", e.name);
         assert!(!e.title.contains("N = ") || !md.contains(&e.title), "{}: the quick N in the title", e.name);
         // Every run of every series is in the tidy table.
-        let (header, rows) = read_csv(&dir.join("runs.csv"));
+        let (header, run_rows) = read_csv(&dir.join("runs.csv"));
         assert_eq!(&header[..5], ["series", "scenario", "n", "seed", "run"]);
+        let rows = &run_rows;
         let (sizes, seeds) = e.sizes(true);
         assert_eq!(rows.len(), e.series.len() * sizes.len() * seeds as usize, "{}", e.name);
         for s in &e.series {
@@ -85,9 +86,23 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
                 kind => {
                     let lines: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0].as_str()).collect();
                     let per_size = if kind == PlotKind::Time && sizes.len() > 1 { sizes.len() } else { 1 };
-                    assert_eq!(lines.len(), series.len() * p.y.len() * per_size, "{}: lines {lines:?}", p.file);
+                    // A sweep line is drawn for every (series, y) that has a
+                    // value in at least one run: a value can be null by
+                    // design (a recovery that never happened).
+                    let has_value = |s: &str, y: &str| {
+                        kind == PlotKind::Time
+                            || run_rows.iter().filter(|r| r[0] == s).any(|r| {
+                                let text =
+                                    fs::read_to_string(out.join("runs").join(&r[4]).join("summary.json")).unwrap();
+                                let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                                binc_repro::figures::lookup(&v, y).is_some()
+                            })
+                    };
+                    let drawn = series.iter().map(|s| p.y.iter().filter(|y| has_value(s, y)).count()).sum::<usize>();
+                    assert_eq!(lines.len(), drawn * per_size, "{}: lines {lines:?}", p.file);
+                    assert!(drawn > 0, "{}: no line at all", p.file);
                     for s in &series {
-                        if series.len() > 1 || p.y.len() == 1 {
+                        if (series.len() > 1 || p.y.len() == 1) && p.y.iter().any(|y| has_value(s, y)) {
                             assert!(lines.iter().any(|l| l.starts_with(s)), "{}: series {s} in {lines:?}", p.file);
                         }
                     }
