@@ -18,9 +18,11 @@ struct ControlBufs {
     neighbours: Vec<Neighbour>,
     mates: Vec<Flockmate>,
     strangers: Vec<Neighbour>,
-    /// (node, what the guard knows of it), sorted by node.
-    guarded: Vec<(u32, Neighbour)>,
-    guarded_only: Vec<Neighbour>,
+    /// The nodes the proximity sensor sees, sorted.
+    sensed: Vec<u32>,
+    /// What the collision guard acts on: the sensed UAVs, then the reports
+    /// of the others heard.
+    guarded: Vec<Neighbour>,
 }
 
 impl Simulation {
@@ -78,28 +80,33 @@ impl Simulation {
     fn binc_control(&self, i: u32, at: SimTime, own: &OwnState, bufs: &mut ControlBufs, m: &Mission) -> DVec2 {
         let p = self.protocols[i as usize].as_ref();
         let view = p.cluster().filter(|v| v.role != ClusterRole::Unclustered);
-        let ControlBufs { mates, strangers, guarded, guarded_only, .. } = bufs;
+        let ControlBufs { mates, strangers, sensed, guarded, .. } = bufs;
         mates.clear();
         strangers.clear();
+        sensed.clear();
         guarded.clear();
-        guarded_only.clear();
         // The collision guard's view: the UAVs the own proximity sensor sees,
         // then the reports of the others heard.
-        if let Some(g) = &self.world.proximity_grid {
-            let dt = self.cfg.sim.dt_s;
+        let guard = self.cfg.control.binc.guard;
+        if let Some(g) = self.world.proximity_grid.as_ref().filter(|_| guard) {
             g.for_each_within(own.position, self.cfg.sensing.proximity_range_m, |j, _, _| {
                 if j != i {
-                    let q = Neighbour { position: self.world.position_at(j, dt), velocity: self.world.vel[j as usize] };
-                    guarded.push((j, q));
+                    sensed.push(j);
                 }
             });
-            guarded.sort_unstable_by_key(|(j, _)| *j);
+            sensed.sort_unstable();
+            let dt = self.cfg.sim.dt_s;
+            guarded.extend(
+                sensed.iter().map(|&j| Neighbour {
+                    position: self.world.position_at(j, dt),
+                    velocity: self.world.vel[j as usize],
+                }),
+            );
         }
-        let sensed = guarded.len();
         for (n, r) in p.neighbours().valid_at(at) {
             let (position, velocity) = (r.position_at(at), r.velocity);
-            if guarded[..sensed].binary_search_by_key(&n, |(j, _)| *j).is_err() {
-                guarded.push((n, Neighbour { position, velocity }));
+            if guard && sensed.binary_search(&n).is_err() {
+                guarded.push(Neighbour { position, velocity });
             }
             match view.map(|_| p.formation_level(n, at)) {
                 Some(Some(level)) => mates.push(Flockmate { position, velocity, level }),
@@ -118,14 +125,13 @@ impl Simulation {
             None => Place::Alone,
         };
         let hazard = World::sensed(&self.cfg, own.position);
-        guarded_only.extend(guarded.iter().map(|(_, q)| *q));
         let input = Inputs {
             own,
             mates,
             strangers,
             hazards: hazard.as_slice(),
             mission: m,
-            guarded: guarded_only,
+            guarded,
             accel_limit: self.cfg.swarm.a_max_mps2,
         };
         binc_force(&self.cfg.control.binc, &self.cfg.control.pigeon, place, &input)

@@ -47,6 +47,8 @@ pub(super) struct Faults {
     pub targets: Vec<Vec<u32>>,
     /// Per channel: the extra loss probability of the active faults.
     loss: [f64; 2],
+    /// Whether a jam is active (read for every reception).
+    jam_active: bool,
     /// Per node: the GPS error's standard deviation per axis, m.
     gps_sigma: Vec<f64>,
     /// Changes not yet written.
@@ -63,6 +65,7 @@ impl Faults {
             active: vec![false; specs.len()],
             targets: vec![Vec::new(); specs.len()],
             loss: [0.0; 2],
+            jam_active: false,
             gps_sigma: vec![0.0; n],
             pending: Vec::new(),
         }
@@ -94,7 +97,7 @@ impl Faults {
 
     /// Whether any jam is active (a cheap test before [`Faults::jammed`]).
     pub fn any_jam(&self) -> bool {
-        self.specs.iter().zip(&self.active).any(|(f, on)| *on && f.kind == FaultKind::Jam)
+        self.jam_active
     }
 
     /// The GPS error of node `i` at `t`: Gaussian, independent per axis and
@@ -113,6 +116,7 @@ impl Faults {
     }
 
     fn recompute(&mut self) {
+        self.jam_active = self.specs.iter().zip(&self.active).any(|(f, on)| *on && f.kind == FaultKind::Jam);
         self.loss = [0.0; 2];
         for c in 0..2 {
             let keep: f64 = self

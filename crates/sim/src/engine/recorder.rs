@@ -42,8 +42,6 @@ pub(super) struct Recorder {
     pub walks: RouteWalks,
     /// Recovery from each fault.
     pub recovery: RecoveryTracker,
-    /// Whether the run has faults (recovery is sampled only then).
-    has_faults: bool,
 }
 
 impl Recorder {
@@ -62,7 +60,6 @@ impl Recorder {
             component: (0..n as u32).collect(),
             walks: RouteWalks::default(),
             recovery: RecoveryTracker::new(faults),
-            has_faults: faults > 0,
         }
     }
 
@@ -239,7 +236,7 @@ impl Simulation {
         }
         let reached = pairs.iter().zip(&walks).filter(|(p, e)| alive(**p) && e.0 == Walk::Reached).count();
         let reachability = share(reached);
-        if rec.has_faults {
+        if !cfg.faults.is_empty() {
             let point = recovery_point(&self.protocols, faults, self.now.as_secs_f64(), reachability);
             rec.recovery.sample(&point);
         }
