@@ -238,7 +238,8 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let (cfg, notes) = Config::resolve_with_notes(&Overrides { file: a.file, scenario: a.scenario, set: a.set })?;
+    let (cfg, notes) =
+        Config::resolve_with_notes(&Overrides { file: a.file, scenario: a.scenario, set: a.set, file_text: None })?;
     for w in notes.iter().chain(&cfg.warnings()) {
         eprintln!("warning: {w}");
     }

@@ -3,13 +3,13 @@
 //! a one-line error naming the file and line.
 #![no_main]
 
-use binc_sim::scenario::read_positions;
+use binc_sim::scenario::parse_positions;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let path = std::env::temp_dir().join(format!("binc-fuzz-positions-{}.csv", std::process::id()));
-    std::fs::write(&path, data).unwrap();
-    match read_positions(&path) {
+    // A file that is not UTF-8 fails in read_to_string, before parsing.
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    match parse_positions("fuzz.csv", text) {
         Ok(s) => {
             assert_eq!(s.positions.len(), s.velocities.len());
             assert!(s.positions.iter().chain(&s.velocities).all(|v| v.is_finite()));

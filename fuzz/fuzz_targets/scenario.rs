@@ -1,4 +1,5 @@
-//! Loads arbitrary bytes as a scenario file, as `binc run FILE` does.
+//! Loads arbitrary bytes as a scenario file, as `binc run FILE` does (the
+//! contents handed over in memory, so that no file is written per input).
 //! Loading must never panic: it gives a configuration that validates, or
 //! a one-line error naming the key or the file.
 #![no_main]
@@ -7,9 +8,9 @@ use binc_sim::config::{Config, Overrides};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let path = std::env::temp_dir().join(format!("binc-fuzz-scenario-{}.toml", std::process::id()));
-    std::fs::write(&path, data).unwrap();
-    match Config::resolve(&Overrides { file: Some(path), ..Overrides::default() }) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let o = Overrides { file: Some("fuzz.toml".into()), file_text: Some(text.to_string()), ..Overrides::default() };
+    match Config::resolve(&o) {
         Ok(cfg) => cfg.validate().unwrap(),
         Err(e) => assert!(!e.to_string().contains('\n'), "{e}"),
     }

@@ -68,7 +68,7 @@ impl Plan {
                         if quick {
                             set.extend(e.quick.iter().flat_map(|q| q.set.iter().cloned()));
                         }
-                        let o = Overrides { file: None, scenario: Some(scenario.clone()), set };
+                        let o = Overrides { scenario: Some(scenario.clone()), set, ..Overrides::default() };
                         let err = |err| ReproError::Config {
                             experiment: e.name.clone(),
                             series: s.label.clone(),

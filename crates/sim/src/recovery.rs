@@ -6,6 +6,9 @@
 //! a leader are back to their number before; and the data packets the
 //! fault cost. Clustering churns even without faults (members wait out a
 //! head that stepped down), so "before" is the mean of the 30 s before.
+//! Reachability "before" a node loss counts only the pairs whose both
+//! endpoints survive it: pairs with a lost node, heads most of all, are
+//! not what the survivors have to regain.
 
 use std::collections::VecDeque;
 
@@ -25,7 +28,7 @@ pub const BEFORE_WINDOW_S: f64 = 30.0;
 pub const DELIVERY_WINDOW_S: f64 = 60.0;
 
 /// What one sample says about recovery.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RecoveryPoint {
     /// When, s.
     pub time_s: f64,
@@ -40,6 +43,29 @@ pub struct RecoveryPoint {
     /// Whether some head names a leader now (protocols that never do have
     /// no leader recovery).
     pub leaders_named: bool,
+    /// Bit k: reachability pair k has both endpoints up.
+    pub counted: Vec<u64>,
+    /// Bit k: reachability pair k has both endpoints up and a route.
+    pub reached: Vec<u64>,
+}
+
+impl RecoveryPoint {
+    /// Reachability among the pairs counted here whose bit in `keep` is set
+    /// (`None` if there are none).
+    fn reachability_among(&self, keep: &[u64]) -> Option<f64> {
+        let ones = |w: &[u64]| w.iter().zip(keep).map(|(a, k)| (a & k).count_ones() as usize).sum::<usize>();
+        let counted = ones(&self.counted);
+        (counted > 0).then(|| ones(&self.reached) as f64 / counted as f64)
+    }
+}
+
+/// A bit set of `len` bits from `bit(k)`.
+pub fn bits(len: usize, bit: impl Fn(usize) -> bool) -> Vec<u64> {
+    let mut w = vec![0u64; len.div_ceil(64)];
+    for k in (0..len).filter(|&k| bit(k)) {
+        w[k / 64] |= 1 << (k % 64);
+    }
+    w
 }
 
 #[derive(Debug, Clone, Default)]
@@ -77,17 +103,28 @@ impl RecoveryTracker {
         RecoveryTracker { tracks: vec![Track::default(); faults], ..Default::default() }
     }
 
-    /// Fault `k` started at `t_s`, taking `nodes` nodes (0 for faults not
-    /// per node).
-    pub fn start(&mut self, k: usize, t_s: f64, nodes: usize) {
+    /// Fault `k` started at `t_s`, acting on `nodes` nodes (none for faults
+    /// not per node). `lost`: the fault takes those nodes down, so the
+    /// reachability before it counts only the `pairs` (the reachability
+    /// pairs, in order) between nodes it leaves up.
+    pub fn start(&mut self, k: usize, t_s: f64, nodes: &[u32], lost: bool, pairs: &[(u32, u32)]) {
         let mean = |f: &dyn Fn(&RecoveryPoint) -> Option<f64>| {
             let v: Vec<f64> = self.history.iter().filter_map(f).collect();
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
         };
+        let before = if lost && !nodes.is_empty() {
+            let mut taken = nodes.to_vec();
+            taken.sort_unstable();
+            let gone = |i: u32| taken.binary_search(&i).is_ok();
+            let keep = bits(pairs.len(), |q| !gone(pairs[q].0) && !gone(pairs[q].1));
+            mean(&|p| p.reachability_among(&keep))
+        } else {
+            mean(&|p| Some(p.reachability))
+        };
         self.tracks[k] = Track {
             start_s: Some(t_s),
-            nodes,
-            before: mean(&|p| Some(p.reachability)),
+            nodes: nodes.len(),
+            before,
             unclustered_before: mean(&|p| p.unclustered_survivors.map(|u| u as f64)),
             leaderless_before: mean(&|p| p.leaderless.map(|u| u as f64)),
             saw_leaders: self.leaders_seen,
@@ -102,7 +139,7 @@ impl RecoveryTracker {
 
     /// Folds in one sample.
     pub fn sample(&mut self, p: &RecoveryPoint) {
-        self.history.push_back(*p);
+        self.history.push_back(p.clone());
         while self.history.front().is_some_and(|q| q.time_s <= p.time_s - BEFORE_WINDOW_S) {
             self.history.pop_front();
         }
@@ -255,6 +292,8 @@ mod tests {
             unclustered_survivors: Some(unclustered),
             leaderless: Some(leaderless),
             leaders_named: true,
+            counted: Vec::new(),
+            reached: Vec::new(),
         }
     }
 
@@ -267,7 +306,7 @@ mod tests {
         for t in 60..100 {
             tr.sample(&point(f64::from(t), 0.5, 0, 0));
         }
-        tr.start(0, 100.0, 7);
+        tr.start(0, 100.0, &[1, 2, 3, 4, 5, 6, 7], false, &[]);
         for t in 100..140 {
             let r = if t < 110 { 0.1 } else { 0.48 };
             tr.sample(&point(f64::from(t), r, usize::from(t < 104), usize::from(t < 106)));
@@ -290,12 +329,38 @@ mod tests {
     }
 
     #[test]
+    fn the_level_before_a_node_loss_counts_only_the_survivors_pairs() {
+        // Four pairs; node 9 (in pairs 0 and 1) is lost at 10 s. Before,
+        // pairs 0, 1 and 2 had routes and pair 3 did not: 3/4 over every
+        // pair, 1/2 over the survivors' pairs 2 and 3.
+        let pairs = [(9, 1), (2, 9), (3, 4), (5, 6)];
+        let mut p = point(0.0, 0.75, 0, 0);
+        p.counted = bits(4, |_| true);
+        p.reached = bits(4, |q| q < 3);
+        let mut tr = RecoveryTracker::new(2);
+        for t in 0..10 {
+            p.time_s = f64::from(t);
+            tr.sample(&p);
+        }
+        tr.start(0, 10.0, &[9], true, &pairs);
+        // A radio loss leaves node 9 up: every pair still counts.
+        tr.start(1, 10.0, &[9], false, &pairs);
+        let loss: FaultConfig = toml::from_str("kind = \"node_loss\"\nstart_s = 10\nnodes = [9]").unwrap();
+        let radio: FaultConfig =
+            toml::from_str("kind = \"radio_loss\"\nstart_s = 10\nnodes = [9]\nchannel = \"long\"").unwrap();
+        let s = tr.summary(&[loss, radio], &[], 10.0);
+        assert_eq!(s[0].reachability_before, Some(0.5));
+        assert_eq!(s[1].reachability_before, Some(0.75));
+        assert_eq!((s[0].nodes, s[1].nodes), (1, 1));
+    }
+
+    #[test]
     fn a_level_never_regained_is_not_recovered() {
         let mut tr = RecoveryTracker::new(1);
         for t in 0..30 {
             tr.sample(&point(f64::from(t), 0.5, 0, 0));
         }
-        tr.start(0, 30.0, 1);
+        tr.start(0, 30.0, &[1], false, &[]);
         for t in 30..100 {
             // 0.47 is just under 95 % of 0.5, and one survivor stays out.
             tr.sample(&point(f64::from(t), 0.47, 1, 0));

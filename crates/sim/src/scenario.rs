@@ -125,9 +125,14 @@ impl Spacing {
 /// ignored. Errors name the file and its line (blank lines counted).
 pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
     let file = path.display().to_string();
-    let err = |line: usize, message: String| ConfigError::File { file: format!("{file}:{line}"), message };
     let text =
         std::fs::read_to_string(path).map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
+    parse_positions(&file, &text)
+}
+
+/// [`read_positions`] on a file's contents; `file` names it in errors.
+pub fn parse_positions(file: &str, text: &str) -> Result<InitialState, ConfigError> {
+    let err = |line: usize, message: String| ConfigError::File { file: format!("{file}:{line}"), message };
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
     let mut first = true;
@@ -164,7 +169,10 @@ pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
         }
     }
     if positions.is_empty() {
-        return Err(ConfigError::File { file, message: "has no rows; expected x,y[,vx,vy] per UAV".into() });
+        return Err(ConfigError::File {
+            file: file.to_string(),
+            message: "has no rows; expected x,y[,vx,vy] per UAV".into(),
+        });
     }
     Ok(InitialState { positions, velocities })
 }

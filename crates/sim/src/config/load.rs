@@ -51,16 +51,27 @@ pub struct Overrides {
     pub scenario: Option<String>,
     /// `KEY=VALUE` overrides (`--set`), applied in order.
     pub set: Vec<String>,
+    /// The scenario file's contents, when the caller has them already
+    /// (a fuzzer, a Python dict): then `file` is not read, but still names
+    /// the file in errors and is the base of its relative paths.
+    pub file_text: Option<String>,
 }
 
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn read_file(path: &Path) -> Result<Table, ConfigError> {
+fn read_file(path: &Path, text: Option<&str>) -> Result<Table, ConfigError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError::File { file: file.clone(), message: one_line(&e.to_string()) })?;
+    let read;
+    let text = match text {
+        Some(t) => t,
+        None => {
+            read = std::fs::read_to_string(path)
+                .map_err(|e| ConfigError::File { file: file.clone(), message: one_line(&e.to_string()) })?;
+            &read
+        }
+    };
     text.parse::<Table>().map_err(|e| {
         let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
         let message = one_line(e.message());
@@ -175,7 +186,7 @@ impl Config {
     /// file's keys that override that scenario's defaults (the file's layer
     /// comes after the built-in scenario).
     pub fn resolve_with_notes(o: &Overrides) -> Result<(Config, Vec<String>), ConfigError> {
-        let file = o.file.as_deref().map(read_file).transpose()?.unwrap_or_default();
+        let file = o.file.as_deref().map(|p| read_file(p, o.file_text.as_deref())).transpose()?.unwrap_or_default();
         let sets = o.set.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
 
         // Which built-in scenario the layers start from: --set beats
@@ -314,5 +325,22 @@ mod tests {
         for e in [with_sets(&["swarm.nn=3"]).unwrap_err(), with_sets(&["sim.dt_s=0"]).unwrap_err()] {
             assert!(!e.to_string().contains('\n'));
         }
+    }
+
+    #[test]
+    fn a_file_given_in_memory_is_not_read_but_named() {
+        let missing = PathBuf::from("/nonexistent/dir/mine.toml");
+        let o = |text: &str| Overrides {
+            file: Some(missing.clone()),
+            file_text: Some(text.into()),
+            ..Overrides::default()
+        };
+        let c = Config::resolve(&o("[swarm]\nn = 77\n")).unwrap();
+        assert_eq!(c.swarm.n, 77);
+        let e = Config::resolve(&o("[swarm]\nn = \n")).unwrap_err().to_string();
+        assert!(e.starts_with("/nonexistent/dir/mine.toml:2"), "{e}");
+        // Without the text, the file is read (and is missing).
+        let e = Config::resolve(&Overrides { file: Some(missing.clone()), ..Overrides::default() }).unwrap_err();
+        assert!(e.to_string().starts_with("/nonexistent/dir/mine.toml"), "{e}");
     }
 }

@@ -213,7 +213,8 @@ impl Simulation {
             FaultKind::PacketLoss | FaultKind::Jam | FaultKind::GpsError => {}
         }
         self.faults.recompute();
-        self.recorder.fault_phase(ku, end, t, &self.faults.targets[ku]);
+        let lost = f.kind == FaultKind::NodeLoss;
+        self.recorder.fault_phase(ku, end, t, &self.faults.targets[ku], lost, &self.traffic.reach_pairs);
     }
 
     /// Node `i` comes back at `t` with empty protocol state.

@@ -11,7 +11,7 @@ use super::traffic::Walk;
 use super::{Observer, SimError, Simulation};
 use crate::clusters::{ClusterSample, ClusterTracker};
 use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
-use crate::recovery::{RecoveryPoint, RecoveryTracker};
+use crate::recovery::{RecoveryPoint, RecoveryTracker, bits};
 use crate::summary::{LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
 
 /// What the run has measured so far.
@@ -64,11 +64,11 @@ impl Recorder {
     }
 
     /// Fault `k` started (or ended) at `t`, taking `targets`.
-    pub fn fault_phase(&mut self, k: usize, end: bool, t: SimTime, targets: &[u32]) {
+    pub fn fault_phase(&mut self, k: usize, end: bool, t: SimTime, targets: &[u32], lost: bool, pairs: &[(u32, u32)]) {
         if end {
             self.recovery.end(k, t.as_secs_f64());
         } else {
-            self.recovery.start(k, t.as_secs_f64(), targets.len());
+            self.recovery.start(k, t.as_secs_f64(), targets, lost, pairs);
         }
     }
 }
@@ -237,7 +237,9 @@ impl Simulation {
         let reached = pairs.iter().zip(&walks).filter(|(p, e)| alive(**p) && e.0 == Walk::Reached).count();
         let reachability = share(reached);
         if !cfg.faults.is_empty() {
-            let point = recovery_point(&self.protocols, faults, self.now.as_secs_f64(), reachability);
+            let mut point = recovery_point(&self.protocols, faults, self.now.as_secs_f64(), reachability);
+            point.counted = bits(pairs.len(), |q| alive(pairs[q]));
+            point.reached = bits(pairs.len(), |q| alive(pairs[q]) && walks[q].0 == Walk::Reached);
             rec.recovery.sample(&point);
         }
         let (var, pol) = velocity_stats(vel);
@@ -356,5 +358,13 @@ fn recovery_point(
     let heads: Vec<_> = (0..n).filter(|&h| is_head(h)).filter_map(view).collect();
     let leaders_named = heads.iter().any(|v| v.leader.is_some());
     let leaderless = unclustered_survivors.map(|_| heads.iter().filter(|v| !v.leader.is_some_and(up)).count());
-    RecoveryPoint { time_s, reachability, unclustered_survivors, leaderless, leaders_named }
+    RecoveryPoint {
+        time_s,
+        reachability,
+        unclustered_survivors,
+        leaderless,
+        leaders_named,
+        counted: Vec::new(),
+        reached: Vec::new(),
+    }
 }
