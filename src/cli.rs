@@ -58,6 +58,10 @@ struct ReproduceArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+    /// Refuse a run predicted to need more memory than this, MB (default:
+    /// the memory available now, MemAvailable in /proc/meminfo).
+    #[arg(long, value_name = "MB")]
+    max_memory_mb: Option<f64>,
 }
 
 #[derive(Args)]
@@ -89,6 +93,10 @@ struct RunArgs {
     /// at the end of the run into the output directory.
     #[arg(long)]
     dump_routing: bool,
+    /// Refuse a run predicted to need more memory than this, MB (default:
+    /// the memory available now, MemAvailable in /proc/meminfo).
+    #[arg(long, value_name = "MB")]
+    max_memory_mb: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -184,6 +192,7 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
     let chosen = binc_repro::select(all.clone(), &a.names)?;
     let plan = binc_repro::Plan::new(chosen, a.quick)?;
     binc_repro::check_plots(&plan)?;
+    binc_repro::check_memory(&plan, &out, jobs, memory_limit(a.max_memory_mb)?)?;
     handle_interrupts()?;
     binc_repro::prepare_out(&out)?;
     let todo = plan.runs.keys().filter(|id| !binc_repro::runs::finished(&out, id)).count();
@@ -244,6 +253,7 @@ fn run(a: RunArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let init = InitialState::from_config(&cfg)?;
+    binc_sim::memory::check(&cfg, &init, memory_limit(a.max_memory_mb)?)?;
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(default_run_name(&cfg)));
     // Every output path is checked before anything is written or run.
     binc_sim::output::check_run_dir(&dir, a.force, "--out")?;
@@ -310,6 +320,16 @@ fn default_run_name(cfg: &Config) -> String {
     let control = serde_json::to_value(cfg.control.algorithm).ok();
     let text = |v: Option<serde_json::Value>| v.and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
     format!("{}-{}-{}-n{}-seed{}", cfg.scenario.name(), text(protocol), text(control), cfg.swarm.n, cfg.seed)
+}
+
+/// `--max-memory-mb`, if given: a positive number of MB.
+fn memory_limit(v: Option<f64>) -> Result<Option<f64>, BadArgument> {
+    match v {
+        Some(mb) if !(mb.is_finite() && mb > 0.0) => {
+            Err(BadArgument(format!("--max-memory-mb {mb}: must be a positive number of MB")))
+        }
+        v => Ok(v),
+    }
 }
 
 /// The pcap file must be a file name in an existing directory.

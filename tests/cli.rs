@@ -513,3 +513,23 @@ fn a_scenario_flag_the_file_contradicts_is_warned_about() {
     let o = binc(&args, &d);
     assert!(o.stderr.is_empty(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_run_predicted_not_to_fit_in_memory_is_refused_up_front() {
+    let d = scratch("memory");
+    for (args, needle) in [
+        (
+            &["run", "--quiet", "--out", "o", "--max-memory-mb", "1"][..],
+            "config key `swarm.n` = 520: the beacon protocol would need about",
+        ),
+        (&["run", "--out", "o", "--max-memory-mb", "0"][..], "--max-memory-mb 0: must be a positive number"),
+        (&["reproduce", "--quick", "--quiet", "--out", "o", "--max-memory-mb", "1"][..], "config key `swarm.n`"),
+    ] {
+        let o = binc(args, &d);
+        assert_bad_input(&o, needle);
+        assert!(!d.join("o").exists(), "{args:?} wrote its output directory");
+    }
+    // The default limit is the machine's available memory: a built-in run fits.
+    let o = binc(&["run", "--quiet", "--out", "o", "--set", "sim.duration_s=1"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -13,7 +13,7 @@ pub mod stats;
 use std::path::{Path, PathBuf};
 
 pub use figures::{ExperimentResult, analyse};
-pub use runs::{Plan, check_plots, execute};
+pub use runs::{Plan, check_memory, check_plots, execute};
 pub use spec::Experiment;
 
 /// Errors of a reproduction.
@@ -48,6 +48,9 @@ pub enum ReproError {
         #[source]
         source: plot::PlotError,
     },
+    /// The runs would not fit in memory (bad input).
+    #[error("{0}")]
+    Memory(String),
     /// Reading or writing a file failed.
     #[error("{path}")]
     Io {
@@ -69,7 +72,11 @@ impl ReproError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            ReproError::Spec(_) | ReproError::Config { .. } | ReproError::Output(_) | ReproError::Unknown(..)
+            ReproError::Spec(_)
+                | ReproError::Config { .. }
+                | ReproError::Output(_)
+                | ReproError::Unknown(..)
+                | ReproError::Memory(_)
         )
     }
 }

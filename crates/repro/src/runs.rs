@@ -108,6 +108,36 @@ fn cost(cfg: &Config) -> f64 {
     n * n * cfg.sim.duration_s
 }
 
+/// Refuses `plan` up front if its unfinished runs would not fit in memory:
+/// one alone above `limit_mb` (the memory available now when `None`), or
+/// the `jobs` largest together, which may run at once (then the error
+/// gives the `--jobs` that fits).
+pub fn check_memory(plan: &Plan, out: &Path, jobs: usize, limit_mb: Option<f64>) -> Result<(), ReproError> {
+    let Some(limit) = limit_mb.or_else(binc_sim::memory::available_mb) else { return Ok(()) };
+    let mut need = Vec::new();
+    for (e, refs) in &plan.experiments {
+        for r in refs.iter().filter(|r| !finished(out, &r.id)) {
+            let cfg = &plan.runs[&r.id];
+            let refused = |source| ReproError::Config { experiment: e.name.clone(), series: r.series.clone(), source };
+            let init = InitialState::from_config(cfg).map_err(refused)?;
+            let mb = binc_sim::memory::check(cfg, &init, Some(limit)).map_err(refused)?;
+            need.push((mb, r.id.clone()));
+        }
+    }
+    // A run shared by experiments counts once.
+    need.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    need.dedup_by(|a, b| a.1 == b.1);
+    need.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let at_once: f64 = need.iter().take(jobs).map(|(mb, _)| mb).sum();
+    if at_once > limit {
+        let fits = (1..jobs).rev().find(|&j| need.iter().take(j).map(|(mb, _)| mb).sum::<f64>() <= limit).unwrap_or(1);
+        return Err(ReproError::Memory(format!(
+            "--jobs {jobs}: the {jobs} largest runs at once would need about {at_once:.0} MB, more than {limit:.0} MB of memory; use --jobs {fits} (or raise --max-memory-mb)"
+        )));
+    }
+    Ok(())
+}
+
 /// Runs every unfinished run of `plan` on `jobs` worker threads, longest
 /// first, each run alone on its thread. `progress(done, total)` is called
 /// after each run. Returns (runs made, runs found finished).
@@ -233,4 +263,42 @@ fn probe(cfg: &Config) -> Result<(Vec<String>, serde_json::Value), ReproError> {
     let header = header?.lines().next().unwrap_or_default().split(',').map(String::from).collect();
     let summary = serde_json::to_value(&summary).map_err(|e| io(std::io::Error::other(e)))?;
     Ok((header, summary))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_that_do_not_fit_at_once_are_refused_with_the_jobs_that_fit() {
+        let e = crate::load_experiments(None).unwrap().into_iter().find(|e| e.name == "overhead").unwrap();
+        let plan = Plan::new(vec![e], true).unwrap();
+        let out = std::env::temp_dir().join(format!("binc-memory-plan-{}", std::process::id()));
+        let mut need: Vec<f64> = plan
+            .runs
+            .values()
+            .map(|c| {
+                binc_sim::memory::predicted_mb(
+                    c,
+                    &binc_sim::memory::Features::measure(c, &InitialState::from_config(c).unwrap()),
+                )
+            })
+            .collect();
+        need.sort_by(|a, b| b.total_cmp(a));
+        // Room for the largest run and a bit, not for the two largest.
+        let limit = need[0] + need[1] * 0.5;
+        assert!(check_memory(&plan, &out, 1, Some(limit)).is_ok());
+        let e = check_memory(&plan, &out, 2, Some(limit)).unwrap_err();
+        assert!(e.is_bad_input());
+        assert!(
+            e.to_string().starts_with("--jobs 2: the 2 largest runs at once")
+                && e.to_string().ends_with("use --jobs 1 (or raise --max-memory-mb)"),
+            "{e}"
+        );
+        // A run too large alone is named with its experiment and series.
+        let e = check_memory(&plan, &out, 1, Some(need[0] * 0.9)).unwrap_err();
+        assert!(e.is_bad_input());
+        let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+        assert!(text.starts_with("experiment `overhead`, series `") && text.contains("config key `swarm.n`"), "{text}");
+    }
 }

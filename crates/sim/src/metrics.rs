@@ -239,6 +239,12 @@ impl UnionFind {
         self.size[a as usize] += self.size[b as usize];
     }
 
+    /// The size of every set.
+    pub fn component_sizes(&mut self) -> Vec<usize> {
+        let roots: Vec<u32> = (0..self.parent.len() as u32).filter(|&x| self.find(x) == x).collect();
+        roots.iter().map(|&x| self.size[x as usize] as usize).collect()
+    }
+
     /// (number of sets, size of the largest).
     pub fn components(&mut self) -> (usize, usize) {
         let n = self.parent.len();
