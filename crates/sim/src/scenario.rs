@@ -39,6 +39,7 @@ impl InitialState {
         let half = cfg.swarm.area_side_m / 2.0;
         let center = DVec2::from(cfg.swarm.area_center_m);
         let mut placed = Spacing::new(cfg.swarm.safety_distance_m);
+        let mut courses = Courses::new(cfg);
         let mut positions = Vec::with_capacity(cfg.swarm.n as usize);
         let mut velocities = Vec::with_capacity(cfg.swarm.n as usize);
         for i in 0..cfg.swarm.n {
@@ -47,7 +48,7 @@ impl InitialState {
                 center + DVec2::new(rng.random_range(-half..=half), rng.random_range(-half..=half))
             };
             let mut p = draw(&mut rng);
-            let v = match cfg.swarm.initial_velocity {
+            let velocity = |rng: &mut rand_pcg::Pcg64Mcg| match cfg.swarm.initial_velocity {
                 InitialVelocity::Zero => DVec2::ZERO,
                 InitialVelocity::Random => {
                     let a = rng.random_range(0.0..std::f64::consts::TAU);
@@ -55,6 +56,7 @@ impl InitialState {
                     DVec2::from_angle(a) * s
                 }
             };
+            let mut v = velocity(&mut rng);
             // A position closer than the safety distance to an earlier
             // node's is drawn again, further along the node's own stream
             // (its velocity stays the one first drawn).
@@ -72,7 +74,28 @@ impl InitialState {
                 }
                 p = draw(&mut rng);
             }
+            // A random velocity that puts the node on a collision course
+            // with an earlier node, too fast for the two to brake apart, is
+            // drawn again, further along the node's own stream.
+            let mut tries = 0;
+            while !courses.can_brake(p, v) {
+                tries += 1;
+                if tries > MAX_PLACEMENT_TRIES {
+                    return Err(ConfigError::Key {
+                        key: "swarm.initial_speed_mps".into(),
+                        message: format!(
+                            "{} m/s is too fast for {} UAVs in a {} m square: no velocity lets them all brake apart before swarm.safety_distance_m = {} m; lower it or enlarge swarm.area_side_m",
+                            cfg.swarm.initial_speed_mps,
+                            cfg.swarm.n,
+                            cfg.swarm.area_side_m,
+                            cfg.swarm.safety_distance_m
+                        ),
+                    });
+                }
+                v = velocity(&mut rng);
+            }
             placed.insert(p);
+            courses.insert(p, v);
             positions.push(p);
             velocities.push(v);
         }
@@ -116,6 +139,63 @@ impl Spacing {
         if self.min > 0.0 {
             let c = self.cell(p);
             self.cells.entry(c).or_default().push(p);
+        }
+    }
+}
+
+/// The nodes placed so far with their random initial velocities, in
+/// square cells of the distance within which two of them could need to
+/// brake: a pair whose straight courses would pass closer than the safety
+/// distance must be able to stop closing first, both braking at `a_max`
+/// after one control step (docs/model.md, Deployment).
+struct Courses {
+    on: bool,
+    safety: f64,
+    a_max: f64,
+    dt: f64,
+    cell: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<(DVec2, DVec2)>>,
+}
+
+impl Courses {
+    fn new(cfg: &Config) -> Courses {
+        let s = &cfg.swarm;
+        let closing = 2.0 * s.initial_speed_mps;
+        let dt = cfg.sim.dt_s;
+        let on = s.initial_velocity == InitialVelocity::Random && s.safety_distance_m > 0.0 && closing > 0.0;
+        let cell = s.safety_distance_m + closing * closing / (4.0 * s.a_max_mps2) + closing * dt;
+        Courses { on, safety: s.safety_distance_m, a_max: s.a_max_mps2, dt, cell, cells: Default::default() }
+    }
+
+    fn key(&self, p: DVec2) -> (i64, i64) {
+        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+    }
+
+    /// Whether a node at `p` moving at `v` and every placed node can avoid
+    /// coming closer than the safety distance.
+    fn can_brake(&self, p: DVec2, v: DVec2) -> bool {
+        if !self.on {
+            return true;
+        }
+        let (cx, cy) = self.key(p);
+        let ok = |&(q, u): &(DVec2, DVec2)| {
+            let (rel, dv) = (q - p, u - v);
+            let d = rel.length();
+            let closing = -rel.dot(dv) / d.max(f64::MIN_POSITIVE);
+            if closing <= 0.0 {
+                return true;
+            }
+            let t = (closing * d / dv.length_squared()).max(0.0);
+            let miss = (rel + dv * t).length();
+            miss >= self.safety || d - self.safety >= closing * closing / (4.0 * self.a_max) + closing * self.dt
+        };
+        (-1..=1).all(|dx| (-1..=1).all(|dy| self.cells.get(&(cx + dx, cy + dy)).is_none_or(|c| c.iter().all(ok))))
+    }
+
+    fn insert(&mut self, p: DVec2, v: DVec2) {
+        if self.on {
+            let k = self.key(p);
+            self.cells.entry(k).or_default().push((p, v));
         }
     }
 }
@@ -183,6 +263,48 @@ mod tests {
     use crate::config::ScenarioKind;
 
     #[test]
+    fn random_initial_velocities_let_every_pair_brake_apart() {
+        // 2,000 UAVs in a 1 km square at up to 20 m/s: a pair on a course
+        // closer than 5 m must be able to stop closing, both braking at
+        // 5 m/s^2 after one 0.1 s step.
+        let mut c = Config::builtin(ScenarioKind::Straight);
+        c.swarm.n = 2000;
+        c.swarm.area_side_m = 1000.0;
+        c.swarm.initial_velocity = InitialVelocity::Random;
+        let unsafe_pairs = |s: &InitialState| {
+            let (p, v) = (&s.positions, &s.velocities);
+            let mut bad = 0;
+            for i in 0..p.len() {
+                for j in i + 1..p.len() {
+                    let (rel, dv) = (p[j] - p[i], v[j] - v[i]);
+                    let d = rel.length();
+                    let closing = -rel.dot(dv) / d;
+                    if closing <= 0.0 {
+                        continue;
+                    }
+                    let miss = (rel + dv * (closing * d / dv.length_squared())).length();
+                    if miss < 5.0 && d - 5.0 < closing * closing / 20.0 + closing * 0.1 {
+                        bad += 1;
+                    }
+                }
+            }
+            bad
+        };
+        let s = InitialState::from_config(&c).unwrap();
+        assert_eq!(unsafe_pairs(&s), 0);
+        assert!(s.velocities.iter().all(|v| v.length() <= 20.0));
+        // Drawn without the rule (no safety distance), some pairs are.
+        c.swarm.safety_distance_m = 0.0;
+        assert!(unsafe_pairs(&InitialState::from_config(&c).unwrap()) > 10);
+        // A swarm too crowded for its speed is refused, naming the key.
+        c.swarm.safety_distance_m = 5.0;
+        c.swarm.area_side_m = 60.0;
+        c.swarm.n = 100;
+        let e = InitialState::from_config(&c).unwrap_err().to_string();
+        assert!(e.starts_with("config key `swarm.initial_speed_mps`"), "{e}");
+    }
+
+    #[test]
     fn random_placement_keeps_the_safety_distance() {
         // 2,000 UAVs in a 1 km square: about 157 pairs would be closer
         // than 5 m if drawn independently.
@@ -199,15 +321,21 @@ mod tests {
         assert_eq!(close, 0);
         assert!(g.iter().all(|p| p.x.abs() <= 500.0 && p.y.abs() <= 500.0));
         // Only the nodes that had to move did: with no minimum spacing the
-        // first draws are the same, and so are all velocities.
+        // first draws are the same, and so are the velocities of the nodes
+        // that kept their first position and were on no collision course.
         c.swarm.safety_distance_m = 0.0;
         let free = InitialState::from_config(&c).unwrap();
         let moved = (0..g.len()).filter(|&i| g[i] != free.positions[i]).count();
         assert!(moved > 50 && moved < 400, "{moved} moved");
-        assert_eq!(s.velocities, free.velocities);
-        // A square too small for the swarm is refused, naming the key.
+        let kept = (0..g.len()).filter(|&i| g[i] == free.positions[i]).collect::<Vec<_>>();
+        let same = kept.iter().filter(|&&i| s.velocities[i] == free.velocities[i]).count();
+        // (87 % here, where UAVs are 22 m apart on average.)
+        assert!(same > kept.len() * 8 / 10 && same < kept.len(), "{same} of {}", kept.len());
+        // A square too small for the swarm is refused, naming the key
+        // (at rest: moving, the braking rule would refuse it first).
         c.swarm.safety_distance_m = 5.0;
         c.swarm.area_side_m = 100.0;
+        c.swarm.initial_velocity = InitialVelocity::Zero;
         let e = InitialState::from_config(&c).unwrap_err().to_string();
         assert!(e.contains("swarm.area_side_m") && e.contains("too small"), "{e}");
     }
