@@ -150,7 +150,7 @@ pub fn analyse(
     sizes.dedup();
     let title = retitle(&e.title, &sizes);
     let mut figures = Vec::new();
-    for p in &e.plot {
+    for (k, p) in e.plot.iter().enumerate() {
         let lines = match p.kind {
             PlotKind::Sweep => sweep_lines(e, p, refs, &summaries),
             PlotKind::Time => time_lines(e, p, refs, out)?,
@@ -172,7 +172,7 @@ pub fn analyse(
                     (_, PlotKind::Sweep) => "Number of UAVs".into(),
                     _ => "Time (s)".into(),
                 };
-                let title = if e.plot.len() > 1 { format!("{} ({})", title, p.file) } else { title.clone() };
+                let title = panel_title(p, k, &title, &sizes);
                 plot::lines(&files, &title, &x_label, &p.y_label, &lines, kind == PlotKind::Sweep)
                     .map_err(|source| ReproError::Plot { path: files[0].display().to_string(), source })?;
             }
@@ -182,6 +182,23 @@ pub fn analyse(
     let mut experiment = e.clone();
     experiment.title = title;
     Ok(ExperimentResult { experiment, tidy, figures, runs: refs.len(), wall_time_s: wall })
+}
+
+/// A panel's title: its own `title`, else the experiment's for the first
+/// panel and, for the others, their own metric (the y label without its
+/// unit in parentheses).
+fn panel_title(p: &Plot, k: usize, experiment: &str, sizes: &[u32]) -> String {
+    if !p.title.is_empty() {
+        return retitle(&p.title, sizes);
+    }
+    if k == 0 || p.y_label.is_empty() {
+        return experiment.to_string();
+    }
+    let label = p.y_label.trim();
+    match label.rfind(" (") {
+        Some(i) if label.ends_with(')') => label[..i].to_string(),
+        _ => label.to_string(),
+    }
 }
 
 /// The title with its `N = <number>` set to the swarm size actually run
@@ -354,4 +371,19 @@ fn write_trajectory_csv(path: &Path, panels: &[Panel]) -> Result<(), ReproError>
         }
     }
     write_csv(path, &header, &rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_panel_is_titled_by_its_own_metric() {
+        let text = "name = \"x\"\nfigure = \"f\"\ntitle = \"Overhead (N = 520)\"\npaper = \"p\"\nscenario = \"straight\"\nn = [60]\nseeds = 1\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"a\"\nkind = \"sweep\"\ny = [\"collisions\"]\ny_label = \"Overhead per node (kbit/s)\"\n[[plot]]\nfile = \"b\"\nkind = \"sweep\"\ny = [\"collisions\"]\ny_label = \"Route reachability (fraction of sampled pairs)\"\n[[plot]]\nfile = \"c\"\nkind = \"time\"\ny = [\"clusters\"]\ny_label = \"Clusters\"\ntitle = \"Clusters when heads fail (N = 520)\"\n";
+        let e = crate::spec::Experiment::parse("x.toml", text).unwrap();
+        let t = |k: usize| panel_title(&e.plot[k], k, "Overhead (N = 60)", &[60]);
+        assert_eq!(t(0), "Overhead (N = 60)");
+        assert_eq!(t(1), "Route reachability");
+        assert_eq!(t(2), "Clusters when heads fail (N = 60)");
+    }
 }

@@ -113,7 +113,19 @@ fn draw_lines<DB: DrawingBackend>(
         .y_label_area_size(64)
         .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
         .map_err(err)?;
-    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw().map_err(err)?;
+    // Swarm sizes and times are whole numbers: "550", not "550.0".
+    let x_tick = |x: &f64| {
+        let t = format!("{x:.2}");
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&x_tick)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
     for (k, l) in lines.iter().enumerate() {
         let c = COLOURS[k % COLOURS.len()];
         if !error_bars && l.points.len() > 1 && l.points.iter().any(|p| p.2 > 0.0) {
@@ -207,4 +219,28 @@ fn draw_panels<DB: DrawingBackend>(
         }
     }
     root.present().map_err(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn swarm_sizes_are_labelled_as_whole_numbers() {
+        let dir = std::env::temp_dir().join(format!("binc-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = [dir.join("t.svg"), dir.join("t.png")];
+        let points = [520.0, 640.0, 760.0, 880.0, 1000.0].iter().map(|&n| (n, n / 100.0, 0.5, 2)).collect();
+        let line = Line { label: "A".into(), series: "A".into(), scenario: "straight".into(), y: 0, n: None, points };
+        lines(&files, "T", "Number of UAVs", "Y", &[line], true).unwrap();
+        let svg = std::fs::read_to_string(&files[0]).unwrap();
+        let ticks: Vec<&str> = svg
+            .split("<text")
+            .filter_map(|t| t.split('>').nth(1))
+            .map(|t| t.split('<').next().unwrap_or("").trim())
+            .collect();
+        assert!(ticks.iter().any(|t| *t == "600" || *t == "700"), "whole-number ticks: {ticks:?}");
+        assert!(!ticks.iter().any(|t| t.ends_with("50.0") || t.ends_with("00.0")), "no '550.0': {ticks:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -120,6 +120,10 @@ pub struct Plot {
     /// X axis label (default "Number of UAVs" or "Time (s)").
     #[serde(default)]
     pub x_label: String,
+    /// Panel title (default: the experiment's title on its first plot, the
+    /// y label's metric on the others).
+    #[serde(default)]
+    pub title: String,
     /// For sweeps: report each line's mean relative difference to these
     /// lines (series labels).
     #[serde(default)]
