@@ -204,7 +204,7 @@ impl Courses {
 /// skipped; blank lines and `#` comments (whole lines or after a row) are
 /// ignored. Errors name the file and its line (blank lines counted).
 pub fn read_positions(path: &Path) -> Result<InitialState, ConfigError> {
-    let file = path.display().to_string();
+    let file = crate::config::printable(&path.display().to_string());
     let text =
         std::fs::read_to_string(path).map_err(|e| ConfigError::File { file: file.clone(), message: e.to_string() })?;
     parse_positions(&file, &text)

@@ -57,12 +57,18 @@ pub struct Overrides {
     pub file_text: Option<String>,
 }
 
+/// `s` with its control characters escaped (`\n` for a newline), for a
+/// user's text quoted in a one-line error.
+pub(crate) fn printable(s: &str) -> String {
+    s.chars().flat_map(|c| if c.is_control() { c.escape_default().collect::<Vec<_>>() } else { vec![c] }).collect()
+}
+
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 fn read_file(path: &Path, text: Option<&str>) -> Result<Table, ConfigError> {
-    let file = path.display().to_string();
+    let file = printable(&path.display().to_string());
     let read;
     let text = match text {
         Some(t) => t,
@@ -127,7 +133,7 @@ fn merge(base: &mut Table, top: Table) {
 fn scenario_kind(name: &str) -> Result<ScenarioKind, ConfigError> {
     ScenarioKind::from_name(name).ok_or_else(|| ConfigError::Key {
         key: "scenario".to_string(),
-        message: format!("unknown scenario `{name}`; allowed: straight, obstacle"),
+        message: format!("unknown scenario `{}`; allowed: straight, obstacle", printable(name)),
     })
 }
 
@@ -325,6 +331,18 @@ mod tests {
         for e in [with_sets(&["swarm.nn=3"]).unwrap_err(), with_sets(&["sim.dt_s=0"]).unwrap_err()] {
             assert!(!e.to_string().contains('\n'));
         }
+    }
+
+    #[test]
+    fn user_text_in_an_error_stays_on_one_line() {
+        // Found by the scenario fuzz target: a scenario name with a newline
+        // (TOML drops the one right after the opening quotes).
+        let text = "scenario = '''\n[som]\nscenab'''";
+        let o = Overrides { file: Some("f.toml".into()), file_text: Some(text.into()), ..Overrides::default() };
+        let e = Config::resolve(&o).unwrap_err().to_string();
+        assert_eq!(e, "config key `scenario`: unknown scenario `[som]\\nscenab`; allowed: straight, obstacle");
+        let o = Overrides { file: Some("a\nb.toml".into()), ..Overrides::default() };
+        assert!(!Config::resolve(&o).unwrap_err().to_string().contains('\n'));
     }
 
     #[test]

@@ -11,6 +11,7 @@ mod load;
 mod validate;
 
 pub use faults::{FaultChannel, FaultConfig, FaultKind, FaultRole};
+pub(crate) use load::printable;
 pub use load::{ConfigError, Overrides};
 
 use binc_control::pigeon::PigeonParams;
