@@ -35,6 +35,12 @@ enum Command {
     Bench(crate::bench::BenchArgs),
     /// Regenerate the paper's evaluation figures (Section V).
     Reproduce(ReproduceArgs),
+    /// Write RUN_DIR/view.html: the run's playback in a browser (one
+    /// self-contained file).
+    View {
+        /// The output directory of a `binc run`.
+        run_dir: PathBuf,
+    },
 }
 
 #[derive(Args)]
@@ -97,6 +103,11 @@ struct RunArgs {
     /// the memory available now, MemAvailable in /proc/meminfo).
     #[arg(long, value_name = "MB")]
     max_memory_mb: Option<f64>,
+    /// Also write view.html, the run's playback in a browser (`binc view`).
+    /// Records link snapshots every 10 s unless output.links_interval_s is
+    /// set.
+    #[arg(long)]
+    view: bool,
 }
 
 #[derive(Subcommand)]
@@ -179,6 +190,11 @@ pub fn main() -> Result<()> {
         }
         Command::Bench(b) => crate::bench::bench(b, cli.threads),
         Command::Reproduce(r) => reproduce(r),
+        Command::View { run_dir } => {
+            let path = binc_view::write_view(&run_dir)?;
+            println!("view: {}", path.display());
+            Ok(())
+        }
     }
 }
 
@@ -247,8 +263,22 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let (cfg, notes) =
+    let (mut cfg, notes) =
         Config::resolve_with_notes(&Overrides { file: a.file, scenario: a.scenario, set: a.set, file_text: None })?;
+    if a.view {
+        if cfg.output.trajectory_interval_s == 0.0 {
+            return Err(ConfigError::Range {
+                key: "output.trajectory_interval_s".into(),
+                value: "0".into(),
+                allowed: "must be positive with --view: the playback is made of trajectory snapshots".into(),
+            }
+            .into());
+        }
+        if cfg.output.links_interval_s == 0.0 {
+            cfg.output.links_interval_s = VIEW_LINKS_INTERVAL_S;
+            cfg.validate()?;
+        }
+    }
     for w in notes.iter().chain(&cfg.warnings()) {
         eprintln!("warning: {w}");
     }
@@ -277,7 +307,7 @@ fn run(a: RunArgs) -> Result<()> {
             .with_second_interfaces(binc_sim::network::second_interfaces(sim.config()));
         sim.set_packet_tap(Box::new(tap));
     }
-    let result = simulate(&mut sim, out, a.quiet, a.dump_routing, &dir);
+    let result = simulate(&mut sim, out, a.quiet, Extras { dump_routing: a.dump_routing, view: a.view }, &dir);
     if let Some(tmp) = pcap_tmp {
         if result.is_err() {
             let _ = std::fs::remove_file(&tmp);
@@ -287,7 +317,17 @@ fn run(a: RunArgs) -> Result<()> {
     result
 }
 
-fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, dump_routing: bool, dir: &Path) -> Result<()> {
+/// The link snapshot interval `binc run --view` records with, s, unless the
+/// configuration sets one.
+const VIEW_LINKS_INTERVAL_S: f64 = 10.0;
+
+/// Optional outputs of a run, written before it is moved into place.
+struct Extras {
+    dump_routing: bool,
+    view: bool,
+}
+
+fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, extras: Extras, dir: &Path) -> Result<()> {
     let bar = progress_bar(sim.steps_total(), quiet);
     show(&bar);
     let start = Instant::now();
@@ -298,8 +338,12 @@ fn simulate(sim: &mut Simulation, mut out: RunOutput, quiet: bool, dump_routing:
     })
     .with_context(|| format!("writing {}", dir.display()))?;
     bar.finish_and_clear();
-    if dump_routing {
+    if extras.dump_routing {
         write_routing(sim, out.dir()).with_context(|| format!("writing routing tables to {}", dir.display()))?;
+    }
+    if extras.view {
+        out.flush().with_context(|| format!("writing {}", dir.display()))?;
+        binc_view::write_view(out.dir()).with_context(|| format!("writing the view of {}", dir.display()))?;
     }
     if let Some(tap) = sim.take_packet_tap() {
         tap.finish().context("writing the pcap file")?;

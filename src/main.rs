@@ -14,6 +14,7 @@ fn main() -> ExitCode {
                 c.downcast_ref::<binc_sim::ConfigError>().is_some()
                     || c.downcast_ref::<cli::BadArgument>().is_some()
                     || c.downcast_ref::<binc_repro::ReproError>().is_some_and(|r| r.is_bad_input())
+                    || c.downcast_ref::<binc_view::ViewError>().is_some()
             });
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(if bad_input { 2 } else { 1 })

@@ -60,7 +60,14 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
             args.extend_from_slice(SMALL);
             args.extend_from_slice(&["--set", "swarm.initial_velocity=random", "--set", &p, "--set", &c, "--set", &m]);
             args.extend_from_slice(&["--set", h, "--set", iface]);
-            args.extend_from_slice(&["--set", "traffic.flows=4", "--set", "traffic.start_s=5", "--dump-routing"]);
+            args.extend_from_slice(&[
+                "--set",
+                "traffic.flows=4",
+                "--set",
+                "traffic.start_s=5",
+                "--dump-routing",
+                "--view",
+            ]);
             let o = binc(&args, &d);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             fs::rename(d.join("x.pcap"), d.join(&out).join("capture.pcap")).unwrap();
@@ -74,6 +81,8 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
             "routes.csv",
             "mpr.csv",
             "capture.pcap",
+            "links.csv",
+            "view.html",
         ] {
             let x = fs::read(a.join(f)).unwrap();
             assert!(!x.is_empty());
@@ -215,6 +224,12 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
         (&["--set", "control.algorithm=binc", "--set", "network.protocol=olsr"], "control.algorithm"),
         (&["--set", "control.algorithm=flocking"], "control.algorithm"),
         (&["--set", "control.pigeon.follow_levels=0"], "control.pigeon.follow_levels"),
+        (&["--set", "output.links_interval_s=-1"], "output.links_interval_s"),
+        (
+            &["--set", "output.links_interval_s=10", "--set", "output.trajectory_interval_s=0"],
+            "output.links_interval_s",
+        ),
+        (&["--view", "--set", "output.trajectory_interval_s=0"], "output.trajectory_interval_s"),
     ];
     for (args, needle) in cases {
         let mut all = vec!["run", "--quiet", "--out", "never"];
@@ -532,4 +547,108 @@ fn a_run_predicted_not_to_fit_in_memory_is_refused_up_front() {
     // The default limit is the machine's available memory: a built-in run fits.
     let o = binc(&["run", "--quiet", "--out", "o", "--set", "sim.duration_s=1"], &d);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn binc_view_writes_the_playback_of_a_run_and_refuses_what_is_not_one() {
+    let d = scratch("view");
+    let o = run_small(&d, "run", &["--set", "network.protocol=binc", "--set", "output.links_interval_s=5"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!d.join("run/view.html").exists(), "only --view or binc view writes it");
+    let o = binc(&["view", "run"], &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("view: run/view.html"));
+    let html = fs::read_to_string(d.join("run/view.html")).unwrap();
+    assert!(html.contains("binc view") && html.contains("N = 60"), "the page names its run");
+    assert!(!html.contains("<script src") && !html.contains("http://") && !html.contains("https://"), "self-contained");
+    // The same run gives the same page.
+    let o = binc(&["view", "run"], &d);
+    assert!(o.status.success());
+    assert_eq!(fs::read_to_string(d.join("run/view.html")).unwrap(), html);
+    assert!(hidden(&d.join("run")).iter().all(|h| h == ".binc-run"), "no temporary left: {:?}", hidden(&d.join("run")));
+
+    // Not a run directory; a run without trajectories; a damaged file.
+    fs::create_dir_all(d.join("plain")).unwrap();
+    fs::write(d.join("plain/notes.txt"), "mine").unwrap();
+    assert_bad_input(&binc(&["view", "plain"], &d), "not a binc run directory");
+    assert_bad_input(&binc(&["view", "nowhere"], &d), "nowhere");
+    let o = run_small(&d, "still", &["--set", "output.trajectory_interval_s=0"]);
+    assert!(o.status.success());
+    assert_bad_input(&binc(&["view", "still"], &d), "output.trajectory_interval_s");
+    assert!(!d.join("still/view.html").exists());
+    let traj = fs::read_to_string(d.join("run/trajectories.csv")).unwrap();
+    let cut: String = traj.lines().take(90).map(|l| format!("{l}\n")).collect();
+    fs::write(d.join("run/trajectories.csv"), cut).unwrap();
+    fs::remove_file(d.join("run/view.html")).unwrap();
+    assert_bad_input(&binc(&["view", "run"], &d), "trajectories.csv");
+    assert!(!d.join("run/view.html").exists(), "nothing half-written");
+}
+
+#[test]
+fn links_are_the_protocols_symmetric_links_within_range() {
+    // Static UAVs on the disk channel: a symmetric link can only join two
+    // UAVs within the short range, and long links join heads.
+    let d = scratch("links");
+    let o = run_small(
+        &d,
+        "run",
+        &[
+            "--set",
+            "network.protocol=binc",
+            "--set",
+            "swarm.mobility=static",
+            "--set",
+            "radio.short.model=disk",
+            "--set",
+            "radio.long.model=disk",
+            "--set",
+            "output.links_interval_s=10",
+            "--set",
+            "output.trajectory_interval_s=5",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let traj = fs::read_to_string(d.join("run/trajectories.csv")).unwrap();
+    // (time, node) -> (x, y, role, neighbours)
+    let mut at: std::collections::BTreeMap<(String, u32), (f64, f64, String, u32)> = Default::default();
+    for row in traj.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        at.insert(
+            (f[0].into(), f[1].parse().unwrap()),
+            (f[2].parse().unwrap(), f[3].parse().unwrap(), f[7].into(), f[10].parse().unwrap()),
+        );
+    }
+    let links = fs::read_to_string(d.join("run/links.csv")).unwrap();
+    let mut degree: std::collections::BTreeMap<(String, u32), u32> = Default::default();
+    let (mut short, mut long) = (0, 0);
+    for row in links.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        assert!(["10", "20"].contains(&f[0]), "link snapshots at 10 and 20 s: {row}");
+        let (a, b): (u32, u32) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+        assert!(a < b, "{row}");
+        let (pa, pb) = (&at[&(f[0].into(), a)], &at[&(f[0].into(), b)]);
+        let dist = (pa.0 - pb.0).hypot(pa.1 - pb.1);
+        if f[1] == "short" {
+            short += 1;
+            assert!(dist <= 200.0 + 1e-6, "{row}: {dist} m apart");
+            *degree.entry((f[0].into(), a)).or_default() += 1;
+            *degree.entry((f[0].into(), b)).or_default() += 1;
+        } else {
+            long += 1;
+            assert_eq!(f[1], "long");
+            assert!(dist <= 1000.0 + 1e-6, "{row}: {dist} m apart");
+            assert!(pa.2 == "head" && pb.2 == "head", "{row}: long links join heads ({} {})", pa.2, pb.2);
+        }
+    }
+    assert!(short > 50 && long > 0, "{short} short, {long} long links");
+    // Each node's own count of symmetric neighbours is at most its links
+    // (a link is listed when either end holds it).
+    for ((t, i), (_, _, _, k)) in &at {
+        if t == "10" || t == "20" {
+            assert!(*k <= degree.get(&(t.clone(), *i)).copied().unwrap_or(0), "node {i} at {t} s: {k}");
+        }
+    }
+    let counted: u32 = at.iter().filter(|((t, _), _)| t == "20").map(|(_, v)| v.3).sum();
+    let listed: u32 = degree.iter().filter(|((t, _), _)| t == "20").map(|(_, k)| k).sum();
+    assert!(counted >= listed / 2 && counted > 0, "{counted} counted, {listed} link ends");
 }

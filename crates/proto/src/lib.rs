@@ -265,6 +265,17 @@ pub trait Protocol: Send + Sync {
         None
     }
 
+    /// Appends to `out`, by id, the node's symmetric 1-hop neighbours on
+    /// radio `channel` at `now` (RFC 3626 section 4.3, N_status = SYM): its
+    /// links as the protocol sees them, for inspection (the viewer's link
+    /// snapshots and neighbour counts); routing never calls it. Protocols
+    /// without a link set list the neighbours whose reports are valid.
+    fn symmetric_neighbours(&self, now: SimTime, channel: Channel, out: &mut Vec<NodeId>) {
+        if channel == Channel::Short {
+            out.extend(self.neighbours().valid_at(now).map(|(n, _)| n));
+        }
+    }
+
     /// Input counters.
     fn stats(&self) -> ProtocolStats;
 }

@@ -21,6 +21,6 @@ pub mod summary;
 pub mod traffic;
 
 pub use config::{Config, ConfigError, Overrides};
-pub use engine::{NullObserver, Observer, SimError, Simulation};
+pub use engine::{NodeState, NullObserver, Observer, SimError, Simulation, Snapshot};
 pub use scenario::InitialState;
 pub use summary::Summary;

@@ -299,6 +299,10 @@ pub struct Sample {
     pub min_obstacle_distance_m: Option<f64>,
     /// Bits transmitted by all nodes so far, kbit.
     pub cumulative_overhead_kbit: f64,
+    /// The part of it sent on the short radio (inside clusters), kbit.
+    pub cumulative_overhead_short_kbit: f64,
+    /// The part of it sent on the long radio (between heads), kbit.
+    pub cumulative_overhead_long_kbit: f64,
     /// Receptions lost so far, all causes.
     pub cumulative_packets_lost: u64,
     /// Fraction of the sampled ordered node pairs (a, b) for which following

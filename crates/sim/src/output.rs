@@ -8,13 +8,12 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use binc_proto::SimTime;
-use glam::DVec2;
 
 use binc_proto::ClusterRole;
 
 use crate::clusters::ClusterEvent;
 use crate::config::{Config, ConfigError};
-use crate::engine::{FaultEvent, Observer, SimError};
+use crate::engine::{FaultEvent, Observer, SimError, Snapshot};
 use crate::metrics::Sample;
 use crate::summary::Summary;
 
@@ -26,8 +25,13 @@ pub mod files {
     pub const SUMMARY: &str = "summary.json";
     /// One row per sample interval.
     pub const TIMESERIES: &str = "timeseries.csv";
-    /// Positions and velocities per snapshot.
+    /// Positions, velocities and place in the hierarchy per snapshot.
     pub const TRAJECTORIES: &str = "trajectories.csv";
+    /// The protocols' symmetric links per link snapshot (only with
+    /// `output.links_interval_s`).
+    pub const LINKS: &str = "links.csv";
+    /// The playback of a run (`binc view`, `binc run --view`).
+    pub const VIEW: &str = "view.html";
     /// Role and head changes (clustered protocols).
     pub const CLUSTER_EVENTS: &str = "cluster_events.csv";
     /// When each fault started and ended, and the nodes it took (only for
@@ -107,6 +111,7 @@ pub struct RunOutput {
     tmp_dir: PathBuf,
     timeseries: csv::Writer<BufWriter<File>>,
     trajectories: Option<BufWriter<File>>,
+    links: Option<BufWriter<File>>,
     cluster_events: BufWriter<File>,
     faults: Option<BufWriter<File>>,
     replace: bool,
@@ -226,6 +231,7 @@ impl RunOutput {
             final_dir: dir.to_path_buf(),
             timeseries: csv::Writer::from_writer(BufWriter::new(File::create(tmp_dir.join(files::TIMESERIES))?)),
             trajectories: None,
+            links: None,
             cluster_events: BufWriter::new(File::create(tmp_dir.join(files::CLUSTER_EVENTS))?),
             faults: None,
             tmp_dir,
@@ -241,8 +247,13 @@ impl RunOutput {
         }
         if cfg.output.trajectory_interval_s > 0.0 {
             let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::TRAJECTORIES))?);
-            writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps,head")?;
+            writeln!(w, "time_s,node,x_m,y_m,vx_mps,vy_mps,head,role,leader,level,neighbours")?;
             out.trajectories = Some(w);
+            if cfg.output.links_interval_s > 0.0 {
+                let mut w = BufWriter::new(File::create(out.tmp_dir.join(files::LINKS))?);
+                writeln!(w, "time_s,channel,a,b")?;
+                out.links = Some(w);
+            }
         }
         Ok(out)
     }
@@ -252,17 +263,23 @@ impl RunOutput {
         &self.tmp_dir
     }
 
+    /// Flushes the files written so far (so that they can be read back
+    /// from [`RunOutput::dir`] before [`RunOutput::finish`]).
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.timeseries.flush()?;
+        for w in [self.trajectories.as_mut(), self.links.as_mut(), Some(&mut self.cluster_events), self.faults.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            w.flush()?;
+        }
+        Ok(())
+    }
+
     /// Writes summary.json, flushes everything and moves the directory into
     /// place (replacing an older run there). Returns the final path.
     pub fn finish(mut self, summary: &Summary) -> io::Result<PathBuf> {
-        self.timeseries.flush()?;
-        if let Some(w) = self.trajectories.as_mut() {
-            w.flush()?;
-        }
-        self.cluster_events.flush()?;
-        if let Some(w) = self.faults.as_mut() {
-            w.flush()?;
-        }
+        self.flush()?;
         let json = serde_json::to_string_pretty(summary).map_err(io::Error::other)?;
         fs::write(self.tmp_dir.join(files::SUMMARY), json + "\n")?;
         // No interrupt removes the directory while it is renamed into place.
@@ -309,11 +326,7 @@ impl Observer for RunOutput {
 
     fn cluster_events(&mut self, t: SimTime, events: &[ClusterEvent]) -> Result<(), SimError> {
         let ts = t.as_secs_f64();
-        let role = |r: ClusterRole| match r {
-            ClusterRole::Unclustered => "unclustered",
-            ClusterRole::Member => "member",
-            ClusterRole::Head => "head",
-        };
+        let role = role_name;
         let head = |h: Option<u32>| h.map_or(String::new(), |h| h.to_string());
         for e in events {
             writeln!(
@@ -329,13 +342,33 @@ impl Observer for RunOutput {
         Ok(())
     }
 
-    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> Result<(), SimError> {
+    fn snapshot(&mut self, s: &Snapshot<'_>) -> Result<(), SimError> {
         let Some(w) = self.trajectories.as_mut() else { return Ok(()) };
-        let ts = t.as_secs_f64();
-        for (i, ((p, v), h)) in pos.iter().zip(vel).zip(heads).enumerate() {
-            let h = h.map_or(String::new(), |h| h.to_string());
-            writeln!(w, "{ts},{i},{:.3},{:.3},{:.4},{:.4},{h}", p.x, p.y, v.x, v.y)?;
+        let ts = s.time.as_secs_f64();
+        let id = |h: Option<u32>| h.map_or(String::new(), |h| h.to_string());
+        for (i, ((p, v), n)) in s.pos.iter().zip(s.vel).zip(s.nodes).enumerate() {
+            let (h, l) = (id(n.head), id(n.leader));
+            let role = n.role.map_or("", role_name);
+            let level = n.level.map_or(String::new(), |l| l.to_string());
+            let k = n.neighbours;
+            writeln!(w, "{ts},{i},{:.3},{:.3},{:.4},{:.4},{h},{role},{l},{level},{k}", p.x, p.y, v.x, v.y)?;
+        }
+        if let (Some(w), Some(links)) = (self.links.as_mut(), s.links) {
+            for (c, pairs) in ["short", "long"].into_iter().zip(links) {
+                for (a, b) in pairs {
+                    writeln!(w, "{ts},{c},{a},{b}")?;
+                }
+            }
         }
         Ok(())
+    }
+}
+
+/// A role as cluster_events.csv and trajectories.csv name it.
+pub fn role_name(r: ClusterRole) -> &'static str {
+    match r {
+        ClusterRole::Unclustered => "unclustered",
+        ClusterRole::Member => "member",
+        ClusterRole::Head => "head",
     }
 }

@@ -6,8 +6,7 @@ use binc_proto::SimTime;
 use binc_sim::config::ScenarioKind;
 use binc_sim::engine::{PacketTap, TxRecord};
 use binc_sim::metrics::Sample;
-use binc_sim::{Config, InitialState, Observer, SimError, Simulation};
-use glam::DVec2;
+use binc_sim::{Config, InitialState, Observer, SimError, Simulation, Snapshot};
 
 fn small() -> Simulation {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
@@ -29,7 +28,7 @@ impl Observer for FailingObserver {
         }
         Ok(())
     }
-    fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2], _: &[Option<u32>]) -> Result<(), SimError> {
+    fn snapshot(&mut self, _: &Snapshot<'_>) -> Result<(), SimError> {
         Ok(())
     }
 }

@@ -300,6 +300,16 @@ impl Protocol for Binc {
         self.info_of(n, now).filter(|i| i.head == Some(head)).map(|i| i.level)
     }
 
+    /// Short: the cluster-level links of every node; long: a head's links
+    /// to other heads, when the backbone is the long radio.
+    fn symmetric_neighbours(&self, now: SimTime, channel: Channel, out: &mut Vec<NodeId>) {
+        match channel {
+            Channel::Short => out.extend(self.short.sym_neighbours(now).map(|(n, _)| n)),
+            Channel::Long if self.long_channel_enabled() => out.extend(self.long.sym_neighbours(now).map(|(n, _)| n)),
+            Channel::Long => {}
+        }
+    }
+
     fn stats(&self) -> ProtocolStats {
         self.stats
     }

@@ -586,6 +586,12 @@ impl Protocol for Olsr {
         RoutingSnapshot { mprs: self.mpr_set(now).into_iter().collect(), routes: self.routes.iter().copied().collect() }
     }
 
+    fn symmetric_neighbours(&self, now: SimTime, channel: Channel, out: &mut Vec<NodeId>) {
+        if self.channels().contains(&channel) {
+            out.extend(self.nb(channel).sym_neighbours(now).map(|(n, _)| n));
+        }
+    }
+
     fn stats(&self) -> ProtocolStats {
         self.stats
     }

@@ -442,6 +442,12 @@ pub struct ControlConfig {
     pub starling: StarlingParams,
 }
 
+/// Whether an optional interval is unset (serde: such keys are left out of
+/// config.toml).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 /// `[output]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -450,6 +456,12 @@ pub struct OutputConfig {
     pub sample_interval_s: f64,
     /// Interval between trajectories.csv snapshots, s; 0 disables. Default 5.
     pub trajectory_interval_s: f64,
+    /// Interval between links.csv snapshots (taken with the trajectory
+    /// snapshot due then), s; 0 disables. Default 0. Written to config.toml
+    /// only when set, so that runs without links keep their reproduction
+    /// ids.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub links_interval_s: f64,
     /// Ordered node pairs on which route reachability is measured at each
     /// sample. Default 256.
     pub reachability_pairs: u32,
@@ -549,6 +561,7 @@ impl Config {
             output: OutputConfig {
                 sample_interval_s: 1.0,
                 trajectory_interval_s: 5.0,
+                links_interval_s: 0.0,
                 reachability_pairs: 256,
                 reach_min_link_probability: 0.5,
                 max_output_mb: 2000.0,

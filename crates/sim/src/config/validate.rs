@@ -119,15 +119,22 @@ impl Config {
     }
 
     /// Checks every value; the first offending key is reported.
-    /// The size trajectories.csv and timeseries.csv will reach, MB: 64
-    /// bytes per trajectory row (one per UAV and snapshot) and 400 per
-    /// timeseries row (a 150-UAV obstacle run measured 42 and 260).
+    /// The size trajectories.csv, links.csv and timeseries.csv will reach,
+    /// MB: 64 bytes per trajectory row (one per UAV and snapshot), 400 bytes
+    /// per UAV and link snapshot (20 links of 20 bytes), and 400 per
+    /// timeseries row (a 150-UAV obstacle run measured 42 and 260; the
+    /// 1,000-UAV BINC obstacle run 61 bytes per trajectory row and 320 per
+    /// UAV and link snapshot, 18 links of 18 bytes).
     pub fn predicted_output_mb(&self) -> f64 {
         let o = &self.output;
         let d = self.sim.duration_s;
-        let snapshots = if o.trajectory_interval_s > 0.0 { (d / o.trajectory_interval_s).floor() + 1.0 } else { 0.0 };
+        let every = |i: f64| if i > 0.0 { (d / i).floor() + 1.0 } else { 0.0 };
+        let snapshots = every(o.trajectory_interval_s);
+        let link_snapshots = if snapshots > 0.0 { every(o.links_interval_s.max(o.trajectory_interval_s)) } else { 0.0 };
+        let link_snapshots = if o.links_interval_s > 0.0 { link_snapshots } else { 0.0 };
         let samples = if o.sample_interval_s > 0.0 { (d / o.sample_interval_s).floor() + 2.0 } else { 0.0 };
-        (snapshots * f64::from(self.swarm.n) * 64.0 + samples * 400.0) / 1e6
+        let n = f64::from(self.swarm.n);
+        (snapshots * n * 64.0 + link_snapshots * n * 400.0 + samples * 400.0) / 1e6
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -295,6 +302,15 @@ impl Config {
             );
         }
         c.non_negative("output.trajectory_interval_s", self.output.trajectory_interval_s);
+        let links = self.output.links_interval_s;
+        c.non_negative("output.links_interval_s", links);
+        if links > 0.0 && self.output.trajectory_interval_s == 0.0 {
+            c.fail(
+                "output.links_interval_s",
+                links,
+                "needs trajectory snapshots (links are taken with them): set output.trajectory_interval_s > 0, or 0 here",
+            );
+        }
         if self.output.reachability_pairs > 1_000_000 {
             c.fail("output.reachability_pairs", self.output.reachability_pairs, "must be between 0 and 1000000");
         }

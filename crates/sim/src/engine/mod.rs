@@ -37,7 +37,7 @@
 //!
 //! Before the first step, phases index and measure run once (t = 0).
 
-use binc_proto::{Protocol, SimDuration, SimTime};
+use binc_proto::{ClusterRole, Protocol, SimDuration, SimTime};
 use glam::DVec2;
 
 use crate::clusters::{ClusterEvent, ClusterSample};
@@ -70,9 +70,9 @@ use world::World;
 pub trait Observer {
     /// A timeseries row.
     fn sample(&mut self, s: &Sample) -> Result<(), SimError>;
-    /// Positions, velocities and cluster heads (`None`: in no cluster, or
-    /// a protocol without clusters) of every node at `t`.
-    fn snapshot(&mut self, t: SimTime, pos: &[DVec2], vel: &[DVec2], heads: &[Option<u32>]) -> Result<(), SimError>;
+    /// Every node's motion and place in the hierarchy at one instant
+    /// (trajectories.csv, links.csv).
+    fn snapshot(&mut self, s: &Snapshot<'_>) -> Result<(), SimError>;
     /// Role and head changes seen at the end of the step ending at `t`.
     fn cluster_events(&mut self, _t: SimTime, _events: &[ClusterEvent]) -> Result<(), SimError> {
         Ok(())
@@ -83,6 +83,38 @@ pub trait Observer {
     }
 }
 
+/// One node's place in the hierarchy at a snapshot, as the node itself
+/// holds it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeState {
+    /// Its role; `None` for a protocol without clusters.
+    pub role: Option<ClusterRole>,
+    /// Its cluster head (itself for a head; `None` when unclustered).
+    pub head: Option<u32>,
+    /// The formation leader its head named.
+    pub leader: Option<u32>,
+    /// Its social level, hops from the leader (`None`: unassigned).
+    pub level: Option<u8>,
+    /// Its symmetric neighbours on the short radio.
+    pub neighbours: u32,
+}
+
+/// Every node at one instant.
+pub struct Snapshot<'a> {
+    /// When.
+    pub time: SimTime,
+    /// Positions, m.
+    pub pos: &'a [DVec2],
+    /// Velocities, m/s.
+    pub vel: &'a [DVec2],
+    /// Each node's place in the hierarchy.
+    pub nodes: &'a [NodeState],
+    /// The symmetric links as the protocols hold them, short radio then
+    /// long (pairs `a < b`, sorted; a pair is a link if either end lists
+    /// the other), when a link snapshot is due (`output.links_interval_s`).
+    pub links: Option<&'a [Vec<(u32, u32)>; 2]>,
+}
+
 /// An observer that records nothing (benchmarks).
 pub struct NullObserver;
 
@@ -90,7 +122,7 @@ impl Observer for NullObserver {
     fn sample(&mut self, _: &Sample) -> Result<(), SimError> {
         Ok(())
     }
-    fn snapshot(&mut self, _: SimTime, _: &[DVec2], _: &[DVec2], _: &[Option<u32>]) -> Result<(), SimError> {
+    fn snapshot(&mut self, _: &Snapshot<'_>) -> Result<(), SimError> {
         Ok(())
     }
 }

@@ -4,11 +4,11 @@
 
 use std::collections::HashSet;
 
-use binc_proto::{ClusterRole, NoRouteCause, SimDuration, SimTime};
+use binc_proto::{Channel, ClusterRole, NoRouteCause, SimDuration, SimTime};
 use glam::DVec2;
 
 use super::traffic::Walk;
-use super::{Observer, SimError, Simulation};
+use super::{NodeState, Observer, SimError, Simulation, Snapshot};
 use crate::clusters::{ClusterSample, ClusterTracker};
 use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
 use crate::recovery::{RecoveryPoint, RecoveryTracker, bits};
@@ -27,14 +27,20 @@ pub(super) struct Recorder {
     pub next_sample: SimTime,
     /// When the next trajectory snapshot is due.
     pub next_snapshot: SimTime,
+    /// When the next link snapshot is due (with a trajectory snapshot).
+    pub next_links: SimTime,
     /// The last timeseries row.
     pub last_sample: Option<Sample>,
     /// Roles and heads over time.
     pub clusters: ClusterTracker,
     /// Cluster statistics of the last sample.
     pub last_clusters: Option<ClusterSample>,
-    /// Scratch: every node's head for a snapshot.
-    heads: Vec<Option<u32>>,
+    /// Scratch: every node's state for a snapshot.
+    nodes: Vec<NodeState>,
+    /// Scratch: the links of a link snapshot, per radio.
+    links: [Vec<(u32, u32)>; 2],
+    /// Scratch: one node's neighbours.
+    neighbours: Vec<u32>,
     /// Every node's component in the graph of the radios on, as of the
     /// last sample (a data packet's endpoints are connected if equal).
     pub component: Vec<u32>,
@@ -53,10 +59,13 @@ impl Recorder {
             close_pairs: HashSet::new(),
             next_sample: SimTime::ZERO,
             next_snapshot: SimTime::ZERO,
+            next_links: SimTime::ZERO,
             last_sample: None,
             clusters: ClusterTracker::new(n),
             last_clusters: None,
-            heads: Vec::with_capacity(n),
+            nodes: Vec::with_capacity(n),
+            links: [Vec::new(), Vec::new()],
+            neighbours: Vec::new(),
             component: (0..n as u32).collect(),
             walks: RouteWalks::default(),
             recovery: RecoveryTracker::new(faults),
@@ -118,13 +127,47 @@ impl Simulation {
             }
         }
         if self.now >= rec.next_snapshot && cfg.output.trajectory_interval_s > 0.0 {
-            rec.heads.clear();
-            rec.heads.extend(
-                self.protocols
-                    .iter()
-                    .map(|p| p.cluster().filter(|v| v.role != ClusterRole::Unclustered).and_then(|v| v.head)),
-            );
-            obs.snapshot(self.now, &self.world.pos, &self.world.vel, &rec.heads)?;
+            let links_due = cfg.output.links_interval_s > 0.0 && self.now >= rec.next_links;
+            let (now, nb) = (self.now, &mut rec.neighbours);
+            rec.nodes.clear();
+            for p in &self.protocols {
+                nb.clear();
+                p.symmetric_neighbours(now, Channel::Short, nb);
+                let view = p.cluster();
+                let clustered = view.filter(|v| v.role != ClusterRole::Unclustered);
+                rec.nodes.push(NodeState {
+                    role: view.map(|v| v.role),
+                    head: clustered.and_then(|v| v.head),
+                    leader: clustered.and_then(|v| v.leader),
+                    level: clustered.map(|v| v.level).filter(|l| *l != u8::MAX),
+                    neighbours: nb.len() as u32,
+                });
+            }
+            if links_due {
+                for (c, links) in Channel::ALL.into_iter().zip(rec.links.iter_mut()) {
+                    links.clear();
+                    for (a, p) in self.protocols.iter().enumerate() {
+                        nb.clear();
+                        p.symmetric_neighbours(now, c, nb);
+                        let a = a as u32;
+                        links.extend(nb.iter().filter(|b| **b != a).map(|&b| (a.min(b), a.max(b))));
+                    }
+                    links.sort_unstable();
+                    links.dedup();
+                }
+                while rec.next_links <= now {
+                    rec.next_links += SimDuration::from_secs_f64(cfg.output.links_interval_s);
+                }
+            }
+            let w = &self.world;
+            let snap = Snapshot {
+                time: now,
+                pos: &w.pos,
+                vel: &w.vel,
+                nodes: &rec.nodes,
+                links: links_due.then_some(&rec.links),
+            };
+            obs.snapshot(&snap)?;
             rec.next_snapshot += SimDuration::from_secs_f64(cfg.output.trajectory_interval_s);
         }
         if self.now >= self.recorder.next_sample || self.finished() {
@@ -260,6 +303,8 @@ impl Simulation {
             centroid_y_m: centroid.y,
             min_obstacle_distance_m,
             cumulative_overhead_kbit: rec.net.total_bytes() as f64 * 8.0 / 1000.0,
+            cumulative_overhead_short_kbit: rec.net.bytes_sent[0] as f64 * 8.0 / 1000.0,
+            cumulative_overhead_long_kbit: rec.net.bytes_sent[1] as f64 * 8.0 / 1000.0,
             cumulative_packets_lost: rec.net.lost.total(),
             route_reachability: reachability,
             route_connected_share: connected_share,
