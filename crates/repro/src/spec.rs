@@ -128,13 +128,50 @@ pub struct Plot {
     /// lines (series labels).
     #[serde(default)]
     pub relative_to: Vec<String>,
+    /// Draw, instead of the values, each other line's difference to its
+    /// `relative_to` line in percent, `100 (mean / mean_ref - 1)` at each
+    /// N or time (no interval).
+    #[serde(default)]
+    pub relative: bool,
+    /// Values the paper states, drawn as dashed grey horizontal lines.
+    #[serde(default)]
+    pub paper_lines: Vec<PaperLine>,
+    /// Values the paper states, drawn as hollow grey points.
+    #[serde(default)]
+    pub paper_points: Vec<PaperPoint>,
+}
+
+/// A value the paper states for every x (or for `x = [from, to]`): a
+/// dashed grey horizontal line labelled `paper: <label>`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperLine {
+    /// The value, in the plot's y unit.
+    pub y: f64,
+    /// Legend text after `paper: `.
+    pub label: String,
+    /// Only from x = from to x = to (default: across the figure).
+    #[serde(default)]
+    pub x: Option<[f64; 2]>,
+}
+
+/// A value the paper states at one x: a hollow grey point labelled
+/// `paper: <label>`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperPoint {
+    /// N (sweeps) or time in s (time plots).
+    pub x: f64,
+    /// The value, in the plot's y unit.
+    pub y: f64,
+    /// Legend text after `paper: `.
+    pub label: String,
 }
 
 impl Experiment {
     /// Parses and checks an experiment file (`file` names it in errors).
     pub fn parse(file: &str, text: &str) -> Result<Experiment, ReproError> {
-        let mut e: Experiment =
-            toml::from_str(text).map_err(|err| ReproError::spec(file, err.message().trim().replace('\n', " ")))?;
+        let mut e: Experiment = toml::from_str(text).map_err(|err| toml_error(file, text, &err))?;
         e.source = file.to_string();
         let fail = |m: String| Err(ReproError::spec(file, m));
         if e.n.is_empty() || e.seeds == 0 || e.series.is_empty() || e.plot.is_empty() {
@@ -165,6 +202,32 @@ impl Experiment {
                     return fail(format!("plot `{}`: no series `{s}`", p.file));
                 }
             }
+            if p.relative && (p.kind == PlotKind::Trajectories || p.relative_to.is_empty()) {
+                return fail(format!("plot `{}`: `relative` needs a sweep or time plot with `relative_to`", p.file));
+            }
+            let marks = !p.paper_lines.is_empty() || !p.paper_points.is_empty();
+            if marks && p.kind == PlotKind::Trajectories {
+                let m = format!("plot `{}`: `paper_lines` and `paper_points` need a sweep or time plot", p.file);
+                return fail(m);
+            }
+            for l in &p.paper_lines {
+                let xs = l.x.unwrap_or([0.0, 1.0]);
+                if !l.y.is_finite() || !xs.iter().all(|v| v.is_finite()) || xs[0] >= xs[1] {
+                    let m = format!(
+                        "plot `{}`: `paper_lines`: `y` must be a number and `x` [from, to] with from < to",
+                        p.file
+                    );
+                    return fail(m);
+                }
+            }
+            if p.paper_points.iter().any(|q| !q.x.is_finite() || !q.y.is_finite()) {
+                return fail(format!("plot `{}`: `paper_points`: `x` and `y` must be numbers", p.file));
+            }
+            let labels = p.paper_lines.iter().map(|l| &l.label).chain(p.paper_points.iter().map(|q| &q.label));
+            if labels.into_iter().any(|l| l.trim().is_empty()) {
+                let m = format!("plot `{}`: every `paper_lines` and `paper_points` entry needs a `label`", p.file);
+                return fail(m);
+            }
         }
         Ok(e)
     }
@@ -174,6 +237,48 @@ impl Experiment {
         let q = self.quick.as_ref().filter(|_| quick);
         (q.and_then(|q| q.n.clone()).unwrap_or_else(|| self.n.clone()), q.and_then(|q| q.seeds).unwrap_or(self.seeds))
     }
+}
+
+/// A TOML or type error of an experiment file as one line: the file and
+/// line, the key whose value is wrong (and the key holding it, for an
+/// entry of an inline table such as `paper_lines`), and what was expected.
+fn toml_error(file: &str, text: &str, err: &toml::de::Error) -> ReproError {
+    let message = err.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    let Some(span) = err.span().filter(|s| s.start <= text.len()) else { return ReproError::spec(file, message) };
+    let line_no = text[..span.start].matches('\n').count() + 1;
+    let where_ = format!("{file}:{line_no}");
+    if !message.starts_with("invalid ") {
+        // Unknown and missing keys are named by the message itself.
+        return ReproError::spec(&where_, message);
+    }
+    let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+    let before = &text[line_start..span.start];
+    let key_before = |s: &str| {
+        let k = s.trim_end().trim_end_matches('=').trim_end();
+        let start =
+            k.rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')).map_or(0, |i| i + 1);
+        k[start..].to_string()
+    };
+    // The `=` signs outside quoted strings: the key right before the
+    // value, and the line's first key.
+    let mut quote = None;
+    let mut equals = Vec::new();
+    for (i, c) in before.char_indices() {
+        match (quote, c) {
+            (None, '"' | '\'') => quote = Some(c),
+            (Some(q), _) if c == q => quote = None,
+            (None, '=') => equals.push(i),
+            _ => {}
+        }
+    }
+    let inner = equals.last().map(|&i| key_before(&before[..=i])).filter(|k| !k.is_empty());
+    let outer = equals.first().map(|&i| key_before(&before[..=i])).filter(|k| !k.is_empty());
+    let key = match (outer, inner) {
+        (Some(o), Some(i)) if o != i => format!("key `{i}` of `{o}`"),
+        (_, Some(i)) => format!("key `{i}`"),
+        _ => return ReproError::spec(&where_, message),
+    };
+    ReproError::spec(&where_, format!("{key}: {message}"))
 }
 
 #[cfg(test)]
@@ -211,6 +316,53 @@ y = ["collisions"]
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("two plots"));
         let bad = MIN.replace("label = \"A\"", "label = \"A\"\nseeds = 0");
         assert!(Experiment::parse("x.toml", &bad).unwrap_err().to_string().contains("series `A`: `seeds`"));
+    }
+
+    #[test]
+    fn paper_values_are_parsed_and_checked() {
+        let text = format!(
+            "{MIN}relative_to = [\"A\"]\nrelative = true\npaper_lines = [{{ y = -85.2, label = \"-85.2 %\" }}, {{ y = 2, x = [0, 60], label = \"b\" }}]\npaper_points = [{{ x = 520, y = 5565, label = \"5,565 m\" }}]\n"
+        );
+        let e = Experiment::parse("x.toml", &text).unwrap();
+        let p = &e.plot[0];
+        assert!(p.relative);
+        assert_eq!(p.paper_lines[0], PaperLine { y: -85.2, label: "-85.2 %".into(), x: None });
+        assert_eq!(p.paper_lines[1].x, Some([0.0, 60.0]));
+        assert_eq!(p.paper_points, vec![PaperPoint { x: 520.0, y: 5565.0, label: "5,565 m".into() }]);
+        // Optional: a plot without them has none.
+        let e = Experiment::parse("x.toml", MIN).unwrap();
+        assert!(e.plot[0].paper_lines.is_empty() && e.plot[0].paper_points.is_empty() && !e.plot[0].relative);
+        let err = |t: &str| Experiment::parse("x.toml", t).unwrap_err().to_string();
+        // A wrong type names the key, and the key holding it.
+        let e = err(&format!("{MIN}paper_lines = [{{ y = \"a=b\", label = \"l\" }}]\n"));
+        assert!(
+            e.starts_with("x.toml:12: ") && e.contains("key `y` of `paper_lines`") && e.contains("invalid type"),
+            "{e}"
+        );
+        let e = err(&format!("{MIN}paper_points = [{{ x = 520, y = 1, label = 7 }}]\n"));
+        assert!(e.contains("key `label` of `paper_points`"), "{e}");
+        let e = err(&format!("{MIN}paper_lines = 5565\n"));
+        assert!(e.contains("key `paper_lines`") && !e.contains(" of "), "{e}");
+        let e = err(&MIN.replace("title = \"X\"", "title = 3"));
+        assert!(e.starts_with("x.toml:3: key `title`:"), "{e}");
+        assert!(!e.contains('\n'), "one line: {e}");
+        // Unknown keys and missing labels are named too.
+        let e = err(&format!("{MIN}paper_lines = [{{ y = 1, label = \"l\", colour = \"red\" }}]\n"));
+        assert!(e.contains("unknown field `colour`"), "{e}");
+        let e = err(&format!("{MIN}paper_points = [{{ x = 1, y = 1 }}]\n"));
+        assert!(e.contains("missing field `label`"), "{e}");
+        let e = err(&format!("{MIN}paper_lines = [{{ y = 1, label = \" \" }}]\n"));
+        assert!(e.contains("needs a `label`"), "{e}");
+        let e = err(&format!("{MIN}paper_lines = [{{ y = 1, x = [60, 0], label = \"l\" }}]\n"));
+        assert!(e.contains("from < to"), "{e}");
+        let e = err(&format!("{MIN}paper_lines = [{{ y = nan, label = \"l\" }}]\n"));
+        assert!(e.contains("`y` must be a number"), "{e}");
+        // `relative` needs a reference line; marks need axes.
+        let e = err(&format!("{MIN}relative = true\n"));
+        assert!(e.contains("`relative` needs"), "{e}");
+        let traj = MIN.replace("kind = \"sweep\"\ny = [\"collisions\"]", "kind = \"trajectories\"");
+        let e = err(&format!("{traj}paper_lines = [{{ y = 1, label = \"l\" }}]\n"));
+        assert!(e.contains("need a sweep or time plot"), "{e}");
     }
 
     #[test]
