@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use binc_sim::Config;
 
-use crate::plot::{self, Line, Panel};
+use crate::plot::{self, Line, Panel, Reference};
 use crate::runs::{RunRef, run_dir};
 use crate::spec::{Experiment, Plot, PlotKind};
 use crate::stats::mean_ci;
@@ -38,8 +38,13 @@ pub struct FigureResult {
     pub files: [PathBuf; 2],
     /// The aggregate CSV written.
     pub csv: PathBuf,
-    /// Lines drawn: label and (x, mean, ci) points.
+    /// Its title as drawn.
+    pub title: String,
+    /// Lines drawn: label and (x, mean, ci) points; for a `relative` plot,
+    /// the differences in percent (ci NaN: no interval).
     pub lines: Vec<Line>,
+    /// The paper's values drawn beside them.
+    pub references: Vec<Reference>,
 }
 
 /// What an experiment became.
@@ -51,10 +56,11 @@ pub struct ExperimentResult {
     pub tidy: PathBuf,
     /// Its figures.
     pub figures: Vec<FigureResult>,
-    /// Runs and their summed wall time, s.
-    pub runs: usize,
-    /// Summed wall time of the runs, s.
-    pub wall_time_s: f64,
+    /// Each distinct run's wall time, s, by run id (a run several
+    /// experiments share appears in each).
+    pub run_wall_s: BTreeMap<String, f64>,
+    /// How many (series, N, seed) the experiment uses (its runs.csv rows).
+    pub uses: usize,
 }
 
 /// One step of a dotted path: a key of an object, or an index of an array
@@ -125,10 +131,10 @@ pub fn analyse(
     header.extend(values.iter().cloned());
     let mut rows = Vec::new();
     let mut summaries = BTreeMap::new();
-    let mut wall = 0.0;
+    let mut run_wall_s = BTreeMap::new();
     for r in refs {
         let s = summary(out, &r.id)?;
-        wall += lookup(&s, "wall_time_s").unwrap_or(0.0);
+        run_wall_s.insert(r.id.clone(), lookup(&s, "wall_time_s").unwrap_or(0.0));
         let mut row = vec![r.series.clone(), r.scenario.clone(), r.n.to_string(), r.seed.to_string(), r.id.clone()];
         row.extend(values.iter().map(|v| fmt(lookup(&s, v))));
         rows.push(row);
@@ -156,6 +162,9 @@ pub fn analyse(
             PlotKind::Time => time_lines(e, p, refs, out)?,
             PlotKind::Trajectories => Vec::new(),
         };
+        let lines = if p.relative { relative_lines(p, &lines) } else { lines };
+        let references = references(p);
+        let mut drawn_title = title.clone();
         let files = [dir.join(format!("{}.svg", p.file)), dir.join(format!("{}.png", p.file))];
         let csv = dir.join(format!("{}.csv", p.file));
         match p.kind {
@@ -172,16 +181,52 @@ pub fn analyse(
                     (_, PlotKind::Sweep) => "Number of UAVs".into(),
                     _ => "Time (s)".into(),
                 };
-                let title = panel_title(p, k, &title, &sizes);
-                plot::lines(&files, &title, &x_label, &p.y_label, &lines, kind == PlotKind::Sweep)
+                drawn_title = panel_title(p, k, &title, &sizes);
+                plot::lines(&files, &drawn_title, &x_label, &p.y_label, &lines, &references, kind == PlotKind::Sweep)
                     .map_err(|source| ReproError::Plot { path: files[0].display().to_string(), source })?;
             }
         }
-        figures.push(FigureResult { plot: p.clone(), files, csv, lines });
+        figures.push(FigureResult { plot: p.clone(), files, csv, title: drawn_title, lines, references });
     }
     let mut experiment = e.clone();
     experiment.title = title;
-    Ok(ExperimentResult { experiment, tidy, figures, runs: refs.len(), wall_time_s: wall })
+    Ok(ExperimentResult { experiment, tidy, figures, run_wall_s, uses: refs.len() })
+}
+
+/// The paper's values of a plot, as drawn: lines first, then points.
+pub fn references(p: &Plot) -> Vec<Reference> {
+    let lines = p.paper_lines.iter().map(|l| Reference::Line { label: l.label.clone(), y: l.y, x: l.x });
+    let points = p.paper_points.iter().map(|q| Reference::Point { label: q.label.clone(), x: q.x, y: q.y });
+    lines.chain(points).collect()
+}
+
+/// For a `relative` plot: each line that is not a `relative_to` line,
+/// against each `relative_to` line of the same value, scenario and N, as
+/// `100 (mean / mean_ref - 1)` at every x both have (and the reference is
+/// not 0). The ratio of means has no interval here: ci is NaN, and the
+/// count is the smaller of the two.
+pub fn relative_lines(p: &Plot, lines: &[Line]) -> Vec<Line> {
+    let mut out = Vec::new();
+    for reference in &p.relative_to {
+        for l in lines.iter().filter(|l| !p.relative_to.contains(&l.series)) {
+            let Some(base) =
+                lines.iter().find(|b| &b.series == reference && b.y == l.y && b.scenario == l.scenario && b.n == l.n)
+            else {
+                continue;
+            };
+            let points = l
+                .points
+                .iter()
+                .filter_map(|q| {
+                    let b = base.points.iter().find(|b| b.0 == q.0 && b.1 != 0.0)?;
+                    Some((q.0, 100.0 * (q.1 / b.1 - 1.0), f64::NAN, q.3.min(b.3)))
+                })
+                .collect();
+            let label = format!("{} vs {}", l.label, base.label);
+            out.push(Line { label, points, ..l.clone() });
+        }
+    }
+    out
 }
 
 /// A panel's title: its own `title`, else the experiment's for the first
@@ -322,7 +367,7 @@ fn write_aggregate(path: &Path, kind: PlotKind, lines: &[Line]) -> Result<(), Re
             if !sweep {
                 row.push(l.n.map_or(String::new(), |n| n.to_string()));
             }
-            row.extend([format!("{xv}"), format!("{m}"), format!("{ci}"), c.to_string()]);
+            row.extend([format!("{xv}"), format!("{m}"), fmt(Some(ci).filter(|c| c.is_finite())), c.to_string()]);
             rows.push(row);
         }
     }
@@ -376,6 +421,32 @@ fn write_trajectory_csv(path: &Path, panels: &[Panel]) -> Result<(), ReproError>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn relative_lines_are_percent_differences_to_each_reference() {
+        let text = "name = \"x\"\ntitle = \"X\"\nn = [60]\nseeds = 1\n[[series]]\nlabel = \"A\"\n[[series]]\nlabel = \"B\"\n[[series]]\nlabel = \"C\"\n[[plot]]\nfile = \"a\"\nkind = \"sweep\"\ny = [\"collisions\"]\nrelative_to = [\"B\", \"C\"]\nrelative = true\n";
+        let e = crate::spec::Experiment::parse("x.toml", text).unwrap();
+        let line = |s: &str, pts: Vec<(f64, f64)>| Line {
+            label: s.into(),
+            series: s.into(),
+            scenario: "straight".into(),
+            y: 0,
+            n: None,
+            points: pts.into_iter().map(|(x, m)| (x, m, 0.1, 3)).collect(),
+        };
+        let lines = [
+            line("A", vec![(520.0, 1.0), (1000.0, 3.0)]),
+            line("B", vec![(520.0, 4.0), (1000.0, 2.0)]),
+            line("C", vec![(520.0, 0.0), (1000.0, 6.0)]),
+        ];
+        let r = relative_lines(&e.plot[0], &lines);
+        let labels: Vec<&str> = r.iter().map(|l| l.label.as_str()).collect();
+        assert_eq!(labels, ["A vs B", "A vs C"]);
+        assert_eq!(r[0].points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), [(520.0, -75.0), (1000.0, 50.0)]);
+        // No point where the reference is 0; no interval.
+        assert_eq!(r[1].points.len(), 1);
+        assert!((r[1].points[0].1 + 50.0).abs() < 1e-9 && r[1].points[0].2.is_nan());
+    }
 
     #[test]
     fn each_panel_is_titled_by_its_own_metric() {

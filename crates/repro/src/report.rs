@@ -18,6 +18,9 @@ fn esc(s: &str) -> String {
 /// For a sweep with `relative_to`: for each reference line, each other
 /// line's mean over N of `y / y_ref - 1`, in percent.
 pub fn relative(f: &FigureResult) -> Vec<(String, String, f64)> {
+    if f.plot.kind != PlotKind::Sweep || f.plot.relative {
+        return Vec::new();
+    }
     f.plot.relative_to.iter().flat_map(|r| relative_to(f, r)).collect()
 }
 
@@ -70,7 +73,7 @@ pub fn table(f: &FigureResult) -> String {
             // The point at or just before x (none past the line's end).
             let past_end = l.points.last().is_none_or(|p| xv > p.0 + 1e-9);
             match l.points.iter().rev().find(|p| p.0 <= xv + 1e-9).filter(|_| !past_end) {
-                Some(p) if p.3 > 1 => {
+                Some(p) if p.3 > 1 && p.2.is_finite() => {
                     let _ = write!(s, " {} ± {} |", sig(p.1), sig(p.2));
                 }
                 Some(p) => {
@@ -98,8 +101,8 @@ pub fn write(out: &Path, results: &[ExperimentResult], quick: bool) -> Result<()
     let mut html = String::from(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>binc reproduction</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #aaa;padding:2px 8px;text-align:right}svg,img{max-width:100%;height:auto}.paper{background:#f4f4f4;padding:0.5em;border-left:4px solid #888}</style></head><body>\n",
     );
-    let runs: usize = results.iter().map(|r| r.runs).sum();
-    let wall: f64 = results.iter().map(|r| r.wall_time_s).sum();
+    let runs: usize = results.iter().map(|r| r.uses).sum();
+    let wall: f64 = results.iter().map(|r| r.run_wall_s.values().sum::<f64>()).sum();
     let mode = if quick { "--quick (smoke test: small swarms, short runs; not the paper's figures)" } else { "full" };
     let _ =
         writeln!(md, "# binc reproduction\n\nMode: {mode}. {runs} run references, summed run wall time {wall:.0} s.\n");
