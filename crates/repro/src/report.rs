@@ -1,6 +1,7 @@
 //! report.html (self-contained: figures embedded) and report.md (the same
 //! tables, for REPRODUCTION.md).
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
@@ -95,55 +96,135 @@ fn sig(v: f64) -> String {
     format!("{v:.digits$}")
 }
 
+/// `12345` as `12,345`.
+fn thousands(v: f64) -> String {
+    let digits = format!("{:.0}", v.abs());
+    let mut s = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            s.push(',');
+        }
+        s.push(c);
+    }
+    if v < -0.5 { format!("-{s}") } else { s }
+}
+
+/// What the report covers, in plain words.
+pub fn header(results: &[ExperimentResult], quick: bool) -> String {
+    let mut wall: BTreeMap<&str, f64> = BTreeMap::new();
+    for r in results {
+        wall.extend(r.run_wall_s.iter().map(|(id, w)| (id.as_str(), *w)));
+    }
+    let runs = wall.len();
+    let total: f64 = wall.values().sum();
+    let what = if quick {
+        "A quick check (`binc reproduce --quick`): a smoke test of the pipeline with small swarms and short runs. \
+         These are not the paper's figures; run without `--quick` for those."
+    } else {
+        "A full reproduction: the paper's swarm sizes and run lengths."
+    };
+    format!(
+        "{what} {} simulation {} (each configuration and seed is run once and shared between the figures that use it), \
+         {} s of compute in total (the runs' own times, added up). Every value is a mean over seeds; \
+         ± is the half-width of its 95 % confidence interval (Student's t).",
+        thousands(runs as f64),
+        if runs == 1 { "run" } else { "runs" },
+        thousands(total)
+    )
+}
+
+/// Where an experiment's figures stand in the paper, and the command that
+/// makes them again.
+fn provenance(figure: &str, name: &str) -> (String, String) {
+    let figure = if figure.starts_with("Fig") {
+        format!("The paper's {figure}")
+    } else if figure.is_empty() {
+        "Not in the paper".to_string()
+    } else {
+        let mut c = figure.chars();
+        c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+    };
+    (figure, format!("binc reproduce {name}"))
+}
+
+/// The paper's claim, with its `R<k>: ` tag (the claims of
+/// REPRODUCTION.md) said in words.
+fn claim(paper: &str) -> String {
+    match paper.split_once(": ") {
+        Some((tag, rest)) if tag.len() > 1 && tag.starts_with('R') && tag[1..].bytes().all(|b| b.is_ascii_digit()) => {
+            format!("The paper's claim ({tag} in REPRODUCTION.md): {rest}")
+        }
+        _ => format!("The paper: {paper}"),
+    }
+}
+
+/// A line under a figure naming the paper's values it draws.
+fn references_note(f: &FigureResult) -> Option<String> {
+    if f.references.is_empty() {
+        return None;
+    }
+    let names: Vec<String> =
+        f.references.iter().map(|r| r.legend().trim_start_matches("paper: ").to_string()).collect();
+    Some(format!("In grey (dashed lines, hollow points): the paper's values, {}.", names.join("; ")))
+}
+
+/// What a figure's table holds.
+fn caption(f: &FigureResult) -> String {
+    let what = if f.plot.y_label.is_empty() { "values".to_string() } else { f.plot.y_label.clone() };
+    if f.plot.relative {
+        format!("{}: {what}, the difference of the means at each point (no interval).", f.title)
+    } else {
+        format!("{}: {what}.", f.title)
+    }
+}
+
 /// Writes report.md and report.html into `out`.
 pub fn write(out: &Path, results: &[ExperimentResult], quick: bool) -> Result<(), ReproError> {
     let mut md = String::new();
     let mut html = String::from(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>binc reproduction</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #aaa;padding:2px 8px;text-align:right}svg,img{max-width:100%;height:auto}.paper{background:#f4f4f4;padding:0.5em;border-left:4px solid #888}</style></head><body>\n",
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>binc reproduction</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #aaa;padding:2px 8px;text-align:right}svg,img{max-width:100%;height:auto}.paper{background:#f4f4f4;padding:0.5em;border-left:4px solid #888}.meta{color:#555}</style></head><body>\n",
     );
-    let runs: usize = results.iter().map(|r| r.uses).sum();
-    let wall: f64 = results.iter().map(|r| r.run_wall_s.values().sum::<f64>()).sum();
-    let mode = if quick { "--quick (smoke test: small swarms, short runs; not the paper's figures)" } else { "full" };
-    let _ =
-        writeln!(md, "# binc reproduction\n\nMode: {mode}. {runs} run references, summed run wall time {wall:.0} s.\n");
-    let _ = writeln!(
-        html,
-        "<h1>binc reproduction</h1><p>Mode: {}. {runs} run references, summed run wall time {wall:.0} s.</p>",
-        esc(mode)
-    );
+    let head = header(results, quick);
+    let _ = writeln!(md, "# binc reproduction\n\n{head}\n");
+    let _ = writeln!(html, "<h1>binc reproduction</h1><p>{}</p>", esc(&head).replace('`', ""));
     for r in results {
         let e = &r.experiment;
-        let _ = writeln!(md, "## {} ({})\n\n{}\n", e.title, e.figure, if e.paper.is_empty() { "" } else { &e.paper });
-        let _ = writeln!(
-            html,
-            "<h2>{} <small>({}, <code>{}</code>)</small></h2>",
-            esc(&e.title),
-            esc(&e.figure),
-            esc(&e.name)
-        );
+        let (figure, command) = provenance(&e.figure, &e.name);
+        let _ = writeln!(md, "## {}\n\n{figure}; made by `{command}`.\n", e.title);
         if !e.paper.is_empty() {
-            let _ = writeln!(html, "<p class=\"paper\">Paper: {}</p>", esc(&e.paper));
+            let _ = writeln!(md, "{}\n", claim(&e.paper));
+        }
+        let _ = writeln!(html, "<h2>{}</h2>", esc(&e.title));
+        let _ = writeln!(html, "<p class=\"meta\">{}; made by <code>{}</code>.</p>", esc(&figure), esc(&command));
+        if !e.paper.is_empty() {
+            let _ = writeln!(html, "<p class=\"paper\">{}</p>", esc(&claim(&e.paper)));
         }
         for f in &r.figures {
-            let _ = writeln!(md, "![{}]({}/{})\n", f.plot.file, e.name, file_name(&f.files[0]));
+            let _ = writeln!(md, "![{}]({}/{})\n", f.title, e.name, file_name(&f.files[0]));
             if f.plot.kind == PlotKind::Trajectories {
                 let png = fs::read(&f.files[1]).map_err(io_err(&f.files[1]))?;
                 let b64 = base64::engine::general_purpose::STANDARD.encode(png);
-                let _ =
-                    writeln!(html, "<p><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"></p>", esc(&f.plot.file));
+                let _ = writeln!(html, "<p><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"></p>", esc(&f.title));
             } else {
                 let svg = fs::read_to_string(&f.files[0]).map_err(io_err(&f.files[0]))?;
                 let svg = svg.trim_start_matches(|c| c != '<').to_string();
                 let _ = writeln!(html, "<div>{svg}</div>");
             }
+            if let Some(note) = references_note(f) {
+                let _ = writeln!(md, "{note}\n");
+                let _ = writeln!(html, "<p>{}</p>", esc(&note));
+            }
             let t = table(f);
             if !t.is_empty() {
+                let c = caption(f);
+                let _ = writeln!(md, "{c}\n");
+                let _ = writeln!(html, "<p class=\"meta\">{}</p>", esc(&c));
                 md.push_str(&t);
                 md.push('\n');
                 html.push_str(&md_table_to_html(&t));
             }
             for (label, reference, pct) in relative(f) {
-                let line = format!("{label} vs {reference}: {pct:+.1} % on average over N");
+                let line = format!("{label} against {reference}: {pct:+.1} % on average over the swarm sizes.");
                 let _ = writeln!(md, "- {line}");
                 let _ = writeln!(html, "<p>{}</p>", esc(&line));
             }
@@ -177,4 +258,49 @@ fn md_table_to_html(t: &str) -> String {
     }
     h.push_str("</table>\n");
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::Experiment;
+
+    fn result(runs: &[(&str, f64)], uses: usize) -> ExperimentResult {
+        let text = "name = \"x\"\ntitle = \"X\"\nn = [10]\nseeds = 1\n[[series]]\nlabel = \"A\"\n[[plot]]\nfile = \"x\"\nkind = \"sweep\"\ny = [\"collisions\"]\n";
+        ExperimentResult {
+            experiment: Experiment::parse("x.toml", text).unwrap(),
+            tidy: "runs.csv".into(),
+            figures: Vec::new(),
+            run_wall_s: runs.iter().map(|(id, w)| (id.to_string(), *w)).collect(),
+            uses,
+        }
+    }
+
+    #[test]
+    fn the_header_counts_each_run_once_in_plain_words() {
+        // Two experiments sharing run "b": three runs, not four.
+        let r = [result(&[("a", 1000.0), ("b", 10_000.0)], 2), result(&[("b", 10_000.0), ("c", 294.0)], 2)];
+        let full = header(&r, false);
+        assert!(full.contains("3 simulation runs") && full.contains("11,294 s of compute"), "{full}");
+        assert!(full.contains("full reproduction") && !full.contains("smoke test"), "{full}");
+        for internal in ["Mode:", "run references", "wall time", "--quick"] {
+            assert!(!full.contains(internal), "{internal}: {full}");
+        }
+        let quick = header(&r[..1], true);
+        assert!(quick.contains("smoke test") && quick.contains("not the paper's figures"), "{quick}");
+        assert!(quick.contains("2 simulation runs") && quick.contains("11,000 s"), "{quick}");
+        assert_eq!(thousands(999.4), "999");
+        assert_eq!(thousands(1_234_567.0), "1,234,567");
+    }
+
+    #[test]
+    fn claims_and_figures_are_said_in_words() {
+        assert_eq!(claim("R7: BINC never enters"), "The paper's claim (R7 in REPRODUCTION.md): BINC never enters");
+        assert_eq!(claim("The paper claims X: Y"), "The paper: The paper claims X: Y");
+        assert_eq!(provenance("Fig. control2", "obstacle").0, "The paper's Fig. control2");
+        assert_eq!(
+            provenance("beyond the paper", "faults"),
+            ("Beyond the paper".into(), "binc reproduce faults".into())
+        );
+    }
 }
