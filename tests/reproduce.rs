@@ -42,6 +42,12 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
     assert_eq!(experiments.len(), 8);
     let html = fs::read_to_string(out.join("report.html")).unwrap();
     let md = fs::read_to_string(out.join("report.md")).unwrap();
+    // The header says in plain words what was run.
+    for text in [&html, &md] {
+        assert!(text.contains("smoke test") && text.contains("not the paper's figures"), "quick said plainly");
+        assert!(text.contains("simulation runs") && !text.contains("run references") && !text.contains("Mode:"));
+    }
+    assert!(experiments.iter().any(|e| e.plot.iter().any(|p| !p.paper_lines.is_empty())), "paper values drawn");
     for e in &experiments {
         let dir = out.join(&e.name);
         // Titles give the N run (`N = 520` becomes the quick size).
@@ -99,10 +105,23 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
                             })
                     };
                     let drawn = series.iter().map(|s| p.y.iter().filter(|y| has_value(s, y)).count()).sum::<usize>();
-                    assert_eq!(lines.len(), drawn * per_size, "{}: lines {lines:?}", p.file);
+                    // A `relative` plot draws each other line against each
+                    // `relative_to` line, labelled "<line> vs <reference>".
+                    let compared = series.iter().filter(|s| !p.relative_to.iter().any(|r| r == *s)).count();
+                    let expected = if p.relative { compared * p.relative_to.len() * p.y.len() } else { drawn };
+                    assert_eq!(lines.len(), expected * per_size, "{}: lines {lines:?}", p.file);
                     assert!(drawn > 0, "{}: no line at all", p.file);
+                    if p.relative {
+                        assert!(lines.iter().all(|l| l.contains(" vs ")), "{}: {lines:?}", p.file);
+                    }
+                    // The paper's values are in the legend.
+                    let marks = p.paper_lines.iter().map(|l| &l.label).chain(p.paper_points.iter().map(|q| &q.label));
+                    for m in marks {
+                        let xml = format!("paper: {m}").replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+                        assert!(svg.contains(&xml), "{}: legend {xml}", p.file);
+                    }
                     for s in &series {
-                        if (series.len() > 1 || p.y.len() == 1) && p.y.iter().any(|y| has_value(s, y)) {
+                        if !p.relative && (series.len() > 1 || p.y.len() == 1) && p.y.iter().any(|y| has_value(s, y)) {
                             assert!(lines.iter().any(|l| l.starts_with(s)), "{}: series {s} in {lines:?}", p.file);
                         }
                     }
