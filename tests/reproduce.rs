@@ -117,7 +117,12 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
                     // The paper's values are in the legend.
                     let marks = p.paper_lines.iter().map(|l| &l.label).chain(p.paper_points.iter().map(|q| &q.label));
                     for m in marks {
-                        let xml = format!("paper: {m}").replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+                        let xml = format!("paper: {m}")
+                            .replace('&', "&amp;")
+                            .replace('<', "&lt;")
+                            .replace('>', "&gt;")
+                            .replace('\'', "&apos;")
+                            .replace('"', "&quot;");
                         assert!(svg.contains(&xml), "{}: legend {xml}", p.file);
                     }
                     for s in &series {
@@ -128,7 +133,12 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
                     let mean = header.iter().position(|h| h == "mean").unwrap();
                     assert!(rows.iter().all(|r| r[mean].parse::<f64>().is_ok()), "{}: means parse", p.file);
                     for l in &lines {
-                        let xml = l.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+                        let xml = l
+                            .replace('&', "&amp;")
+                            .replace('<', "&lt;")
+                            .replace('>', "&gt;")
+                            .replace('\'', "&apos;")
+                            .replace('"', "&quot;");
                         assert!(svg.contains(&xml), "{}: legend {l}", p.file);
                     }
                 }

@@ -171,11 +171,14 @@ fn references_note(f: &FigureResult) -> Option<String> {
 /// What a figure's table holds.
 fn caption(f: &FigureResult) -> String {
     let what = if f.plot.y_label.is_empty() { "values".to_string() } else { f.plot.y_label.clone() };
+    // The title is often the quantity itself: say it once.
+    let metric = what.split(" (").next().unwrap_or_default();
+    let mut c = if metric.eq_ignore_ascii_case(&f.title) { what.clone() } else { format!("{}: {what}", f.title) };
     if f.plot.relative {
-        format!("{}: {what}, the difference of the means at each point (no interval).", f.title)
-    } else {
-        format!("{}: {what}.", f.title)
+        c.push_str(", the difference of the means at each point (no interval)");
     }
+    c.push('.');
+    c
 }
 
 /// Writes report.md and report.html into `out`.
