@@ -226,8 +226,18 @@ pub fn write(out: &Path, results: &[ExperimentResult], quick: bool) -> Result<()
                 md.push('\n');
                 html.push_str(&md_table_to_html(&t));
             }
+            let sizes: Vec<f64> = {
+                let mut v: Vec<f64> = f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).collect();
+                v.sort_by(f64::total_cmp);
+                v.dedup();
+                v
+            };
+            let over = match sizes.as_slice() {
+                [n] => format!("at N = {n}"),
+                _ => "on average over the swarm sizes".to_string(),
+            };
             for (label, reference, pct) in relative(f) {
-                let line = format!("{label} against {reference}: {pct:+.1} % on average over the swarm sizes.");
+                let line = format!("{label} against {reference}: {pct:+.1} % {over}.");
                 let _ = writeln!(md, "- {line}");
                 let _ = writeln!(html, "<p>{}</p>", esc(&line));
             }
