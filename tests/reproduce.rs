@@ -42,6 +42,12 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
     assert_eq!(experiments.len(), 8);
     let html = fs::read_to_string(out.join("report.html")).unwrap();
     let md = fs::read_to_string(out.join("report.md")).unwrap();
+    // The header says in plain words what was run.
+    for text in [&html, &md] {
+        assert!(text.contains("smoke test") && text.contains("not the paper's figures"), "quick said plainly");
+        assert!(text.contains("simulation runs") && !text.contains("run references") && !text.contains("Mode:"));
+    }
+    assert!(experiments.iter().any(|e| e.plot.iter().any(|p| !p.paper_lines.is_empty())), "paper values drawn");
     for e in &experiments {
         let dir = out.join(&e.name);
         // Titles give the N run (`N = 520` becomes the quick size).
@@ -99,17 +105,40 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
                             })
                     };
                     let drawn = series.iter().map(|s| p.y.iter().filter(|y| has_value(s, y)).count()).sum::<usize>();
-                    assert_eq!(lines.len(), drawn * per_size, "{}: lines {lines:?}", p.file);
+                    // A `relative` plot draws each other line against each
+                    // `relative_to` line, labelled "<line> vs <reference>".
+                    let compared = series.iter().filter(|s| !p.relative_to.iter().any(|r| r == *s)).count();
+                    let expected = if p.relative { compared * p.relative_to.len() * p.y.len() } else { drawn };
+                    assert_eq!(lines.len(), expected * per_size, "{}: lines {lines:?}", p.file);
                     assert!(drawn > 0, "{}: no line at all", p.file);
+                    if p.relative {
+                        assert!(lines.iter().all(|l| l.contains(" vs ")), "{}: {lines:?}", p.file);
+                    }
+                    // The paper's values are in the legend.
+                    let marks = p.paper_lines.iter().map(|l| &l.label).chain(p.paper_points.iter().map(|q| &q.label));
+                    for m in marks {
+                        let xml = format!("paper: {m}")
+                            .replace('&', "&amp;")
+                            .replace('<', "&lt;")
+                            .replace('>', "&gt;")
+                            .replace('\'', "&apos;")
+                            .replace('"', "&quot;");
+                        assert!(svg.contains(&xml), "{}: legend {xml}", p.file);
+                    }
                     for s in &series {
-                        if (series.len() > 1 || p.y.len() == 1) && p.y.iter().any(|y| has_value(s, y)) {
+                        if !p.relative && (series.len() > 1 || p.y.len() == 1) && p.y.iter().any(|y| has_value(s, y)) {
                             assert!(lines.iter().any(|l| l.starts_with(s)), "{}: series {s} in {lines:?}", p.file);
                         }
                     }
                     let mean = header.iter().position(|h| h == "mean").unwrap();
                     assert!(rows.iter().all(|r| r[mean].parse::<f64>().is_ok()), "{}: means parse", p.file);
                     for l in &lines {
-                        let xml = l.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+                        let xml = l
+                            .replace('&', "&amp;")
+                            .replace('<', "&lt;")
+                            .replace('>', "&gt;")
+                            .replace('\'', "&apos;")
+                            .replace('"', "&quot;");
                         assert!(svg.contains(&xml), "{}: legend {l}", p.file);
                     }
                 }
