@@ -265,46 +265,75 @@ fn the_view_plays_a_run_and_draws_its_uavs_and_the_obstacle() {
     assert_eq!(b.eval("bincView.stats().errors.length"), serde_json::json!(0));
 }
 
+/// Frames per second while playing, and the mean time of a draw's script,
+/// ms, over `seconds`, with the toggles `short`, `long` and `trails`.
+fn frame_rate(b: &mut Browser, short: bool, long: bool, trails: bool, seconds: f64) -> (f64, f64) {
+    b.eval(&format!(
+        "document.getElementById('show-short').checked = {short}; document.getElementById('show-long').checked = {long}; \
+         document.getElementById('show-trails').checked = {trails}; bincView.setSpeed(1); bincView.setTime(4); bincView.play()"
+    ));
+    let v = b.eval(&format!(
+        "new Promise(r => requestAnimationFrame(() => {{ const s = bincView.stats().drawn, t = performance.now(); \
+         setTimeout(() => {{ const d = bincView.stats(); const k = d.drawn - s; const ms = d.drawMs.slice(-k); \
+         r([k / ((performance.now() - t) / 1000), ms.reduce((a, b) => a + b, 0) / Math.max(1, ms.length)]); }}, {}); }}))",
+        seconds * 1000.0
+    ));
+    b.eval("bincView.pause()");
+    println!("    time per phase so far (ms): {}", b.eval("JSON.stringify(bincView.stats().phases)"));
+    (v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
+}
+
 #[test]
 #[ignore = "needs chromium; .ci/run runs it. A benchmark: it reports the frame rate"]
 fn frame_rate_at_ten_thousand_uavs() {
-    let dir = scratch("fps");
-    let start = Instant::now();
-    binc(
-        &dir,
-        &[
-            "run",
-            "--quiet",
-            "--out",
-            "run",
-            "--view",
-            "--set",
-            "swarm.n=10000",
-            "--set",
-            "network.protocol=binc",
-            "--set",
-            "control.algorithm=binc",
-            "--set",
-            "sim.duration_s=20",
-            "--set",
-            "output.trajectory_interval_s=1",
-        ],
-    );
-    let sim_s = start.elapsed().as_secs_f64();
-    let html = dir.join("run/view.html");
+    // BINC_VIEW_RUN reuses a run directory (when working on the player).
+    let (run, sim_s) = match std::env::var("BINC_VIEW_RUN") {
+        Ok(dir) => (PathBuf::from(dir), 0.0),
+        Err(_) => {
+            let dir = scratch("fps");
+            let start = Instant::now();
+            binc(
+                &dir,
+                &[
+                    "run",
+                    "--quiet",
+                    "--out",
+                    "run",
+                    "--view",
+                    "--set",
+                    "swarm.n=10000",
+                    "--set",
+                    "network.protocol=binc",
+                    "--set",
+                    "control.algorithm=binc",
+                    "--set",
+                    "sim.duration_s=12",
+                    "--set",
+                    "output.trajectory_interval_s=1",
+                    "--set",
+                    "output.links_interval_s=4",
+                ],
+            );
+            (dir.join("run"), start.elapsed().as_secs_f64())
+        }
+    };
+    let html = run.join("view.html");
     let mb = fs::metadata(&html).unwrap().len() as f64 / 1e6;
     let mut b = Browser::launch(1280, 800);
     b.open(&html);
     assert_eq!(b.eval("bincView.ready"), serde_json::json!(true));
-    b.eval("document.getElementById('show-short').checked = true; bincView.setSpeed(1); bincView.setTime(0); bincView.play()");
-    let measure = "new Promise(r => { const s = bincView.stats().drawn, t = performance.now(); \
-                   setTimeout(() => { const d = bincView.stats(); const ms = d.drawMs.slice(-60); \
-                   r([(d.drawn - s) / ((performance.now() - t) / 1000), ms.reduce((a, b) => a + b, 0) / ms.length]); }, 5000); })";
-    let v = b.eval(measure);
-    let (fps, draw_ms) = (v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
-    println!(
-        "view of 10,000 UAVs ({mb:.1} MB, {sim_s:.0} s to simulate): {fps:.1} frames/s in headless Chromium, {draw_ms:.1} ms per draw (links and markers)"
-    );
-    assert!(fps > 0.0 && draw_ms > 0.0, "it drew");
+    assert_eq!(b.eval("bincView.meta.n"), serde_json::json!(10000));
+    let links = b.eval("bincView.setTime(6); bincView.linkCounts()");
+    println!("view of 10,000 UAVs: {mb:.1} MB, {sim_s:.0} s to simulate; [short, long] links at 4 s: {links}");
+    for (what, short, long, trails) in [
+        ("markers only", false, false, false),
+        ("markers and head links (the default)", false, true, false),
+        ("with short links", true, true, false),
+        ("with trails", false, true, true),
+    ] {
+        let (fps, ms) = frame_rate(&mut b, short, long, trails, 4.0);
+        println!("  {what}: {fps:.1} frames/s, {ms:.1} ms of script per frame");
+        assert!(fps > 0.0 && ms > 0.0, "it drew");
+    }
     assert!(b.errors.is_empty(), "console errors: {:?}", b.errors);
 }

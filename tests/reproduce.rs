@@ -48,6 +48,14 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
         assert!(text.contains("simulation runs") && !text.contains("run references") && !text.contains("Mode:"));
     }
     assert!(experiments.iter().any(|e| e.plot.iter().any(|p| !p.paper_lines.is_empty())), "paper values drawn");
+    // Each run with trajectories has its playback, linked from the report.
+    let links: Vec<&str> = html.split("<a href=\"").skip(1).filter_map(|s| s.split('"').next()).collect();
+    let views: Vec<&&str> = links.iter().filter(|l| l.ends_with("view.html")).collect();
+    assert!(views.len() >= 4, "playbacks linked: {views:?}");
+    for v in &views {
+        let page = fs::read_to_string(out.join(v)).unwrap_or_else(|e| panic!("{v}: {e}"));
+        assert!(page.contains("bincView"), "{v} is a playback");
+    }
     for e in &experiments {
         let dir = out.join(&e.name);
         // Titles give the N run (`N = 520` becomes the quick size).

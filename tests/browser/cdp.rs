@@ -32,7 +32,9 @@ pub struct Browser {
 impl Browser {
     /// Starts Chromium with a `width` x `height` page.
     pub fn launch(width: u32, height: u32) -> Browser {
-        let profile = std::env::temp_dir().join(format!("binc-chromium-{}-{width}", std::process::id()));
+        static LAUNCHED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = LAUNCHED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let profile = std::env::temp_dir().join(format!("binc-chromium-{}-{k}", std::process::id()));
         let _ = std::fs::remove_dir_all(&profile);
         let mut child = Command::new(chromium())
             .args(["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--mute-audio"])

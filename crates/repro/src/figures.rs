@@ -61,6 +61,10 @@ pub struct ExperimentResult {
     pub run_wall_s: BTreeMap<String, f64>,
     /// How many (series, N, seed) the experiment uses (its runs.csv rows).
     pub uses: usize,
+    /// The playback of each of its runs that recorded trajectories:
+    /// (series, N, seed, path of view.html relative to the output
+    /// directory).
+    pub views: Vec<(String, u32, u64, String)>,
 }
 
 /// One step of a dotted path: a key of an object, or an index of an array
@@ -190,7 +194,8 @@ pub fn analyse(
     }
     let mut experiment = e.clone();
     experiment.title = title;
-    Ok(ExperimentResult { experiment, tidy, figures, run_wall_s, uses: refs.len() })
+    let views = views(refs, out)?;
+    Ok(ExperimentResult { experiment, tidy, figures, run_wall_s, uses: refs.len(), views })
 }
 
 /// The paper's values of a plot, as drawn: lines first, then points.
@@ -403,6 +408,25 @@ fn trajectory_panels(
         panels.push(Panel { label: format!("{s} (N={}, seed {})", r.n, r.seed), snapshots, obstacle });
     }
     Ok(panels)
+}
+
+/// Writes each run's view.html that is missing (runs with trajectories
+/// only) and lists them.
+fn views(refs: &[RunRef], out: &Path) -> Result<Vec<(String, u32, u64, String)>, ReproError> {
+    let mut list = Vec::new();
+    for r in refs {
+        let dir = run_dir(out, &r.id);
+        if !dir.join(binc_sim::output::files::TRAJECTORIES).is_file() {
+            continue;
+        }
+        let view = dir.join(binc_sim::output::files::VIEW);
+        if !view.is_file() {
+            binc_view::write_view(&dir)?;
+        }
+        let rel = view.strip_prefix(out).unwrap_or(&view).to_string_lossy().into_owned();
+        list.push((r.series.clone(), r.n, r.seed, rel));
+    }
+    Ok(list)
 }
 
 fn write_trajectory_csv(path: &Path, panels: &[Panel]) -> Result<(), ReproError> {

@@ -51,6 +51,9 @@ pub enum ReproError {
     /// The runs would not fit in memory (bad input).
     #[error("{0}")]
     Memory(String),
+    /// A run's playback (view.html) could not be written.
+    #[error(transparent)]
+    View(#[from] binc_view::ViewError),
     /// Reading or writing a file failed.
     #[error("{path}")]
     Io {

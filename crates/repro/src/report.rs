@@ -243,12 +243,59 @@ pub fn write(out: &Path, results: &[ExperimentResult], quick: bool) -> Result<()
             }
             md.push('\n');
         }
+        if !r.views.is_empty() {
+            let _ = writeln!(
+                md,
+                "Each run's playback (open in a browser): runs/<run>/view.html; report.html links them.\n"
+            );
+            html.push_str(&views_table(&r.views));
+        }
     }
     html.push_str("</body></html>\n");
     let p = out.join("report.md");
     fs::write(&p, md).map_err(io_err(&p))?;
     let p = out.join("report.html");
     fs::write(&p, html).map_err(io_err(&p))
+}
+
+/// The runs' playbacks as a table: one row per series, one column per N,
+/// a link per seed.
+fn views_table(views: &[(String, u32, u64, String)]) -> String {
+    let mut series: Vec<&str> = Vec::new();
+    let mut sizes: Vec<u32> = Vec::new();
+    for (s, n, _, _) in views {
+        if !series.contains(&s.as_str()) {
+            series.push(s);
+        }
+        if !sizes.contains(n) {
+            sizes.push(*n);
+        }
+    }
+    sizes.sort_unstable();
+    let mut h = format!(
+        "<details><summary>Play back its runs ({} playbacks; each opens in a browser, no network needed)</summary><table><tr><th>series</th>",
+        views.len()
+    );
+    for n in &sizes {
+        let _ = write!(h, "<th>N = {n}</th>");
+    }
+    h.push_str("</tr>");
+    for s in &series {
+        let _ = write!(h, "<tr><td>{}</td>", esc(s));
+        for n in &sizes {
+            h.push_str("<td>");
+            let cell: Vec<String> = views
+                .iter()
+                .filter(|(vs, vn, _, _)| vs == s && vn == n)
+                .map(|(_, _, seed, path)| format!("<a href=\"{}\">seed {seed}</a>", esc(path)))
+                .collect();
+            h.push_str(&cell.join(" "));
+            h.push_str("</td>");
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</table></details>\n");
+    h
 }
 
 fn file_name(p: &Path) -> String {
@@ -286,6 +333,7 @@ mod tests {
             figures: Vec::new(),
             run_wall_s: runs.iter().map(|(id, w)| (id.to_string(), *w)).collect(),
             uses,
+            views: Vec::new(),
         }
     }
 
@@ -315,5 +363,25 @@ mod tests {
             provenance("beyond the paper", "faults"),
             ("Beyond the paper".into(), "binc reproduce faults".into())
         );
+    }
+}
+
+#[cfg(test)]
+mod view_tests {
+    use super::*;
+
+    #[test]
+    fn the_playback_table_links_every_run_by_series_and_size() {
+        let v = |s: &str, n, seed, p: &str| (s.to_string(), n, seed, p.to_string());
+        let views = vec![
+            v("BINC", 520, 1, "runs/a/view.html"),
+            v("BINC", 520, 2, "runs/b/view.html"),
+            v("Boids", 1000, 1, "runs/c/view.html"),
+        ];
+        let t = views_table(&views);
+        assert!(t.contains("3 playbacks"), "{t}");
+        assert!(t.contains("<th>N = 520</th><th>N = 1000</th>"), "{t}");
+        assert!(t.contains("<a href=\"runs/a/view.html\">seed 1</a> <a href=\"runs/b/view.html\">seed 2</a>"), "{t}");
+        assert!(t.contains("<tr><td>Boids</td><td></td><td><a href=\"runs/c/view.html\">seed 1</a>"), "{t}");
     }
 }

@@ -19,8 +19,19 @@
   const P = PALETTE.length;
   const colourSlot = { unclustered: P, flat: P + 1 };
 
+  // Three layers: the base (background, obstacle, trails, links) and the
+  // top (heads, leaders, hover, compass, scale) are 2D canvases; the
+  // markers between them are rasterised into pixels by this script (Skia
+  // rasterises ten thousand anti-aliased triangles too slowly on the CPU).
   const canvas = $("swarm");
-  const ctx = canvas.getContext("2d");
+  const baseCtx = canvas.getContext("2d");
+  const marks = $("marks");
+  const marksCtx = marks.getContext("2d");
+  const surface = $("top");
+  const topCtx = surface.getContext("2d");
+  let ctx = baseCtx;
+  let image = null;
+  let pixels = null;
   const ui = {
     play: $("play"), slider: $("slider"), clock: $("clock"), speed: $("speed"), short: $("show-short"),
     long: $("show-long"), trails: $("show-trails"), follow: $("follow"), fit: $("fit"), info: $("info"),
@@ -31,7 +42,7 @@
     t: T0, playing: false, speed: 8, view: { cx: 0, cy: 0, s: 0.05 }, hover: -1, selected: -1,
     mouse: null, dirty: true, lastWall: null, width: 1, height: 1,
   };
-  const stats = { drawn: 0, drawMs: [], errors: [] };
+  const stats = { drawn: 0, drawMs: [], errors: [], phases: {} };
   let data = null;
 
   async function inflate(text) {
@@ -105,9 +116,8 @@
 
   // Scratch arrays, one entry per node, filled by each draw.
   const sx = new Float32Array(N), sy = new Float32Array(N), wx = new Float64Array(N), wy = new Float64Array(N);
-  const ang = new Float32Array(N), slot = new Uint8Array(N), order = new Int32Array(N);
+  const ang = new Float32Array(N), slot = new Uint8Array(N);
   const down = new Uint8Array(N);
-  const slotStart = new Int32Array(P + 3);
 
   function frameAt(t) {
     const f = Math.max(0, floorIndex(times, t));
@@ -251,16 +261,18 @@
       [ui.long.checked, frame.long, "rgba(224,123,0,0.75)", 1.3]];
     for (const [on, pairs, colour, width] of layers) {
       if (!on || pairs.length === 0) continue;
+      ctx.strokeStyle = colour;
+      ctx.lineWidth = width;
       ctx.beginPath();
+      let inPath = 0;
       for (let q = 0; q < pairs.length; q += 2) {
         const a = pairs[q], b = pairs[q + 1];
         if (down[a] || down[b]) continue;
         ctx.moveTo(sx[a], sy[a]);
         ctx.lineTo(sx[b], sy[b]);
+        if (++inPath === 500) { ctx.stroke(); ctx.beginPath(); inPath = 0; }
       }
-      ctx.strokeStyle = colour;
-      ctx.lineWidth = width;
-      ctx.stroke();
+      if (inPath) ctx.stroke();
     }
   }
 
@@ -300,26 +312,58 @@
     return c < P ? PALETTE[c] : c === colourSlot.unclustered ? GREY : FLAT_COLOUR;
   }
 
+  // "#rrggbb" as a little-endian RGBA pixel.
+  function pixel(hex) {
+    const v = parseInt(hex.slice(1), 16);
+    return (0xff000000 | ((v & 0xff) << 16) | (v & 0xff00) | ((v >> 16) & 0xff)) >>> 0;
+  }
+  const SLOT_PIXELS = new Uint32Array(P + 2);
+
+  // Fills node i's triangle (as `triangle` draws it) into `pixels`: the
+  // pixels whose centres are inside it, no anti-aliasing.
+  function rasterTriangle(i, r, colour) {
+    const d = window.devicePixelRatio || 1;
+    const W = marks.width, H = marks.height;
+    const c = Math.cos(ang[i]), s = -Math.sin(ang[i]);
+    const x = sx[i] * d, y = sy[i] * d, R = r * d;
+    const ax = x + c * R * 1.6, ay = y + s * R * 1.6;
+    const bx = x - c * R + s * R * 0.9, by = y - s * R - c * R * 0.9;
+    const cx = x - c * R - s * R * 0.9, cy = y - s * R + c * R * 0.9;
+    const x0 = Math.max(0, Math.floor(Math.min(ax, bx, cx))), x1 = Math.min(W - 1, Math.ceil(Math.max(ax, bx, cx)));
+    const y0 = Math.max(0, Math.floor(Math.min(ay, by, cy))), y1 = Math.min(H - 1, Math.ceil(Math.max(ay, by, cy)));
+    if (x0 > x1 || y0 > y1) return;
+    const area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+    if (area === 0) return;
+    const k = area > 0 ? 1 : -1;
+    for (let py = y0; py <= y1; py++) {
+      const qy = py + 0.5;
+      const row = py * W;
+      for (let px = x0; px <= x1; px++) {
+        const qx = px + 0.5;
+        if (k * ((bx - ax) * (qy - ay) - (by - ay) * (qx - ax)) < 0) continue;
+        if (k * ((cx - bx) * (qy - by) - (cy - by) * (qx - bx)) < 0) continue;
+        if (k * ((ax - cx) * (qy - cy) - (ay - cy) * (qx - cx)) < 0) continue;
+        pixels[row + px] = colour;
+      }
+    }
+  }
+
   function drawMarkers(f, counts) {
     const k = f * N;
     const r = Math.min(7, Math.max(2.5, state.view.s * 25));
-    slotStart.fill(0);
+    for (let i = 0; i < N; i++) slot[i] = colourOf(k, i);
+    for (let c = 0; c < P + 2; c++) SLOT_PIXELS[c] = pixel(slotColour(c));
+    pixels.fill(0);
     for (let i = 0; i < N; i++) {
-      slot[i] = colourOf(k, i);
-      slotStart[slot[i] + 1]++;
+      if (!down[i] && data.role[k + i] !== ROLE.HEAD) rasterTriangle(i, r, SLOT_PIXELS[slot[i]]);
     }
-    for (let c = 1; c < slotStart.length; c++) slotStart[c] += slotStart[c - 1];
-    const fill = slotStart.slice();
-    for (let i = 0; i < N; i++) order[fill[slot[i]]++] = i;
-    for (let c = 0; c < P + 2; c++) {
-      ctx.beginPath();
-      for (let q = slotStart[c]; q < slotStart[c + 1]; q++) {
-        const i = order[q];
-        if (!down[i] && data.role[k + i] !== ROLE.HEAD) triangle(i, r);
-      }
-      ctx.fillStyle = slotColour(c);
-      ctx.fill();
-    }
+    marksCtx.putImageData(image, 0, 0);
+    ctx = topCtx;
+    const dpr = window.devicePixelRatio || 1;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, surface.width, surface.height);
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const visible = (i) => sx[i] > -30 && sx[i] < state.width + 30 && sy[i] > -30 && sy[i] < state.height + 30;
     // Heads: larger, outlined; leaders: ringed; lost UAVs: crosses.
     ctx.lineWidth = 1.2;
     ctx.strokeStyle = "#111";
@@ -330,6 +374,7 @@
       if (role === ROLE.UNCLUSTERED) unclustered++;
       if (role !== ROLE.HEAD) continue;
       heads++;
+      if (!visible(i)) continue;
       ctx.beginPath();
       triangle(i, r * 1.5);
       ctx.fillStyle = slotColour(slot[i]);
@@ -340,6 +385,7 @@
     for (let i = 0; i < N; i++) {
       if (down[i] || data.leader[k + i] !== i) continue;
       leaders++;
+      if (!visible(i)) continue;
       ctx.moveTo(sx[i] + r * 2.3, sy[i]);
       ctx.arc(sx[i], sy[i], r * 2.3, 0, 2 * Math.PI);
     }
@@ -393,19 +439,25 @@
 
   function draw() {
     const start = performance.now();
+    const marks = [];
+    const mark = (name) => marks.push([name, performance.now()]);
     const t = state.t;
     const f = worldAt(t);
     if (ui.follow.checked) [state.view.cx, state.view.cy] = centroid();
     const dpr = window.devicePixelRatio || 1;
+    ctx = baseCtx;
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.fillStyle = "#f7f8fa";
     ctx.fillRect(0, 0, state.width, state.height);
     for (let i = 0; i < N; i++) { sx[i] = toScreenX(wx[i]); sy[i] = toScreenY(wy[i]); }
+    mark("world");
     drawObstacle();
     if (ui.trails.checked) drawTrails(f);
     drawLinks(t);
+    mark("links");
     const counts = {};
     drawMarkers(f, counts);
+    mark("markers");
     const target = hoverTarget();
     state.hover = target;
     if (target >= 0) {
@@ -432,7 +484,11 @@
       : `${N} UAVs` + (counts.lost ? `, ${counts.lost} lost (crosses)` : "");
     ui.clock.textContent = `${t.toFixed(1)} s / ${T1.toFixed(0)} s`;
     if (document.activeElement !== ui.slider) ui.slider.value = String(t);
+    mark("overlay");
     drawPlots(t);
+    mark("plots");
+    let prev = start;
+    for (const [name, at] of marks) { stats.phases[name] = (stats.phases[name] || 0) + at - prev; prev = at; }
     stats.drawn++;
     stats.drawMs.push(performance.now() - start);
     if (stats.drawMs.length > 1000) stats.drawMs.shift();
@@ -544,8 +600,12 @@
     const dpr = window.devicePixelRatio || 1;
     state.width = Math.max(1, r.width);
     state.height = Math.max(1, r.height);
-    canvas.width = Math.round(state.width * dpr);
-    canvas.height = Math.round(state.height * dpr);
+    for (const c of [canvas, marks, surface]) {
+      c.width = Math.round(state.width * dpr);
+      c.height = Math.round(state.height * dpr);
+    }
+    image = marksCtx.createImageData(marks.width, marks.height);
+    pixels = new Uint32Array(image.data.buffer);
     state.dirty = true;
     // Resizing clears the canvas: draw again at once, not a frame later.
     if (data) draw();
@@ -599,9 +659,9 @@
         setPlaying(!state.playing);
       }
     });
-    canvas.addEventListener("wheel", (e) => {
+    surface.addEventListener("wheel", (e) => {
       e.preventDefault();
-      const r = canvas.getBoundingClientRect();
+      const r = surface.getBoundingClientRect();
       const mx = e.clientX - r.left, my = e.clientY - r.top;
       const wxm = (mx - state.width / 2) / state.view.s + state.view.cx;
       const wym = (state.height / 2 - my) / state.view.s + state.view.cy;
@@ -612,14 +672,14 @@
       state.dirty = true;
     }, { passive: false });
     let drag = null;
-    canvas.addEventListener("mousedown", (e) => {
+    surface.addEventListener("mousedown", (e) => {
       drag = { x: e.clientX, y: e.clientY, cx: state.view.cx, cy: state.view.cy, moved: false };
-      canvas.classList.add("dragging");
+      surface.classList.add("dragging");
     });
     window.addEventListener("mouseup", (e) => {
-      canvas.classList.remove("dragging");
+      surface.classList.remove("dragging");
       if (drag && !drag.moved) {
-        const r = canvas.getBoundingClientRect();
+        const r = surface.getBoundingClientRect();
         state.mouse = [e.clientX - r.left, e.clientY - r.top];
         state.selected = -1;
         state.selected = hoverTarget();
@@ -627,8 +687,8 @@
       }
       drag = null;
     });
-    canvas.addEventListener("mousemove", (e) => {
-      const r = canvas.getBoundingClientRect();
+    surface.addEventListener("mousemove", (e) => {
+      const r = surface.getBoundingClientRect();
       state.mouse = [e.clientX - r.left, e.clientY - r.top];
       if (drag) {
         const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
@@ -641,7 +701,7 @@
       }
       state.dirty = true;
     });
-    canvas.addEventListener("mouseleave", () => { state.mouse = null; state.dirty = true; });
+    surface.addEventListener("mouseleave", () => { state.mouse = null; state.dirty = true; });
     new ResizeObserver(resize).observe(canvas);
   }
 
@@ -667,7 +727,12 @@
     },
     setView(cx, cy, s) { ui.follow.checked = false; Object.assign(state.view, { cx, cy, s }); draw(); },
     hovered: () => state.hover,
-    stats: () => ({ drawn: stats.drawn, drawMs: stats.drawMs.slice(), errors: stats.errors.slice() }),
+    // Links in the snapshot shown at the slider's time: [short, long].
+    linkCounts() {
+      const k = floorIndex(data.links, state.t, "time");
+      return k < 0 ? [0, 0] : [data.links[k].short.length / 2, data.links[k].long.length / 2];
+    },
+    stats: () => ({ drawn: stats.drawn, drawMs: stats.drawMs.slice(), errors: stats.errors.slice(), phases: { ...stats.phases } }),
   };
   window.bincView = api;
   window.addEventListener("error", (e) => { stats.errors.push(String(e.message)); });
