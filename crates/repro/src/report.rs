@@ -358,7 +358,7 @@ mod tests {
     fn claims_and_figures_are_said_in_words() {
         assert_eq!(claim("R7: BINC never enters"), "The paper's claim (R7 in REPRODUCTION.md): BINC never enters");
         assert_eq!(claim("The paper claims X: Y"), "The paper: The paper claims X: Y");
-        assert_eq!(provenance("Fig. control2", "obstacle").0, "The paper's Fig. control2");
+        assert_eq!(provenance("Fig. 13", "obstacle").0, "The paper's Fig. 13");
         assert_eq!(
             provenance("beyond the paper", "faults"),
             ("Beyond the paper".into(), "binc reproduce faults".into())
