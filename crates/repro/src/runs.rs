@@ -114,23 +114,25 @@ fn cost(cfg: &Config) -> f64 {
 /// gives the `--jobs` that fits).
 pub fn check_memory(plan: &Plan, out: &Path, jobs: usize, limit_mb: Option<f64>) -> Result<(), ReproError> {
     let Some(limit) = limit_mb.or_else(binc_sim::memory::available_mb) else { return Ok(()) };
-    let mut need = Vec::new();
+    // Each unfinished run once, however many experiments share it.
+    let mut by_run: BTreeMap<&str, f64> = BTreeMap::new();
     for (e, refs) in &plan.experiments {
-        for r in refs.iter().filter(|r| !finished(out, &r.id)) {
+        for r in refs {
+            if by_run.contains_key(r.id.as_str()) || finished(out, &r.id) {
+                continue;
+            }
             let cfg = &plan.runs[&r.id];
             let refused = |source| ReproError::Config { experiment: e.name.clone(), series: r.series.clone(), source };
             let init = InitialState::from_config(cfg).map_err(refused)?;
             let mb = binc_sim::memory::check(cfg, &init, Some(limit)).map_err(refused)?;
-            need.push((mb, r.id.clone()));
+            by_run.insert(&r.id, mb);
         }
     }
-    // A run shared by experiments counts once.
-    need.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    need.dedup_by(|a, b| a.1 == b.1);
-    need.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let at_once: f64 = need.iter().take(jobs).map(|(mb, _)| mb).sum();
+    let mut need: Vec<f64> = by_run.into_values().collect();
+    need.sort_by(|a, b| b.total_cmp(a));
+    let at_once: f64 = need.iter().take(jobs).sum();
     if at_once > limit {
-        let fits = (1..jobs).rev().find(|&j| need.iter().take(j).map(|(mb, _)| mb).sum::<f64>() <= limit).unwrap_or(1);
+        let fits = (1..jobs).rev().find(|&j| need.iter().take(j).sum::<f64>() <= limit).unwrap_or(1);
         return Err(ReproError::Memory(format!(
             "--jobs {jobs}: the {jobs} largest runs at once would need about {at_once:.0} MB, more than {limit:.0} MB of memory; use --jobs {fits} (or raise --max-memory-mb)"
         )));
