@@ -409,13 +409,21 @@ fn stale_temporaries_of_dead_processes_are_removed() {
     fs::create_dir(d.join(".other.tmp-99999999")).unwrap();
     fs::write(d.join(".other.tmp-99999999/.binc-run"), "").unwrap();
     fs::write(d.join(".x.pcap.tmp-99999999"), "").unwrap();
-    // Not binc's (no marker): kept.
+    // Named with this host (as binc names them now): removed too.
+    let host = fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    let host: String = host.trim().chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+    fs::create_dir(d.join(format!(".p.tmp-{host}-99999999"))).unwrap();
+    fs::write(d.join(format!(".p.tmp-{host}-99999999/.binc-run")), "").unwrap();
+    // Not binc's (no marker), or another host's on a shared filesystem
+    // (its process cannot be seen from here): kept.
     fs::create_dir(d.join(".mine.tmp-99999999")).unwrap();
+    fs::create_dir(d.join(".q.tmp-othernode7-99999999")).unwrap();
+    fs::write(d.join(".q.tmp-othernode7-99999999/.binc-run"), "").unwrap();
     let o = run_small(&d, "o", &["--pcap", "x.pcap"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut left = hidden(&d);
     left.sort();
-    assert_eq!(left, vec![".mine.tmp-99999999".to_string()]);
+    assert_eq!(left, vec![".mine.tmp-99999999".to_string(), ".q.tmp-othernode7-99999999".to_string()]);
 }
 
 #[test]

@@ -338,3 +338,62 @@ fn the_report_covers_every_experiment_with_outputs() {
         assert!(md.contains("Tiny one") && md.contains("Tiny two"), "{names:?}: {md}");
     }
 }
+
+/// Every file of an experiment's aggregate directory: name -> bytes.
+fn aggregate(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv" || x == "svg"))
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), fs::read(&p).unwrap()))
+        .collect()
+}
+
+#[test]
+fn shards_make_the_same_aggregates_as_one_local_run_and_missing_names_the_rest() {
+    let d = scratch("shards");
+    let exp = ["reproduce", "radial", "obstacle", "--quick", "--quiet"];
+    let with = |out: &str, extra: &[&str]| {
+        let mut a = exp.to_vec();
+        a.extend(["--out", out]);
+        a.extend(extra);
+        binc(&a, &d)
+    };
+    // Shards 0 and 2 of 3 only: the scripts for the missing ones hold shard 1.
+    for i in [0, 2] {
+        let o = with("sharded", &["--shard", &format!("{i}/3")]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).starts_with(&format!("shard {i}/3: ")));
+    }
+    assert!(!d.join("sharded/report.html").exists(), "a shard does not aggregate");
+    let o = with("sharded", &["--slurm", "jobs", "--shards", "3", "--missing"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let array = fs::read_to_string(d.join("jobs/array.sbatch")).unwrap();
+    assert!(array.lines().any(|l| l == "#SBATCH --array=1"), "{array}");
+    let o = with("sharded", &["--shard", "1/3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = with("sharded", &["--slurm", "jobs", "--shards", "3", "--missing"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("every run is finished"), "{o:?}");
+    // Collecting runs nothing more; the aggregates equal a local run's.
+    let mut collect = exp.to_vec();
+    collect.retain(|a| *a != "--quiet");
+    collect.extend(["--out", "sharded"]);
+    let o = binc(&collect, &d);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 to run"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = with("local", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for e in ["radial", "obstacle"] {
+        let (a, b) = (aggregate(&d.join("sharded").join(e)), aggregate(&d.join("local").join(e)));
+        assert!(a.len() >= 3 && a.keys().eq(b.keys()), "{e}: {:?} / {:?}", a.keys(), b.keys());
+        for (name, bytes) in &a {
+            assert!(bytes == &b[name], "{e}/{name} differs between the sharded and the local reproduction");
+        }
+    }
+    // Bad shards are refused with the flag named.
+    for bad in ["3/3", "x"] {
+        let o = with("sharded", &["--shard", bad]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("--shard {bad}: must be I/K")));
+    }
+}

@@ -15,8 +15,9 @@ use crate::stats::mean_ci;
 use crate::{ReproError, file_err, io_err};
 
 /// Summary values every experiment's tidy CSV lists, beside those its
-/// plots draw.
-const STANDARD: [&str; 10] = [
+/// plots draw. Not the wall time: every aggregate file is byte-identical
+/// for the same runs, made locally, in shards or on a cluster.
+const STANDARD: [&str; 9] = [
     "overhead_kbps_per_node.total",
     "final_route_reachability",
     "data.delivery_ratio",
@@ -26,7 +27,6 @@ const STANDARD: [&str; 10] = [
     "obstacle_intrusions",
     "collisions",
     "final_velocity_variance",
-    "wall_time_s",
 ];
 
 /// What a figure became.

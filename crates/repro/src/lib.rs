@@ -7,13 +7,14 @@ pub mod figures;
 pub mod plot;
 pub mod report;
 pub mod runs;
+pub mod slurm;
 pub mod spec;
 pub mod stats;
 
 use std::path::{Path, PathBuf};
 
 pub use figures::{ExperimentResult, analyse};
-pub use runs::{Plan, check_memory, check_plots, execute};
+pub use runs::{Plan, Shard, check_memory, check_plots, execute};
 pub use spec::Experiment;
 
 /// Errors of a reproduction.

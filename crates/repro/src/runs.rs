@@ -91,6 +91,61 @@ impl Plan {
     }
 }
 
+/// Shard `index` of `count` (`--shard I/K`, I from 0): a contiguous part
+/// of the plan's distinct runs in id order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// Which part, from 0.
+    pub index: usize,
+    /// How many parts.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `I/K` with `0 <= I < K`; the error names `--shard` and what is
+    /// allowed.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let bad = || format!("--shard {text}: must be I/K with whole numbers 0 <= I < K (such as 0/4 .. 3/4)");
+        let (i, k) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count) =
+            (i.trim().parse::<usize>().map_err(|_| bad())?, k.trim().parse::<usize>().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The range of positions, among `total` runs in id order, this shard
+    /// holds: `[index * total / count, (index + 1) * total / count)`.
+    pub fn range(self, total: usize) -> std::ops::Range<usize> {
+        self.index * total / self.count..(self.index + 1) * total / self.count
+    }
+}
+
+impl Plan {
+    /// The part of the plan that `shard` runs: its runs, and each
+    /// experiment's references to them.
+    pub fn shard(&self, shard: Shard) -> Plan {
+        let range = shard.range(self.runs.len());
+        let runs: BTreeMap<String, Config> =
+            self.runs.iter().skip(range.start).take(range.len()).map(|(id, c)| (id.clone(), c.clone())).collect();
+        let experiments = self
+            .experiments
+            .iter()
+            .map(|(e, refs)| (e.clone(), refs.iter().filter(|r| runs.contains_key(&r.id)).cloned().collect()))
+            .collect();
+        Plan { runs, experiments }
+    }
+
+    /// The shards of `count` that hold a run not finished in `out`.
+    pub fn unfinished_shards(&self, out: &Path, count: usize) -> Vec<usize> {
+        let ids: Vec<&String> = self.runs.keys().collect();
+        (0..count)
+            .filter(|&index| ids[Shard { index, count }.range(ids.len())].iter().any(|id| !finished(out, id)))
+            .collect()
+    }
+}
+
 /// Where run `id` lives under `out`.
 pub fn run_dir(out: &Path, id: &str) -> PathBuf {
     out.join("runs").join(id)
@@ -269,6 +324,27 @@ fn probe(cfg: &Config) -> Result<(Vec<String>, serde_json::Value), ReproError> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn shards_split_the_runs_into_contiguous_disjoint_parts_covering_them_all() {
+        for total in [0usize, 1, 5, 7, 228] {
+            for count in [1usize, 2, 4, 9] {
+                let mut next = 0;
+                for index in 0..count {
+                    let r = Shard { index, count }.range(total);
+                    assert_eq!(r.start, next, "{index}/{count} of {total}");
+                    assert!(r.len() <= total.div_ceil(count));
+                    next = r.end;
+                }
+                assert_eq!(next, total);
+            }
+        }
+        assert_eq!(Shard::parse("3/4"), Ok(Shard { index: 3, count: 4 }));
+        for bad in ["4/4", "1", "a/4", "1/0", "-1/4", "1/4/5"] {
+            let e = Shard::parse(bad).unwrap_err();
+            assert!(e.starts_with(&format!("--shard {bad}: must be I/K")), "{e}");
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -158,21 +158,57 @@ pub fn remove_temporaries() {
     std::mem::forget(guard);
 }
 
-/// Whether process `pid` may still be running (true where this cannot be
-/// told, so that nothing of a live process is removed).
-fn may_be_alive(pid: u32) -> bool {
+/// This machine's name as temporaries carry it: the host name with every
+/// character but ASCII letters and digits replaced by `_` (`local` where it
+/// cannot be read).
+pub fn host_tag() -> String {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        let name = fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .map(|h| h.trim().to_string())
+            .filter(|h| !h.is_empty())
+            .unwrap_or_else(|| "local".into());
+        name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
+    })
+    .clone()
+}
+
+/// The suffix of this process's temporaries: `<host>-<pid>`. A shared
+/// filesystem may hold other machines' temporaries, whose processes this
+/// one cannot see: only its own host's are ever judged stale.
+pub fn temporary_suffix() -> String {
+    format!("{}-{}", host_tag(), std::process::id())
+}
+
+/// Whether the process `pid` on `host` may still be running (true where
+/// this cannot be told: another host, or no /proc; nothing of a live
+/// process is removed).
+fn may_be_alive(host: Option<&str>, pid: u32) -> bool {
+    if host.is_some_and(|h| h != host_tag()) {
+        return true;
+    }
     if pid == std::process::id() || !Path::new("/proc/self").exists() {
         return true;
     }
     Path::new("/proc").join(pid.to_string()).exists()
 }
 
-/// The process id of a binc temporary named `.<name>.<tag>-<pid>`.
-fn temporary_pid(file_name: &str) -> Option<u32> {
+/// The host and process id of a binc temporary named
+/// `.<name>.<tag>-<host>-<pid>` (or `.<name>.<tag>-<pid>`, as binc named
+/// them before it added the host: this host's).
+fn temporary_owner(file_name: &str) -> Option<(Option<&str>, u32)> {
     let rest = file_name.strip_prefix('.')?;
     let (stem, pid) = rest.rsplit_once('-')?;
-    (stem.ends_with(".tmp") || stem.ends_with(".old")).then_some(())?;
-    pid.parse().ok()
+    let pid = pid.parse().ok()?;
+    let tagged = |s: &str| s.ends_with(".tmp") || s.ends_with(".old");
+    if tagged(stem) {
+        return Some((None, pid));
+    }
+    let (stem, host) = stem.rsplit_once('-')?;
+    (tagged(stem) && !host.is_empty() && host.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        .then_some((Some(host), pid))
 }
 
 /// Removes, in `parent`, the temporaries left by binc processes that are no
@@ -185,8 +221,8 @@ pub fn remove_stale_temporaries(parent: &Path, file: Option<&str>) {
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let Some(pid) = temporary_pid(&name) else { continue };
-        if may_be_alive(pid) {
+        let Some((host, pid)) = temporary_owner(&name) else { continue };
+        if may_be_alive(host, pid) {
             continue;
         }
         let path = e.path();
@@ -203,7 +239,7 @@ pub fn remove_stale_temporaries(parent: &Path, file: Option<&str>) {
 
 fn sibling(dir: &Path, tag: &str) -> PathBuf {
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
-    dir.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
+    dir.with_file_name(format!(".{name}.{tag}-{}", temporary_suffix()))
 }
 
 impl RunOutput {

@@ -37,7 +37,7 @@ impl PcapTap {
     /// Starts a capture that will end up at `path`.
     pub fn create(path: &Path) -> io::Result<PcapTap> {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "capture".into());
-        let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let tmp = path.with_file_name(format!(".{name}.tmp-{}", crate::output::temporary_suffix()));
         let header = PcapHeader { datalink: DataLink::IPV4, ..PcapHeader::default() };
         let writer = PcapWriter::with_header(BufWriter::new(File::create(&tmp)?), header).map_err(io::Error::other)?;
         Ok(PcapTap { writer, tmp, path: path.to_path_buf(), buf: Vec::new(), second_ifaces: false })

@@ -39,7 +39,7 @@ pub fn write_view(run_dir: &Path) -> Result<PathBuf, ViewError> {
     let run = run::read(run_dir)?;
     let html = page::render(&run);
     let path = run_dir.join(binc_sim::output::files::VIEW);
-    let tmp = run_dir.join(format!(".{}.tmp-{}", binc_sim::output::files::VIEW, std::process::id()));
+    let tmp = run_dir.join(format!(".{}.tmp-{}", binc_sim::output::files::VIEW, binc_sim::output::temporary_suffix()));
     binc_sim::output::register_temporary(&tmp);
     let written = std::fs::write(&tmp, html).and_then(|_| std::fs::rename(&tmp, &path));
     binc_sim::output::unregister_temporary(&tmp);
