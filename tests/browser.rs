@@ -270,7 +270,7 @@ fn the_view_plays_a_run_and_draws_its_uavs_and_the_obstacle() {
 fn frame_rate(b: &mut Browser, short: bool, long: bool, trails: bool, seconds: f64) -> (f64, f64) {
     b.eval(&format!(
         "document.getElementById('show-short').checked = {short}; document.getElementById('show-long').checked = {long}; \
-         document.getElementById('show-trails').checked = {trails}; bincView.setSpeed(1); bincView.setTime(4); bincView.play()"
+         document.getElementById('show-trails').checked = {trails}; bincView.setSpeed(1); bincView.setTime(bincView.meta.links.length ? bincView.meta.links[0][0] : 0); bincView.play()"
     ));
     let v = b.eval(&format!(
         "new Promise(r => requestAnimationFrame(() => {{ const s = bincView.stats().drawn, t = performance.now(); \
@@ -323,8 +323,9 @@ fn frame_rate_at_ten_thousand_uavs() {
     b.open(&html);
     assert_eq!(b.eval("bincView.ready"), serde_json::json!(true));
     assert_eq!(b.eval("bincView.meta.n"), serde_json::json!(10000));
-    let links = b.eval("bincView.setTime(6); bincView.linkCounts()");
-    println!("view of 10,000 UAVs: {mb:.1} MB, {sim_s:.0} s to simulate; [short, long] links at 4 s: {links}");
+    let links = b.eval("bincView.setTime(bincView.meta.links[0][0]); bincView.linkCounts()");
+    let at = b.eval("bincView.meta.links[0][0]");
+    println!("view of 10,000 UAVs: {mb:.1} MB, {sim_s:.0} s to simulate; [short, long] links at {at} s: {links}");
     for (what, short, long, trails) in [
         ("markers only", false, false, false),
         ("markers and head links (the default)", false, true, false),

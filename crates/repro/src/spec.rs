@@ -255,8 +255,9 @@ fn toml_error(file: &str, text: &str, err: &toml::de::Error) -> ReproError {
     let before = &text[line_start..span.start];
     let key_before = |s: &str| {
         let k = s.trim_end().trim_end_matches('=').trim_end();
-        let start =
-            k.rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')).map_or(0, |i| i + 1);
+        let key_char = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.';
+        // The character before the key may take more than one byte.
+        let start = k.char_indices().rev().find(|(_, c)| !key_char(*c)).map_or(0, |(i, c)| i + c.len_utf8());
         k[start..].to_string()
     };
     // The `=` signs outside quoted strings: the key right before the
@@ -283,6 +284,14 @@ fn toml_error(file: &str, text: &str, err: &toml::de::Error) -> ReproError {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_key_after_a_multibyte_character_is_named_without_a_panic() {
+        // Found by the experiment fuzz target: a two-byte character right
+        // before an `=` on the line of an error.
+        let e = Experiment::parse("x.toml", "# a\u{2bb}= \u{0}\n").unwrap_err().to_string();
+        assert!(e.starts_with("x.toml:1") && !e.contains('\n'), "{e}");
+    }
+
     use super::*;
 
     const MIN: &str = r#"

@@ -257,8 +257,9 @@
     const k = floorIndex(data.links, t, "time");
     if (k < 0) return;
     const frame = data.links[k];
-    const layers = [[ui.short.checked, frame.short, "rgba(70,70,70,0.28)", 0.8],
-      [ui.long.checked, frame.long, "rgba(224,123,0,0.75)", 1.3]];
+    // Short links (a hundred thousand at 10,000 UAVs) go into the pixel
+    // layer under the markers (drawMarkers); head links stay on the canvas.
+    const layers = [[ui.long.checked, frame.long, "rgba(224,123,0,0.75)", 1.3]];
     for (const [on, pairs, colour, width] of layers) {
       if (!on || pairs.length === 0) continue;
       ctx.strokeStyle = colour;
@@ -348,12 +349,43 @@
     }
   }
 
+  const LINK_PIXEL = pixel("#c4c4c4");
+
+  // The short links of the snapshot shown, as one-pixel lines into
+  // `pixels` (no anti-aliasing: Skia strokes 100,000 lines at about 15
+  // frames/s on the CPU).
+  function rasterLinks(t) {
+    const k = floorIndex(data.links, t, "time");
+    if (k < 0) return;
+    const pairs = data.links[k].short;
+    const d = window.devicePixelRatio || 1;
+    const W = marks.width, H = marks.height;
+    for (let q = 0; q < pairs.length; q += 2) {
+      const a = pairs[q], b = pairs[q + 1];
+      if (down[a] || down[b]) continue;
+      let x0 = Math.round(sx[a] * d), y0 = Math.round(sy[a] * d);
+      const x1 = Math.round(sx[b] * d), y1 = Math.round(sy[b] * d);
+      if ((x0 < 0 && x1 < 0) || (y0 < 0 && y1 < 0) || (x0 >= W && x1 >= W) || (y0 >= H && y1 >= H)) continue;
+      const dx = Math.abs(x1 - x0), dy = -Math.abs(y1 - y0);
+      const stepX = x0 < x1 ? 1 : -1, stepY = y0 < y1 ? 1 : -1;
+      let err = dx + dy;
+      for (let n = 0; n < 4096; n++) {
+        if (x0 >= 0 && x0 < W && y0 >= 0 && y0 < H) pixels[y0 * W + x0] = LINK_PIXEL;
+        if (x0 === x1 && y0 === y1) break;
+        const e2 = 2 * err;
+        if (e2 >= dy) { err += dy; x0 += stepX; }
+        if (e2 <= dx) { err += dx; y0 += stepY; }
+      }
+    }
+  }
+
   function drawMarkers(f, counts) {
     const k = f * N;
     const r = Math.min(7, Math.max(2.5, state.view.s * 25));
     for (let i = 0; i < N; i++) slot[i] = colourOf(k, i);
     for (let c = 0; c < P + 2; c++) SLOT_PIXELS[c] = pixel(slotColour(c));
     pixels.fill(0);
+    if (ui.short.checked) rasterLinks(state.t);
     for (let i = 0; i < N; i++) {
       if (!down[i] && data.role[k + i] !== ROLE.HEAD) rasterTriangle(i, r, SLOT_PIXELS[slot[i]]);
     }
