@@ -329,10 +329,12 @@ fn slurm_scripts(a: &ReproduceArgs, dir: &Path, out: &Path, plan: &binc_repro::P
         Some(k) => k,
         None => runs.clamp(1, 8),
     };
-    let cpus = count("--cpus-per-task", a.slurm.cpus_per_task)?.unwrap_or(1);
-    if a.slurm.array_throttle == Some(0) {
-        return Err(BadArgument("--array-throttle 0: must be at least 1".into()).into());
+    for (flag, v) in [("--cpus-per-task", a.slurm.cpus_per_task), ("--array-throttle", a.slurm.array_throttle)] {
+        if v == Some(0) {
+            return Err(BadArgument(format!("{flag} 0: must be at least 1")).into());
+        }
     }
+    let cpus = a.slurm.cpus_per_task.unwrap_or(1);
     let tasks: Vec<usize> = if a.slurm.missing { plan.unfinished_shards(out, shards) } else { (0..shards).collect() };
     if tasks.is_empty() {
         println!("every run is finished in {}: `binc reproduce` without --slurm aggregates them", out.display());

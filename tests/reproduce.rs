@@ -182,6 +182,15 @@ fn bad_experiments_exit_2_with_one_line() {
     let cases: &[(&[&str], &str)] = &[
         (&["reproduce", "nonesuch", "--quick", "--out", "never"], "nonesuch"),
         (&["reproduce", "x", "--experiments", "mine", "--out", "never"], "x.toml"),
+        (&["reproduce", "radial", "--quick", "--out", "never", "--slurm", "never", "--shards", "0"], "--shards 0"),
+        (
+            &["reproduce", "radial", "--quick", "--out", "never", "--slurm", "never", "--cpus-per-task", "0"],
+            "--cpus-per-task 0",
+        ),
+        (
+            &["reproduce", "radial", "--quick", "--out", "never", "--slurm", "never", "--array-throttle", "0"],
+            "--array-throttle 0",
+        ),
     ];
     for (args, needle) in cases {
         let o = binc(args, &d);
