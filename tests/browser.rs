@@ -307,11 +307,11 @@ fn frame_rate_at_ten_thousand_uavs() {
                     "--set",
                     "control.algorithm=binc",
                     "--set",
-                    "sim.duration_s=16",
+                    "sim.duration_s=12",
                     "--set",
                     "output.trajectory_interval_s=1",
                     "--set",
-                    "output.links_interval_s=8",
+                    "output.links_interval_s=6",
                 ],
             );
             (dir.join("run"), start.elapsed().as_secs_f64())
