@@ -2,6 +2,7 @@
 
 mod bench;
 mod cli;
+mod reproduce;
 
 use std::process::ExitCode;
 

@@ -119,7 +119,6 @@ def test_save_copies_the_run_directory(tmp_path):
 
 
 def test_a_run_releases_the_gil():
-    counts = []
     done = threading.Event()
 
     def work():
@@ -133,5 +132,4 @@ def test_a_run_releases_the_gil():
     while not done.is_set() and time.monotonic() - start < 60:
         n += 1
     t.join()
-    counts.append(n)
     assert n > 10_000, f"the main thread advanced only {n} times during the run"
