@@ -33,7 +33,8 @@ pub(crate) struct BenchArgs {
     #[arg(long, conflicts_with_all = ["sizes", "duration", "scale_area", "set"])]
     pub(crate) suite: bool,
     /// Suite cases to run, comma separated (default: all): olsr-static-1000,
-    /// binc-1000, binc-10000, binc-100000, binc-1000-csma, binc-10000-csma.
+    /// binc-1000, binc-10000, binc-100000, binc-1000-csma, binc-10000-csma,
+    /// beacon-10000, beacon-10000-csma.
     #[arg(long, value_name = "NAME,...", value_delimiter = ',', requires = "suite")]
     pub(crate) cases: Vec<String>,
     /// Multiply every suite case's simulated time by F (e.g. 0.02 for a

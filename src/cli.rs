@@ -150,7 +150,7 @@ pub(crate) fn count(flag: &str, v: Option<usize>) -> Result<Option<usize>, BadAr
 }
 
 pub fn main() -> Result<()> {
-    let cli = Cli::parse();
+    let cli: Cli = crate::usage::parse()?;
     if let Some(t) = count("--threads", cli.threads)? {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().context("thread pool")?;
     }
@@ -336,103 +336,118 @@ fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 }
 
 fn print_summary(s: &Summary) {
-    let o = &s.overhead_kbps_per_node;
-    let by_type: Vec<String> = o.by_type.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
     println!(
         "{} UAVs, {} over {}/{}, {:.0} s simulated in {:.1} s",
         s.n, s.scenario, s.protocol, s.control, s.sim_time_s, s.wall_time_s
     );
-    let rows = [
-        ("mean degree (start -> end)", format!("{:.2} -> {:.2}", s.initial_mean_degree, s.final_mean_degree)),
-        (
-            "largest component (start -> end)",
-            format!(
-                "{:.1}% -> {:.1}%",
-                100.0 * s.initial_largest_component_fraction,
-                100.0 * s.final_largest_component_fraction
+    for (k, v) in summary_rows(s) {
+        println!("  {k:<26} {v}");
+    }
+}
+
+/// The summary table's rows: the hierarchy, then what the network delivers,
+/// what it costs, and what the swarm did.
+fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
+    let pct = |v: f64| format!("{:.1} %", 100.0 * v);
+    let opt_pct = |v: Option<f64>| v.map_or("-".to_string(), pct);
+    let mut rows = Vec::new();
+    rows.push((
+        "clusters (end)",
+        match &s.clustering {
+            Some(c) => format!(
+                "{} of mean size {:.1} (max {}), {} unclustered; {} switches, {} head changes",
+                c.final_clusters,
+                c.final_mean_cluster_size,
+                c.final_max_cluster_size,
+                c.final_unclustered,
+                c.cluster_switches,
+                c.head_changes
             ),
+            None => format!("none ({} is flat)", s.protocol),
+        },
+    ));
+    let w = &s.route_walks;
+    let walks = w.reached + w.unconnected + w.no_route_at_source + w.no_route_on_the_way;
+    let walks = walks + w.weak_link + w.radio_off + w.looped + w.too_long;
+    let share = |k: u64| if walks == 0 { 0.0 } else { k as f64 / walks as f64 };
+    rows.push((
+        "route reachability",
+        format!(
+            "{} of sampled pairs at the end, {} over the run (connected at all: {}, {})",
+            pct(s.final_route_reachability),
+            pct(share(w.reached)),
+            pct(s.final_route_connected_share),
+            pct(1.0 - share(w.unconnected)),
         ),
-        (
-            "overhead per node",
-            format!("{:.3} kbit/s ({}; packet headers {:.3})", o.total, by_type.join(", "), o.packet_header),
-        ),
-        (
-            "receptions",
+    ));
+    let d = &s.data;
+    rows.push((
+        "data delivery",
+        if d.flows == 0 {
+            "no flows (traffic.flows = 0)".to_string()
+        } else {
             format!(
-                "{} received intact; besides, {} lost (fading {}, collision {}, half-duplex {})",
-                s.packets.receptions,
-                s.packets_lost.total,
-                s.packets_lost.fading,
-                s.packets_lost.collision,
-                s.packets_lost.half_duplex
-            ),
-        ),
-        (
-            "velocity variance (end)",
-            format!("{:.3} m^2/s^2, polarization {:.3}", s.final_velocity_variance, s.final_polarization),
-        ),
-        (
-            "centroid (start -> end)",
+                "{} of {} packets ({}); among connected flows {} of {} ({}); {} flows",
+                d.delivered,
+                d.sent,
+                opt_pct(d.delivery_ratio),
+                d.delivered_connected,
+                d.sent_connected,
+                opt_pct(d.connected_delivery_ratio),
+                d.flows
+            )
+        },
+    ));
+    let o = &s.overhead_kbps_per_node;
+    let layer = |l: &binc_sim::metrics::LayerOverhead| {
+        format!("{:.3} (routing {:.3}, control {:.3})", l.total, l.routing, l.control)
+    };
+    rows.push((
+        "overhead per node, kbit/s",
+        format!("{:.3}: short radio {}, long radio {}", o.total, layer(&o.layer1), layer(&o.layer2)),
+    ));
+    let by_type: Vec<String> = o.by_type.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
+    rows.push(("  by message type", format!("{}; packet headers {:.3}", by_type.join(", "), o.packet_header)));
+    rows.push((
+        "collisions",
+        format!("{} UAV pairs closer than the safety distance ({:.1} pair-s)", s.collisions, s.collision_pair_s),
+    ));
+    if let Some(m) = s.min_obstacle_distance_m {
+        rows.push((
+            "obstacle",
             format!(
-                "({:.0}, {:.0}) -> ({:.0}, {:.0}) m",
-                s.initial_centroid_m[0], s.initial_centroid_m[1], s.final_centroid_m[0], s.final_centroid_m[1]
+                "closest {m:.0} m from the centre; {:.1} UAV-s inside by {} UAVs",
+                s.obstacle_intrusions, s.obstacle_intruders
             ),
+        ));
+    }
+    rows.push((
+        "receptions",
+        format!(
+            "{} intact; {} lost (fading {}, collision {}, half-duplex {})",
+            s.packets.receptions,
+            s.packets_lost.total,
+            s.packets_lost.fading,
+            s.packets_lost.collision,
+            s.packets_lost.half_duplex
         ),
-        ("collisions (pairs)", s.collisions.to_string()),
-        ("route reachability (end)", format!("{:.1}% of node pairs", 100.0 * s.final_route_reachability)),
-    ];
-    for (k, v) in rows {
-        println!("  {k:<34} {v}");
-    }
-    if let Some(c) = &s.clustering {
-        println!(
-            "  {:<34} {} at the end (peak {}, mean {:.1}), {} unclustered, mean size {:.1}, max {}",
-            "clusters",
-            c.final_clusters,
-            c.peak_clusters,
-            c.mean_clusters,
-            c.final_unclustered,
-            c.final_mean_cluster_size,
-            c.final_max_cluster_size
-        );
-        println!(
-            "  {:<34} {} ({:.3} per node, {:.2} per cluster), head changes {}, max head hops {}",
-            "cluster switches",
-            c.cluster_switches,
-            c.cluster_switches_per_node,
-            c.cluster_switches_per_cluster,
-            c.head_changes,
-            c.max_head_hops_seen
-        );
-        let o = &s.overhead_kbps_per_node;
-        println!(
-            "  {:<34} layer 1 {:.3} (routing {:.3}, control {:.3}), layer 2 {:.3} (routing {:.3}, control {:.3})",
-            "overhead by layer and purpose",
-            o.layer1.total,
-            o.layer1.routing,
-            o.layer1.control,
-            o.layer2.total,
-            o.layer2.routing,
-            o.layer2.control
-        );
-    }
-    if s.data.flows > 0 {
-        let opt =
-            |v: Option<f64>, scale: f64, unit: &str| v.map_or("-".to_string(), |v| format!("{:.2}{unit}", v * scale));
-        println!(
-            "  {:<34} {} of {} delivered ({}), mean {} hops, mean delay {}",
-            "data",
-            s.data.delivered,
-            s.data.sent,
-            opt(s.data.delivery_ratio, 100.0, "%"),
-            opt(s.data.mean_hops, 1.0, ""),
-            opt(s.data.mean_delay_s, 1000.0, " ms")
-        );
-    }
-    if let Some(d) = s.min_obstacle_distance_m {
-        println!(
-            "  {:<34} {d:.0} m, intrusions {:.1} UAV-s by {} UAVs",
-            "min distance to obstacle centre", s.obstacle_intrusions, s.obstacle_intruders
-        );
-    }
+    ));
+    rows.push((
+        "swarm (start -> end)",
+        format!(
+            "mean degree {:.2} -> {:.2}, largest component {} -> {}",
+            s.initial_mean_degree,
+            s.final_mean_degree,
+            pct(s.initial_largest_component_fraction),
+            pct(s.final_largest_component_fraction)
+        ),
+    ));
+    rows.push((
+        "flight (end)",
+        format!(
+            "velocity variance {:.3} m^2/s^2, polarization {:.3}, centroid ({:.0}, {:.0}) m",
+            s.final_velocity_variance, s.final_polarization, s.final_centroid_m[0], s.final_centroid_m[1]
+        ),
+    ));
+    rows
 }

@@ -3,6 +3,7 @@
 mod bench;
 mod cli;
 mod reproduce;
+mod usage;
 
 use std::process::ExitCode;
 

@@ -78,6 +78,13 @@ pub(crate) fn reproduce(a: ReproduceArgs) -> Result<()> {
     let out =
         if a.quick && a.out == Path::new("reproduction") { PathBuf::from("reproduction-quick") } else { a.out.clone() };
     binc_repro::check_out(&out)?;
+    if let Some(dir) = a.slurm.slurm.as_deref().filter(|d| d.exists() && !d.is_dir()) {
+        return Err(BadArgument(format!(
+            "--slurm {}: is a file; --slurm takes a directory for the job scripts (new, or one written before)",
+            dir.display()
+        ))
+        .into());
+    }
     let default_dir = Path::new("experiments");
     let dir = a.experiments.as_deref().or_else(|| default_dir.is_dir().then_some(default_dir));
     let all = binc_repro::load_experiments(dir)?;

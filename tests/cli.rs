@@ -230,6 +230,10 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
             "output.links_interval_s",
         ),
         (&["--view", "--set", "output.trajectory_interval_s=0"], "output.trajectory_interval_s"),
+        // Usage errors of the command line itself, one line as well.
+        (&["--forse"], "unexpected argument '--forse' found"),
+        (&["--max-memory-mb", "lots"], "'lots' for '--max-memory-mb <MB>'"),
+        (&["a.toml", "b.toml"], "unexpected argument 'b.toml'"),
     ];
     for (args, needle) in cases {
         let mut all = vec!["run", "--quiet", "--out", "never"];
@@ -242,6 +246,18 @@ fn bad_input_exits_2_with_one_line_and_writes_nothing() {
         assert!(!d.join("never").exists(), "{args:?} created the output directory");
     }
     assert!(!d.join("runs").exists());
+    for (args, needle) in [
+        (&["fly"][..], "unrecognized subcommand 'fly'"),
+        (&["--threads", "x", "run"], "'x' for '--threads <THREADS>'"),
+        (&["scenario", "print", "a", "b"], "unexpected argument 'b'"),
+        (&["bench", "--n", "ten"], "'ten' for '--n"),
+    ] {
+        let o = binc(args, &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err}");
+        assert!(err.starts_with("error: ") && err.contains(needle), "{args:?}: `{needle}` not in {err}");
+    }
 }
 
 #[test]

@@ -191,7 +191,11 @@ fn bad_experiments_exit_2_with_one_line() {
             &["reproduce", "radial", "--quick", "--out", "never", "--slurm", "never", "--array-throttle", "0"],
             "--array-throttle 0",
         ),
+        (&["reproduce", "radial", "--quick", "--out", "never", "--slurm", "afile"], "--slurm afile: is a file"),
+        (&["reproduce", "radial", "--jobs", "many", "--out", "never"], "'many' for '--jobs <JOBS>'"),
+        (&["reproduce", "--shards", "3", "--out", "never"], "--slurm"),
     ];
+    fs::write(d.join("afile"), "mine").unwrap();
     for (args, needle) in cases {
         let o = binc(args, &d);
         let err = String::from_utf8_lossy(&o.stderr);

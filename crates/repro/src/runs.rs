@@ -379,4 +379,32 @@ mod tests {
         let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
         assert!(text.starts_with("experiment `overhead`, series `") && text.contains("config key `swarm.n`"), "{text}");
     }
+
+    #[test]
+    fn the_built_in_experiments_keep_the_run_ids_of_the_published_reproduction() {
+        // docs/figures/<experiment>-runs.csv lists the runs the published
+        // figures were made from. A change of a default that an experiment
+        // relies on changes its runs' configurations, hence their ids: this
+        // fails until the experiment says the value itself.
+        let plan = Plan::new(crate::load_experiments(None).unwrap(), false).unwrap();
+        for (e, refs) in &plan.experiments {
+            let path = format!("{}/../../docs/figures/{}-runs.csv", env!("CARGO_MANIFEST_DIR"), e.name);
+            let mut rd = csv::Reader::from_path(&path).unwrap();
+            let head = rd.headers().unwrap().clone();
+            let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+            let (series, n, seed, run) = (col("series"), col("n"), col("seed"), col("run"));
+            let mut published: Vec<(String, u32, u64, String)> = rd
+                .records()
+                .map(|r| {
+                    let r = r.unwrap();
+                    (r[series].to_string(), r[n].parse().unwrap(), r[seed].parse().unwrap(), r[run].to_string())
+                })
+                .collect();
+            let mut planned: Vec<(String, u32, u64, String)> =
+                refs.iter().map(|r| (r.series.clone(), r.n, r.seed, r.id.clone())).collect();
+            published.sort();
+            planned.sort();
+            assert_eq!(planned, published, "experiment `{}`", e.name);
+        }
+    }
 }

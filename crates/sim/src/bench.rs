@@ -24,6 +24,21 @@ pub const QUICK_SCALE: f64 = 0.02;
 const DENSITY_N: f64 = 1000.0;
 const DENSITY_SIDE_M: f64 = 6000.0;
 
+/// What a benchmark case runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Workload {
+    /// Flat OLSR on static nodes with the disk short radio, placed for a
+    /// mean degree of [`STATIC_MEAN_DEGREE`].
+    StaticOlsr,
+    /// BINC networking with Boids control and no data flows, straight
+    /// sailing at the density of 1,000 UAVs in the 6 km square.
+    Binc,
+    /// State beacons with Boids control and no data flows, straight sailing
+    /// in the built-in 6 km square whatever N (at N = 10,000 a mean degree
+    /// of about 35).
+    Beacon,
+}
+
 /// One benchmark case.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Case {
@@ -35,64 +50,49 @@ pub struct Case {
     pub n: u32,
     /// Simulated seconds at `--duration-scale 1`.
     pub duration_s: f64,
-    /// Flat OLSR on static nodes with the disk short radio (else BINC on
-    /// the default straight-sailing scenario).
-    pub static_olsr: bool,
+    /// The protocol, controller and placement.
+    pub workload: Workload,
     /// With the IEEE 802.11 DCF (`radio.mac = "csma"`); else without a MAC
     /// (`none`). Link hysteresis is off in every case.
     pub csma: bool,
 }
 
+/// A case of the suite.
+const fn case_of(name: &'static str, about: &'static str, n: u32, duration_s: f64, workload: Workload, csma: bool) -> Case {
+    Case { name, about, n, duration_s, workload, csma }
+}
+
 /// Every case of the suite, in the order `--suite` runs them.
-pub const CASES: [Case; 6] = [
-    Case {
-        name: "olsr-static-1000",
-        about: "flat OLSR, 1000 static nodes, disk short radio, mean degree 6.5",
-        n: 1000,
-        duration_s: 60.0,
-        static_olsr: true,
-        csma: false,
-    },
-    Case {
-        name: "binc-1000",
-        about: "BINC, 1000 UAVs sailing straight in the 6 km square",
-        n: 1000,
-        duration_s: 300.0,
-        static_olsr: false,
-        csma: false,
-    },
-    Case {
-        name: "binc-10000",
-        about: "BINC, 10000 UAVs sailing straight, density of 1000 in 6 km x 6 km",
-        n: 10_000,
-        duration_s: 300.0,
-        static_olsr: false,
-        csma: false,
-    },
-    Case {
-        name: "binc-100000",
-        about: "BINC, 100000 UAVs sailing straight in a 60 km square",
-        n: 100_000,
-        duration_s: 60.0,
-        static_olsr: false,
-        csma: false,
-    },
-    Case {
-        name: "binc-1000-csma",
-        about: "binc-1000 with the IEEE 802.11 DCF",
-        n: 1000,
-        duration_s: 300.0,
-        static_olsr: false,
-        csma: true,
-    },
-    Case {
-        name: "binc-10000-csma",
-        about: "binc-10000 with the IEEE 802.11 DCF",
-        n: 10_000,
-        duration_s: 300.0,
-        static_olsr: false,
-        csma: true,
-    },
+pub const CASES: [Case; 8] = [
+    case_of(
+        "olsr-static-1000",
+        "flat OLSR, 1000 static nodes, disk short radio, mean degree 6.5",
+        1000,
+        60.0,
+        Workload::StaticOlsr,
+        false,
+    ),
+    case_of("binc-1000", "BINC, 1000 UAVs sailing straight in the 6 km square", 1000, 300.0, Workload::Binc, false),
+    case_of(
+        "binc-10000",
+        "BINC, 10000 UAVs sailing straight, density of 1000 in 6 km x 6 km",
+        10_000,
+        300.0,
+        Workload::Binc,
+        false,
+    ),
+    case_of("binc-100000", "BINC, 100000 UAVs sailing straight in a 60 km square", 100_000, 60.0, Workload::Binc, false),
+    case_of("binc-1000-csma", "binc-1000 with the IEEE 802.11 DCF", 1000, 300.0, Workload::Binc, true),
+    case_of("binc-10000-csma", "binc-10000 with the IEEE 802.11 DCF", 10_000, 300.0, Workload::Binc, true),
+    case_of(
+        "beacon-10000",
+        "state beacons and Boids, 10000 UAVs in the 6 km square (mean degree about 35)",
+        10_000,
+        60.0,
+        Workload::Beacon,
+        false,
+    ),
+    case_of("beacon-10000-csma", "beacon-10000 with the IEEE 802.11 DCF", 10_000, 60.0, Workload::Beacon, true),
 ];
 
 /// The names of every case, comma separated (for error messages).
@@ -133,11 +133,11 @@ pub fn side_for_mean_degree(n: u32, range: f64, degree: f64) -> f64 {
 impl Case {
     /// Side of the deployment square, m.
     pub fn area_side_m(&self) -> f64 {
-        if self.static_olsr {
-            let range = Config::builtin(ScenarioKind::Straight).radio.short.range_m;
-            side_for_mean_degree(self.n, range, STATIC_MEAN_DEGREE)
-        } else {
-            DENSITY_SIDE_M * (f64::from(self.n) / DENSITY_N).sqrt()
+        let builtin = Config::builtin(ScenarioKind::Straight);
+        match self.workload {
+            Workload::StaticOlsr => side_for_mean_degree(self.n, builtin.radio.short.range_m, STATIC_MEAN_DEGREE),
+            Workload::Binc => DENSITY_SIDE_M * (f64::from(self.n) / DENSITY_N).sqrt(),
+            Workload::Beacon => builtin.swarm.area_side_m,
         }
     }
 
@@ -155,14 +155,17 @@ impl Case {
             format!("swarm.area_side_m={}", self.area_side_m()),
             "output.trajectory_interval_s=0".to_string(),
         ];
-        if self.static_olsr {
-            set.extend(["network.protocol=olsr", "swarm.mobility=static", "radio.short.model=disk"].map(String::from));
-        } else {
-            set.push("network.protocol=binc".to_string());
-        }
-        // Each case names its link layer, so that its figures stay
-        // comparable whatever the defaults: the DCF or no MAC, and link
-        // hysteresis off, as the suite was first measured.
+        let workload: &[&str] = match self.workload {
+            Workload::StaticOlsr => &["network.protocol=olsr", "swarm.mobility=static", "radio.short.model=disk"],
+            Workload::Binc => &["network.protocol=binc"],
+            Workload::Beacon => &["network.protocol=beacon"],
+        };
+        set.extend(workload.iter().map(|s| s.to_string()));
+        // Each case names its controller, its traffic and its link layer,
+        // so that its figures stay comparable whatever the defaults: Boids,
+        // no data flows, the DCF or no MAC, and link hysteresis off, as the
+        // suite was first measured.
+        set.extend(["control.algorithm=boids", "traffic.flows=0"].map(String::from));
         set.push(format!("radio.mac={}", if self.csma { "csma" } else { "none" }));
         set.push("network.link_hysteresis=off".to_string());
         set
@@ -356,11 +359,16 @@ mod tests {
             let cfg = c.config(1.0).unwrap();
             assert_eq!(cfg.swarm.n, c.n);
             assert_eq!(cfg.sim.duration_s, c.duration_s);
-            if !c.static_olsr {
+            assert_eq!((cfg.control.algorithm, cfg.traffic.flows), (crate::config::ControlAlgorithm::Boids, 0));
+            if c.workload == Workload::Binc {
                 let density = f64::from(c.n) / c.area_side_m().powi(2);
                 assert!((density - 1000.0 / 36e6).abs() < 1e-12);
             }
         }
+        // The beacon cases keep the 6 km square: a mean degree of about 35.
+        let beacon = case("beacon-10000").unwrap();
+        assert_eq!(beacon.area_side_m(), 6000.0);
+        assert!((expected_mean_degree(beacon.n, 200.0, 6000.0) - 33.9).abs() < 0.1);
         assert_eq!(case("binc-100000").unwrap().area_side_m(), 60_000.0);
         assert!(case("nope").is_none());
     }

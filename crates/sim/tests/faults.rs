@@ -146,7 +146,12 @@ fn fault_entries_are_checked() {
     let e = check("[[faults]]\nkind = \"node_loss\"\nstart_s = 10\nend_s = 50\nnodes = [1]\nfall = true").unwrap_err();
     assert!(e.contains("does not come back"), "{e}");
     let e = check("[[faults]]\nkind = \"gps_error\"\nstart_s = 10").unwrap_err();
-    assert!(e.contains("sigma_m"), "{e}");
+    assert_eq!(e, "config key `faults[0].sigma_m` = missing: a gps_error fault needs a finite sigma_m > 0");
+    // The value as the user wrote it, never a Rust debug form.
+    let e = check("[[faults]]\nkind = \"jam\"\nstart_s = 10\ncenter_m = [0, 0]\nradius_m = -5").unwrap_err();
+    assert_eq!(e, "config key `faults[0].radius_m` = -5: a jam fault needs a finite radius_m > 0");
+    let e = check("[[faults]]\nkind = \"jam\"\nstart_s = 10\ncenter_m = [1.5, inf]\nradius_m = 5").unwrap_err();
+    assert!(e.contains("`faults[0].center_m` = [1.5, inf]:"), "{e}");
 }
 
 #[test]

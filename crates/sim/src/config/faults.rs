@@ -122,6 +122,11 @@ pub struct FaultConfig {
     pub sigma_m: Option<f64>,
 }
 
+/// A fault key's value as the user wrote it, or `missing`.
+fn written<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or_else(|| "missing".to_string(), |v| v.to_string())
+}
+
 impl FaultConfig {
     /// Whether the fault takes a target (`nodes`, `fraction` or `role`).
     pub fn targets_nodes(&self) -> bool {
@@ -193,22 +198,22 @@ impl FaultConfig {
             return fail("fraction", f.to_string(), "must be in (0, 1]");
         }
         if self.role == Some(FaultRole::TopDegree) && self.count.is_none_or(|c| c < 1) {
-            return fail("count", format!("{:?}", self.count), "role = \"top_degree\" needs count >= 1");
+            return fail("count", written(self.count), "role = \"top_degree\" needs count >= 1");
         }
         match self.kind {
             FaultKind::PacketLoss if !self.probability.is_some_and(|p| p > 0.0 && p <= 1.0) => fail(
                 "probability",
-                format!("{:?}", self.probability),
+                written(self.probability),
                 "a packet_loss fault needs probability in (0, 1]",
             ),
             FaultKind::Jam if !self.radius_m.is_some_and(|r| r.is_finite() && r > 0.0) => {
-                fail("radius_m", format!("{:?}", self.radius_m), "a jam fault needs a finite radius_m > 0")
+                fail("radius_m", written(self.radius_m), "a jam fault needs a finite radius_m > 0")
             }
             FaultKind::Jam if !self.center_m.is_some_and(|c| c.iter().all(|v| v.is_finite())) => {
-                fail("center_m", format!("{:?}", self.center_m), "a jam fault needs center_m = [x, y]")
+                fail("center_m", written(self.center_m.map(|[x, y]| format!("[{x}, {y}]"))), "a jam fault needs center_m = [x, y]")
             }
             FaultKind::GpsError if !self.sigma_m.is_some_and(|s| s.is_finite() && s > 0.0) => {
-                fail("sigma_m", format!("{:?}", self.sigma_m), "a gps_error fault needs a finite sigma_m > 0")
+                fail("sigma_m", written(self.sigma_m), "a gps_error fault needs a finite sigma_m > 0")
             }
             _ => Ok(()),
         }

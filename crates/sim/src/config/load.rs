@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 use toml::{Table, Value};
 
-use super::{Config, ScenarioKind};
+use super::{Config, ControlAlgorithm, ProtocolKind, ScenarioKind};
 
 /// A configuration that cannot be used. Every message is one line naming the
 /// key or file at fault and what is allowed.
@@ -128,6 +128,27 @@ fn merge(base: &mut Table, top: Table) {
             }
         }
     }
+}
+
+/// BINC control rides in BINC messages, so with another protocol the
+/// controller is Boids, unless `control.algorithm = "binc"` was set in the
+/// same layer as the protocol or a later one (then validation refuses the
+/// pair). Layers are 0 the defaults, 1 the file, 2 a `--set`. A note says
+/// so when the controller came from a file.
+fn follow_protocol(cfg: &mut Config, control_layer: u8, protocol_layer: u8) -> Option<String> {
+    if cfg.control.algorithm != ControlAlgorithm::Binc
+        || cfg.network.protocol == ProtocolKind::Binc
+        || control_layer >= protocol_layer
+    {
+        return None;
+    }
+    cfg.control.algorithm = ControlAlgorithm::Boids;
+    (control_layer > 0).then(|| {
+        let protocol = toml::Value::try_from(cfg.network.protocol).map(|v| v.to_string()).unwrap_or_default();
+        format!(
+            "control.algorithm = \"binc\" from the file needs network.protocol = \"binc\"; the --set network.protocol = {protocol} flies Boids (set control.algorithm to silence this)"
+        )
+    })
 }
 
 fn scenario_kind(name: &str) -> Result<ScenarioKind, ConfigError> {
@@ -269,11 +290,15 @@ impl Config {
         }
         table.insert("scenario".to_string(), Value::String(kind.name().to_string()));
 
-        let cfg: Config = serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
+        let mut cfg: Config = serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
             // The path names the key itself, unknown keys included.
             ConfigError::Key { key: e.path().to_string(), message: one_line(&e.inner().to_string()) }
         })?;
-        cfg.validate_layers(&|key| layers.iter().find(|(k, _)| k == key).map_or(0, |(_, l)| *l))?;
+        let layer = |key: &str| layers.iter().find(|(k, _)| k == key).map_or(0, |(_, l)| *l);
+        if let Some(note) = follow_protocol(&mut cfg, layer("control.algorithm"), layer("network.protocol")) {
+            notes.push(note);
+        }
+        cfg.validate_layers(&layer)?;
         Ok((cfg, notes))
     }
 }
@@ -360,5 +385,35 @@ mod tests {
         // Without the text, the file is read (and is missing).
         let e = Config::resolve(&Overrides { file: Some(missing.clone()), ..Overrides::default() }).unwrap_err();
         assert!(e.to_string().starts_with("/nonexistent/dir/mine.toml"), "{e}");
+    }
+
+    #[test]
+    fn the_default_is_the_co_design_and_the_controller_follows_a_later_protocol() {
+        let c = with_sets(&[]).unwrap();
+        assert_eq!((c.network.protocol, c.control.algorithm, c.traffic.flows), (ProtocolKind::Binc, ControlAlgorithm::Binc, 20));
+        // One --set for a baseline: the default controller becomes Boids.
+        let c = with_sets(&["network.protocol=olsr"]).unwrap();
+        assert_eq!(c.control.algorithm, ControlAlgorithm::Boids);
+        // Both named in one layer: the pair is refused.
+        let e = with_sets(&["control.algorithm=binc", "network.protocol=olsr"]).unwrap_err();
+        assert!(e.to_string().contains("control.algorithm"), "{e}");
+        // A file's controller (as `scenario print` writes) and a later
+        // --set of the protocol: Boids, with a note.
+        let o = Overrides {
+            file: Some("f.toml".into()),
+            file_text: Some("[control]\nalgorithm = \"binc\"\n".into()),
+            set: vec!["network.protocol=clsr".into()],
+            ..Overrides::default()
+        };
+        let (c, notes) = Config::resolve_with_notes(&o).unwrap();
+        assert_eq!(c.control.algorithm, ControlAlgorithm::Boids);
+        assert!(notes.iter().any(|n| n.contains("\"clsr\" flies Boids")), "{notes:?}");
+        // The file sets both: refused.
+        let o = Overrides {
+            file: Some("f.toml".into()),
+            file_text: Some("[control]\nalgorithm = \"binc\"\n[network]\nprotocol = \"holsr\"\n".into()),
+            ..Overrides::default()
+        };
+        assert!(Config::resolve(&o).is_err());
     }
 }

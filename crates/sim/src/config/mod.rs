@@ -327,7 +327,7 @@ pub enum ProtocolKind {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NetworkConfig {
-    /// Protocol. Default beacon.
+    /// Protocol. Default binc.
     pub protocol: ProtocolKind,
     /// T_HELLO, s (also the beacon period). Default 2.
     pub hello_interval_s: f64,
@@ -400,7 +400,7 @@ pub enum HysteresisMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrafficConfig {
-    /// Number of flows. Default 0 (no data traffic).
+    /// Number of flows; 0 for no data traffic. Default 20.
     pub flows: u32,
     /// Packets per second of each flow. Default 1.
     pub rate_pps: f64,
@@ -430,7 +430,9 @@ pub enum ControlAlgorithm {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlConfig {
-    /// Algorithm. Default boids.
+    /// Algorithm. Default binc; it follows the protocol when a later layer
+    /// than the one that set it (the defaults, a file, a `--set`) sets
+    /// `network.protocol` to another protocol than binc: then boids.
     pub algorithm: ControlAlgorithm,
     /// Boids weights and radii.
     pub boids: BoidsParams,
@@ -524,7 +526,7 @@ impl Config {
                 let t = OlsrTiming::default();
                 let b = BincParams::default();
                 NetworkConfig {
-                    protocol: ProtocolKind::Beacon,
+                    protocol: ProtocolKind::Binc,
                     hello_interval_s: t.hello_interval.as_secs_f64(),
                     c_hello_interval_s: b.c_hello_interval.as_secs_f64(),
                     tc_interval_s: t.tc_interval.as_secs_f64(),
@@ -544,7 +546,7 @@ impl Config {
                 }
             },
             traffic: TrafficConfig {
-                flows: 0,
+                flows: 20,
                 rate_pps: 1.0,
                 packet_bytes: 64,
                 start_s: 30.0,
@@ -552,7 +554,7 @@ impl Config {
                 link_retries: 3,
             },
             control: ControlConfig {
-                algorithm: ControlAlgorithm::Boids,
+                algorithm: ControlAlgorithm::Binc,
                 boids: BoidsParams::default(),
                 binc: FormationParams::default(),
                 pigeon: PigeonParams::default(),
