@@ -4,36 +4,12 @@
 //! heads compute their group force.
 
 use binc_wire::{CHelloRepr, GroupEntry, LinkCode, MessageBody, MessageRepr, decode_vtime, willingness};
-use glam::DVec2;
 
-use super::formation::{group_shape, turned};
+use super::formation::{GroupInfo, group_shape, turned};
 use super::{Binc, dv, f32x2};
 use crate::law::ChangeId;
 use crate::olsr::ttl;
 use crate::{Channel, Kinematics, NodeId, SimDuration, SimTime};
-
-/// A neighbouring group as its head's C-HELLO describes it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct GroupInfo {
-    /// Group centre, m.
-    pub center: DVec2,
-    /// Equivalent radius, m.
-    pub radius: f64,
-    /// Group velocity, m/s.
-    pub velocity: DVec2,
-    /// UAVs in the group.
-    pub members: u16,
-    /// The group velocity of the C-HELLO before (for the velocity-change
-    /// indicator A_mk).
-    pub previous_velocity: Option<DVec2>,
-    /// The velocity change the group's velocity shows (its own
-    /// identification sequence number, or the change it copies).
-    pub change: ChangeId,
-    /// When the C-HELLO was heard.
-    pub heard_at: SimTime,
-    /// When this report expires.
-    pub expires: SimTime,
-}
 
 impl Binc {
     pub(super) fn c_hello(&mut self, now: SimTime, own: &Kinematics) -> MessageRepr {

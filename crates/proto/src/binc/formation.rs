@@ -9,7 +9,6 @@ use std::collections::{BTreeMap, VecDeque};
 use binc_wire::{CmnRepr, FollowTag, MemberEntry, MessageBody, MessageRepr};
 use glam::DVec2;
 
-use super::chello::GroupInfo;
 use super::{Binc, dv, f32x2};
 use crate::law::{ChangeId, FollowMemory, Group, GroupSituation, Pattern};
 use crate::olsr::ttl;
@@ -61,6 +60,29 @@ impl Formation {
         self.pattern = None;
         self.followed = None;
     }
+}
+
+/// A neighbouring group as its head's C-HELLO describes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct GroupInfo {
+    /// Group centre, m.
+    pub center: DVec2,
+    /// Equivalent radius, m.
+    pub radius: f64,
+    /// Group velocity, m/s.
+    pub velocity: DVec2,
+    /// UAVs in the group.
+    pub members: u16,
+    /// The group velocity of the C-HELLO before (for the velocity-change
+    /// indicator A_mk).
+    pub previous_velocity: Option<DVec2>,
+    /// The velocity change the group's velocity shows (its own
+    /// identification sequence number, or the change it copies).
+    pub change: ChangeId,
+    /// When the C-HELLO was heard.
+    pub heard_at: SimTime,
+    /// When this report expires.
+    pub expires: SimTime,
 }
 
 /// Where the head believes its members are: from their own HELLOs (1 hop)
