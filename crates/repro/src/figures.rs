@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 use binc_sim::Config;
 
+use crate::dotted::has_path;
+pub use crate::dotted::lookup;
 use crate::plot::{self, Line, Panel, Reference};
 use crate::runs::{RunRef, run_dir};
 use crate::spec::{Experiment, Plot, PlotKind};
@@ -65,20 +67,6 @@ pub struct ExperimentResult {
     /// (series, N, seed, path of view.html relative to the output
     /// directory).
     pub views: Vec<(String, u32, u64, String)>,
-}
-
-/// One step of a dotted path: a key of an object, or an index of an array
-/// (`faults.0.start_s`).
-fn step<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value> {
-    match v {
-        serde_json::Value::Array(a) => k.parse::<usize>().ok().and_then(|i| a.get(i)),
-        _ => v.get(k),
-    }
-}
-
-/// A value at a dotted path of summary.json; `None` for null or absent.
-pub fn lookup(v: &serde_json::Value, path: &str) -> Option<f64> {
-    path.split('.').try_fold(v, step)?.as_f64()
 }
 
 fn summary(out: &Path, id: &str) -> Result<serde_json::Value, ReproError> {
@@ -268,11 +256,6 @@ fn series_of<'a>(e: &'a Experiment, p: &Plot) -> Vec<&'a str> {
 
 fn scenario_of(e: &Experiment, series: &str) -> String {
     e.series.iter().find(|s| s.label == series).and_then(|s| s.scenario.clone()).unwrap_or_else(|| e.scenario.clone())
-}
-
-/// Whether a dotted path exists in summary.json (its value may be null).
-pub(crate) fn has_path(v: &serde_json::Value, path: &str) -> bool {
-    path.split('.').try_fold(v, step).is_some()
 }
 
 fn label(series: &str, many_series: bool, y_name: Option<&str>, n: Option<u32>) -> String {

@@ -12,6 +12,7 @@ use binc_sim::output::RunOutput;
 use binc_sim::{Config, InitialState, Simulation};
 
 use crate::ReproError;
+use crate::dotted::has_path;
 use crate::spec::Experiment;
 
 /// One run of one experiment.
@@ -286,7 +287,7 @@ pub fn check_plots(plan: &Plan) -> Result<(), ReproError> {
         for p in &e.plot {
             for y in &p.y {
                 let known = match p.kind {
-                    PlotKind::Sweep => summaries.iter().any(|s| crate::figures::has_path(s, y)),
+                    PlotKind::Sweep => summaries.iter().any(|s| has_path(s, y)),
                     PlotKind::Time => columns.iter().any(|c| c == y),
                     PlotKind::Trajectories => true,
                 };
