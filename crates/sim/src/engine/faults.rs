@@ -10,8 +10,8 @@ use binc_proto::{ClusterRole, SimTime};
 use glam::DVec2;
 use rand::seq::SliceRandom;
 
-use super::Simulation;
-use super::medium::{Event, FrameKind};
+use super::frame::FrameKind;
+use super::{Event, Simulation};
 #[cfg(test)]
 use crate::config::FaultChannel;
 use crate::config::{FaultConfig, FaultKind, FaultRole};

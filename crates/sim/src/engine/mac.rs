@@ -21,8 +21,8 @@
 use binc_proto::{Channel, SimDuration, SimTime};
 use rand::RngExt;
 
-use super::Simulation;
-use super::medium::{Event, Frame, FrameKind};
+use super::frame::{Frame, FrameKind};
+use super::{Event, Simulation};
 use crate::event::EventClass;
 
 /// The DCF state of one interface.

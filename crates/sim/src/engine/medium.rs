@@ -10,33 +10,13 @@ use binc_proto::{Channel, Outgoing, Received, SimTime};
 use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 
+use super::frame::{Frame, FrameKind};
 use super::mac::Dcf;
-use super::{SimError, Simulation};
+use super::{Event, SimError, Simulation};
 use crate::config::{Config, MacKind};
 use crate::event::EventClass;
 use crate::radio::ChannelModel;
 use crate::rng::{Stream, node_stream};
-
-#[derive(Debug, Clone, Copy)]
-pub(super) enum Event {
-    /// A protocol timer of a node.
-    Timer(u32),
-    /// A transmission ends (its receptions complete).
-    TxEnd(u32),
-    /// Data flow f originates its next packet.
-    FlowTick(u32),
-    /// Fault k starts (false) or ends (true).
-    Fault(u32, bool),
-    /// The backoff of (node, channel) runs out (stale unless the tag is
-    /// the interface's).
-    MacAccess(u32, u8, u32),
-    /// (node, channel) acknowledges the unicast frame it took from the
-    /// third field.
-    AckSend(u32, u8, u32),
-    /// (node, channel) stops waiting for an ACK (stale unless the tag is
-    /// the interface's).
-    AckTimeout(u32, u8, u32),
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Fate {
@@ -49,42 +29,6 @@ pub(super) enum Fate {
 pub(super) struct Rx {
     pub node: u32,
     pub fate: Fate,
-}
-
-/// What a frame carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FrameKind {
-    /// An RFC 3626 packet, broadcast: protocol overhead.
-    Protocol,
-    /// A data packet, unicast to one next hop.
-    Data,
-    /// A MAC acknowledgement (`radio.mac = "csma"`): occupies the medium,
-    /// carries no packet, is not captured.
-    Ack,
-}
-
-/// A frame waiting for, or on, an interface.
-#[derive(Debug, Clone)]
-pub(super) struct Frame {
-    pub kind: FrameKind,
-    pub bytes: Vec<u8>,
-    /// The next hop of a unicast frame.
-    pub target: Option<u32>,
-    /// Link-layer retries left (unicast, `radio.mac = "none"`).
-    pub retries_left: u8,
-    /// The MAC sequence number (unicast, `radio.mac = "csma"`; 0 until the
-    /// first try).
-    pub mac_seq: u16,
-    /// The next hop has received this frame on some try (`csma`; only the
-    /// ACK can have been lost since).
-    pub taken: bool,
-}
-
-impl Frame {
-    /// A frame not yet sent (no MAC sequence number, not taken).
-    pub fn new(kind: FrameKind, bytes: Vec<u8>, target: Option<u32>, retries_left: u8) -> Frame {
-        Frame { kind, bytes, target, retries_left, mac_seq: 0, taken: false }
-    }
 }
 
 #[derive(Debug)]

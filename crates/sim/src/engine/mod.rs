@@ -51,6 +51,7 @@ use crate::traffic::DataStats;
 mod control;
 mod error;
 mod faults;
+mod frame;
 mod mac;
 mod medium;
 mod recorder;
@@ -60,8 +61,9 @@ mod world;
 pub use error::SimError;
 pub use faults::FaultEvent;
 use faults::Faults;
-use medium::{Event, Medium};
-pub use medium::{FrameKind, PacketTap, TxRecord};
+pub use frame::FrameKind;
+use medium::Medium;
+pub use medium::{PacketTap, TxRecord};
 use recorder::Recorder;
 use traffic::Traffic;
 use world::World;
@@ -125,6 +127,29 @@ impl Observer for NullObserver {
     fn snapshot(&mut self, _: &Snapshot<'_>) -> Result<(), SimError> {
         Ok(())
     }
+}
+
+/// An event of the queue: what the medium, the DCF, the flows and the
+/// faults schedule.
+#[derive(Debug, Clone, Copy)]
+enum Event {
+    /// A protocol timer of a node.
+    Timer(u32),
+    /// A transmission ends (its receptions complete).
+    TxEnd(u32),
+    /// Data flow f originates its next packet.
+    FlowTick(u32),
+    /// Fault k starts (false) or ends (true).
+    Fault(u32, bool),
+    /// The backoff of (node, channel) runs out (stale unless the tag is
+    /// the interface's).
+    MacAccess(u32, u8, u32),
+    /// (node, channel) acknowledges the unicast frame it took from the
+    /// third field.
+    AckSend(u32, u8, u32),
+    /// (node, channel) stops waiting for an ACK (stale unless the tag is
+    /// the interface's).
+    AckTimeout(u32, u8, u32),
 }
 
 /// A running simulation.

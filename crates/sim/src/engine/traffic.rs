@@ -6,8 +6,9 @@
 use binc_proto::{Channel, SimTime};
 use binc_wire::{DataPacket, DataRepr, addr_to_node, node_to_addr};
 
-use super::Simulation;
-use super::medium::{Event, Fate, Frame, FrameKind, Rx};
+use super::frame::{Frame, FrameKind};
+use super::medium::{Fate, Rx};
+use super::{Event, Simulation};
 use crate::config::Config;
 use crate::event::EventClass;
 use crate::traffic::{DataStats, Flow, flows, reach_pairs, wire_sequence};
