@@ -9,7 +9,7 @@ use binc_sim::config::ScenarioKind;
 use binc_sim::{Config, InitialState, NullObserver, Overrides, Simulation};
 use clap::Args;
 
-use crate::cli::{BadArgument, check_file_path};
+use crate::args::{BadArgument, check_file_path};
 
 #[derive(Args)]
 pub(crate) struct BenchArgs {

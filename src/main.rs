@@ -1,5 +1,6 @@
 //! `binc`: the command-line front end. A thin layer over the library crates.
 
+mod args;
 mod bench;
 mod cli;
 mod reproduce;
@@ -13,7 +14,7 @@ fn main() -> ExitCode {
             // Bad input (configuration, scenario or positions file) exits 2.
             let bad_input = e.chain().any(|c| {
                 c.downcast_ref::<binc_sim::ConfigError>().is_some()
-                    || c.downcast_ref::<cli::BadArgument>().is_some()
+                    || c.downcast_ref::<args::BadArgument>().is_some()
                     || c.downcast_ref::<binc_repro::ReproError>().is_some_and(|r| r.is_bad_input())
                     || c.downcast_ref::<binc_view::ViewError>().is_some()
             });

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::cli::{BadArgument, count, handle_interrupts, memory_limit, plural, show};
+use crate::args::{BadArgument, count, handle_interrupts, memory_limit, plural, show};
 
 #[derive(Args)]
 pub(crate) struct ReproduceArgs {
