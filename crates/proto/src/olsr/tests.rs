@@ -4,7 +4,7 @@
 use std::collections::BTreeSet;
 
 use binc_wire::{
-    LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PacketRepr, TcRepr, msg_type, node_to_addr,
+    LinkBlock, LinkCode, LinkType, MessageBody, MessageRepr, NeighborType, PacketRepr, TcRepr, msg_type, node_to_addr,
 };
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
