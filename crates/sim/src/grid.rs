@@ -8,6 +8,9 @@
 //! row are contiguous in that order, so a disc query does one binary search
 //! per row of cells it touches. There is no dense cell array, so a swarm
 //! spread over any area costs memory proportional to N only.
+//!
+//! `CellMap` is the grid initial placement fills one node at a time
+//! (scenario.rs: the minimum spacing and the braking rule).
 
 use glam::DVec2;
 
@@ -222,6 +225,40 @@ impl Grid {
                 }
             }
         }
+    }
+}
+
+/// Points placed one at a time, each with a payload, in square cells of
+/// side `cell` keyed by their floored coordinates: what initial placement
+/// queries between two inserts, where [`Grid`], built whole, would have to
+/// be rebuilt for every node. The 3 x 3 cells around a point hold every
+/// placed point within `cell` of it.
+#[derive(Debug, Clone)]
+pub(crate) struct CellMap<T> {
+    cell: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<T>>,
+}
+
+impl<T> CellMap<T> {
+    /// An empty map with square cells of side `cell` m.
+    pub fn new(cell: f64) -> CellMap<T> {
+        CellMap { cell, cells: std::collections::HashMap::new() }
+    }
+
+    fn key(&self, p: DVec2) -> (i64, i64) {
+        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+    }
+
+    /// Places `item` at `p`.
+    pub fn insert(&mut self, p: DVec2, item: T) {
+        let k = self.key(p);
+        self.cells.entry(k).or_default().push(item);
+    }
+
+    /// The items placed in the 3 x 3 cells around `p`.
+    pub fn near(&self, p: DVec2) -> impl Iterator<Item = &T> {
+        let (cx, cy) = self.key(p);
+        (-1..=1).flat_map(move |dx| (-1..=1).filter_map(move |dy| self.cells.get(&(cx + dx, cy + dy)))).flatten()
     }
 }
 

@@ -6,6 +6,7 @@ use glam::DVec2;
 use rand::RngExt;
 
 use crate::config::{Config, ConfigError, InitialVelocity};
+use crate::grid::CellMap;
 use crate::rng::{Stream, node_stream};
 
 /// Positions and velocities at t = 0.
@@ -110,16 +111,12 @@ const MAX_PLACEMENT_TRIES: u32 = 1000;
 /// The positions placed so far, in square cells of the minimum spacing.
 struct Spacing {
     min: f64,
-    cells: std::collections::HashMap<(i64, i64), Vec<DVec2>>,
+    cells: CellMap<DVec2>,
 }
 
 impl Spacing {
     fn new(min: f64) -> Spacing {
-        Spacing { min, cells: std::collections::HashMap::new() }
-    }
-
-    fn cell(&self, p: DVec2) -> (i64, i64) {
-        ((p.x / self.min).floor() as i64, (p.y / self.min).floor() as i64)
+        Spacing { min, cells: CellMap::new(min) }
     }
 
     /// Whether a placed position lies closer than the minimum spacing.
@@ -127,18 +124,12 @@ impl Spacing {
         if self.min <= 0.0 {
             return false;
         }
-        let (cx, cy) = self.cell(p);
-        (-1..=1).any(|dx| {
-            (-1..=1).any(|dy| {
-                self.cells.get(&(cx + dx, cy + dy)).is_some_and(|v| v.iter().any(|q| q.distance(p) < self.min))
-            })
-        })
+        self.cells.near(p).any(|q| q.distance(p) < self.min)
     }
 
     fn insert(&mut self, p: DVec2) {
         if self.min > 0.0 {
-            let c = self.cell(p);
-            self.cells.entry(c).or_default().push(p);
+            self.cells.insert(p, p);
         }
     }
 }
@@ -153,8 +144,7 @@ struct Courses {
     safety: f64,
     a_max: f64,
     dt: f64,
-    cell: f64,
-    cells: std::collections::HashMap<(i64, i64), Vec<(DVec2, DVec2)>>,
+    cells: CellMap<(DVec2, DVec2)>,
 }
 
 impl Courses {
@@ -164,11 +154,7 @@ impl Courses {
         let dt = cfg.sim.dt_s;
         let on = s.initial_velocity == InitialVelocity::Random && s.safety_distance_m > 0.0 && closing > 0.0;
         let cell = s.safety_distance_m + closing * closing / (4.0 * s.a_max_mps2) + closing * dt;
-        Courses { on, safety: s.safety_distance_m, a_max: s.a_max_mps2, dt, cell, cells: Default::default() }
-    }
-
-    fn key(&self, p: DVec2) -> (i64, i64) {
-        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+        Courses { on, safety: s.safety_distance_m, a_max: s.a_max_mps2, dt, cells: CellMap::new(cell) }
     }
 
     /// Whether a node at `p` moving at `v` and every placed node can avoid
@@ -177,7 +163,6 @@ impl Courses {
         if !self.on {
             return true;
         }
-        let (cx, cy) = self.key(p);
         let ok = |&(q, u): &(DVec2, DVec2)| {
             let (rel, dv) = (q - p, u - v);
             let d = rel.length();
@@ -189,13 +174,12 @@ impl Courses {
             let miss = (rel + dv * t).length();
             miss >= self.safety || d - self.safety >= closing * closing / (4.0 * self.a_max) + closing * self.dt
         };
-        (-1..=1).all(|dx| (-1..=1).all(|dy| self.cells.get(&(cx + dx, cy + dy)).is_none_or(|c| c.iter().all(ok))))
+        self.cells.near(p).all(ok)
     }
 
     fn insert(&mut self, p: DVec2, v: DVec2) {
         if self.on {
-            let k = self.key(p);
-            self.cells.entry(k).or_default().push((p, v));
+            self.cells.insert(p, (p, v));
         }
     }
 }
