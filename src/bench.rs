@@ -23,7 +23,8 @@ pub(crate) struct BenchArgs {
     /// the paper's densest point (1000 UAVs in 6000 m x 6000 m).
     #[arg(long)]
     pub(crate) scale_area: bool,
-    /// Extra configuration overrides.
+    /// Extra configuration overrides (the runs are state beacons with Boids
+    /// and no data flows unless these say otherwise).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub(crate) set: Vec<String>,
     /// Run the benchmark suite instead: its named cases, each in a child
@@ -65,10 +66,15 @@ pub(crate) fn bench(b: BenchArgs, threads: Option<usize>) -> Result<()> {
         "n", "sim_s", "wall_s", "events", "events_per_s", "steps_per_s"
     );
     for n in b.sizes {
+        // State beacons with Boids and no data flows, as this benchmark was
+        // first measured; --set chooses anything else.
         let mut set = vec![
             format!("swarm.n={n}"),
             format!("sim.duration_s={}", b.duration),
             "output.trajectory_interval_s=0".to_string(),
+            "network.protocol=beacon".to_string(),
+            "control.algorithm=boids".to_string(),
+            "traffic.flows=0".to_string(),
         ];
         if b.scale_area {
             set.push(format!("swarm.area_side_m={}", 6000.0 * (f64::from(n) / 1000.0).sqrt()));

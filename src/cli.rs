@@ -355,7 +355,7 @@ fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
         ),
     ));
     rows.push((
-        "swarm (start -> end)",
+        "200 m graph (start -> end)",
         format!(
             "mean degree {:.2} -> {:.2}, largest component {} -> {}",
             s.initial_mean_degree,

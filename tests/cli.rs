@@ -124,7 +124,9 @@ fn a_run_writes_every_documented_output() {
     assert_eq!(s["n"], 60);
     assert_eq!(s["sim_time_s"], 20.0);
     assert!(s["overhead_kbps_per_node"]["total"].as_f64().unwrap() > 0.0);
-    assert!(s["overhead_kbps_per_node"]["by_type"]["BEACON"].as_f64().unwrap() > 0.0);
+    // The default run is the co-design: its HELLOs carry the control data.
+    assert!(s["overhead_kbps_per_node"]["by_type"]["BINC_HELLO"].as_f64().unwrap() > 0.0);
+    assert_eq!((&s["protocol"], &s["control"], &s["data"]["flows"]), (&"binc".into(), &"binc".into(), &20.into()));
     for cause in ["fading", "collision", "half_duplex", "total"] {
         assert!(s["packets_lost"][cause].is_u64(), "packets_lost.{cause}");
     }
@@ -559,7 +561,7 @@ fn a_run_predicted_not_to_fit_in_memory_is_refused_up_front() {
     for (args, needle) in [
         (
             &["run", "--quiet", "--out", "o", "--max-memory-mb", "1"][..],
-            "config key `swarm.n` = 520: the beacon protocol would need about",
+            "config key `swarm.n` = 520: BINC would need about",
         ),
         (&["run", "--out", "o", "--max-memory-mb", "0"][..], "--max-memory-mb 0: must be a positive number"),
         (&["reproduce", "--quick", "--quiet", "--out", "o", "--max-memory-mb", "1"][..], "config key `swarm.n`"),

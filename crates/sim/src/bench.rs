@@ -58,7 +58,14 @@ pub struct Case {
 }
 
 /// A case of the suite.
-const fn case_of(name: &'static str, about: &'static str, n: u32, duration_s: f64, workload: Workload, csma: bool) -> Case {
+const fn case_of(
+    name: &'static str,
+    about: &'static str,
+    n: u32,
+    duration_s: f64,
+    workload: Workload,
+    csma: bool,
+) -> Case {
     Case { name, about, n, duration_s, workload, csma }
 }
 
@@ -81,7 +88,14 @@ pub const CASES: [Case; 8] = [
         Workload::Binc,
         false,
     ),
-    case_of("binc-100000", "BINC, 100000 UAVs sailing straight in a 60 km square", 100_000, 60.0, Workload::Binc, false),
+    case_of(
+        "binc-100000",
+        "BINC, 100000 UAVs sailing straight in a 60 km square",
+        100_000,
+        60.0,
+        Workload::Binc,
+        false,
+    ),
     case_of("binc-1000-csma", "binc-1000 with the IEEE 802.11 DCF", 1000, 300.0, Workload::Binc, true),
     case_of("binc-10000-csma", "binc-10000 with the IEEE 802.11 DCF", 10_000, 300.0, Workload::Binc, true),
     case_of(

@@ -264,7 +264,7 @@ mod tests {
     #[test]
     fn link_state_views_grow_with_the_pairs_they_connect() {
         let mut c = Config::builtin(ScenarioKind::Straight);
-        c.network.protocol = ProtocolKind::Olsr;
+        c.set_protocol(ProtocolKind::Olsr);
         let f = |n: f64, pairs: f64| Features {
             n,
             short_degree: 10.0,
@@ -277,7 +277,7 @@ mod tests {
         // The N^2 term dominates: doubling N near quadruples the memory.
         assert!(big > 3.5 * small && big < 4.0 * small, "{small} {big}");
         // The beacon protocol keeps no view: linear in N.
-        c.network.protocol = ProtocolKind::Beacon;
+        c.set_protocol(ProtocolKind::Beacon);
         let (small, big) = (predicted_mb(&c, &f(1000.0, 1e6)), predicted_mb(&c, &f(2000.0, 4e6)));
         assert!(big - BASE_BYTES / 1e6 < 2.01 * (small - BASE_BYTES / 1e6), "{small} {big}");
     }
@@ -285,7 +285,7 @@ mod tests {
     #[test]
     fn a_run_above_the_limit_is_refused_naming_swarm_n() {
         let mut c = Config::builtin(ScenarioKind::Straight);
-        c.network.protocol = ProtocolKind::Olsr;
+        c.set_protocol(ProtocolKind::Olsr);
         c.network.olsr_interfaces = OlsrInterfaces::Both;
         c.swarm.n = 50;
         let init = InitialState::from_config(&c).unwrap();

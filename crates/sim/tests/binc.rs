@@ -299,7 +299,7 @@ fn check_mobile_run(seed: u64, n: u32) -> Result<(), proptest::test_runner::Test
         cfg.swarm.n = n;
         cfg.swarm.area_side_m = 900.0 * (f64::from(n) / 60.0).sqrt();
         cfg.swarm.initial_velocity = binc_sim::config::InitialVelocity::Random;
-        cfg.network.protocol = ProtocolKind::Binc;
+        cfg.set_protocol(ProtocolKind::Binc);
         cfg.radio.short.model = LinkModel::Disk;
         cfg.radio.long.model = LinkModel::Disk;
         cfg.sim.duration_s = 90.0;
@@ -438,7 +438,7 @@ fn the_no_route_cause_is_given_exactly_when_there_is_no_route() {
         let mut cfg = Config::builtin(ScenarioKind::Straight);
         cfg.swarm.n = 150;
         cfg.swarm.area_side_m = 2500.0;
-        cfg.network.protocol = protocol;
+        cfg.set_protocol(protocol);
         cfg.output.trajectory_interval_s = 0.0;
         let init = InitialState::from_config(&cfg).unwrap();
         let mut sim = Simulation::new(cfg, init);

@@ -83,7 +83,7 @@ fn obstacle_run(guard: bool) -> binc_sim::Summary {
     cfg.swarm.n = 200;
     cfg.sim.duration_s = 600.0;
     cfg.obstacle.center_m = [9000.0, 0.0];
-    cfg.network.protocol = ProtocolKind::Binc;
+    cfg.set_protocol(ProtocolKind::Binc);
     cfg.control.algorithm = ControlAlgorithm::Binc;
     cfg.control.binc.guard = guard;
     cfg.output.trajectory_interval_s = 0.0;

@@ -6,10 +6,13 @@ use binc_proto::SimTime;
 use binc_sim::config::ScenarioKind;
 use binc_sim::engine::{PacketTap, TxRecord};
 use binc_sim::metrics::Sample;
-use binc_sim::{Config, InitialState, Observer, SimError, Simulation, Snapshot};
+use binc_sim::{InitialState, Observer, SimError, Simulation, Snapshot};
+
+mod common;
+use common::beacons;
 
 fn small() -> Simulation {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = 10;
     cfg.sim.duration_s = 5.0;
     let init = InitialState::from_config(&cfg).unwrap();

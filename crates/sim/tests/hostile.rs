@@ -21,7 +21,7 @@ fn configs() -> Vec<Config> {
             let mut c = Config::builtin(ScenarioKind::Straight);
             c.swarm.n = 40;
             c.swarm.area_side_m = 600.0;
-            c.network.protocol = k;
+            c.set_protocol(k);
             c
         })
         .collect();

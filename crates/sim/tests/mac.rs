@@ -15,6 +15,9 @@ use binc_wire::{BeaconRepr, MessageBody, MessageRepr, PacketRepr, node_to_addr};
 use glam::DVec2;
 use rand::RngExt;
 
+mod common;
+use common::beacons;
+
 /// Sends one packet of `pad` extra bytes at each scripted time (several at
 /// one time queue up); routes data straight to `next_hop`, or to the
 /// destination.
@@ -84,7 +87,7 @@ impl PacketTap for Recorder {
 
 /// Static nodes on the disk channel (200 m) with the DCF.
 fn config(positions: &[(f64, f64)], duration_s: f64) -> (Config, InitialState) {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = positions.len() as u32;
     cfg.swarm.mobility = Mobility::Static;
     cfg.radio.short.model = LinkModel::Disk;

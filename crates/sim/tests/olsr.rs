@@ -154,7 +154,8 @@ fn link_hysteresis_is_local_once_links_are_established_the_bytes_are_the_same() 
         cfg.swarm.n = 3;
         cfg.swarm.mobility = Mobility::Static;
         cfg.radio.short.model = binc_sim::config::LinkModel::Disk;
-        cfg.network.protocol = ProtocolKind::Olsr;
+        cfg.set_protocol(ProtocolKind::Olsr);
+        cfg.traffic.flows = 0;
         cfg.network.link_hysteresis = match mode {
             "on" => binc_sim::config::HysteresisMode::On,
             _ => binc_sim::config::HysteresisMode::Off,
@@ -201,7 +202,7 @@ fn olsr_line(
     cfg.swarm.mobility = Mobility::Static;
     cfg.radio.short.model = model;
     cfg.radio.long.model = model;
-    cfg.network.protocol = ProtocolKind::Olsr;
+    cfg.set_protocol(ProtocolKind::Olsr);
     cfg.network.olsr_interfaces = interfaces;
     cfg.sim.duration_s = duration_s;
     cfg.output.trajectory_interval_s = 0.0;

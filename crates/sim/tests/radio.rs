@@ -8,6 +8,9 @@ use binc_sim::{Config, InitialState, NullObserver, Simulation};
 use binc_wire::{BeaconRepr, MessageBody, MessageRepr, PacketRepr, node_to_addr};
 use glam::DVec2;
 
+mod common;
+use common::beacons;
+
 /// Sends one beacon packet at each scripted time; ignores what it hears.
 struct Scripted {
     id: u32,
@@ -61,7 +64,7 @@ impl Protocol for Scripted {
 }
 
 fn static_disk(positions: &[(f64, f64)]) -> (Config, InitialState) {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = positions.len() as u32;
     cfg.swarm.mobility = Mobility::Static;
     cfg.radio.mac = MacKind::None;
@@ -135,7 +138,7 @@ fn back_to_back_packets_queue_on_the_interface() {
 
 #[test]
 fn beacon_tables_match_the_true_neighbourhood_in_disk_mode() {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = 300;
     cfg.swarm.area_side_m = 2000.0;
     cfg.swarm.mobility = Mobility::Static;
@@ -165,7 +168,7 @@ fn beacon_tables_match_the_true_neighbourhood_in_disk_mode() {
 
 #[test]
 fn with_collisions_tables_never_invent_neighbours() {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = 300;
     cfg.swarm.area_side_m = 1000.0;
     cfg.swarm.mobility = Mobility::Static;

@@ -4,6 +4,9 @@ use binc_sim::config::{InitialVelocity, ScenarioKind};
 use binc_sim::metrics::velocity_stats;
 use binc_sim::{Config, InitialState, NullObserver, Simulation};
 
+mod common;
+use common::beacons;
+
 fn run(cfg: Config) -> Simulation {
     let init = InitialState::from_config(&cfg).unwrap();
     let mut sim = Simulation::new(cfg, init);
@@ -13,7 +16,7 @@ fn run(cfg: Config) -> Simulation {
 
 #[test]
 fn boids_flock_converges_in_velocity_without_migration() {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = 120;
     cfg.swarm.area_side_m = 1100.0;
     cfg.swarm.initial_velocity = InitialVelocity::Random;
@@ -32,7 +35,7 @@ fn boids_flock_converges_in_velocity_without_migration() {
 
 #[test]
 fn straight_sailing_moves_the_swarm_toward_the_destination() {
-    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    let mut cfg = beacons(ScenarioKind::Straight);
     cfg.swarm.n = 100;
     cfg.sim.duration_s = 100.0;
     cfg.output.trajectory_interval_s = 0.0;
@@ -47,7 +50,7 @@ fn straight_sailing_moves_the_swarm_toward_the_destination() {
 #[test]
 fn boids_steer_around_a_sensed_obstacle() {
     let run_with = |obstacle_weight: f64| {
-        let mut cfg = Config::builtin(ScenarioKind::Obstacle);
+        let mut cfg = beacons(ScenarioKind::Obstacle);
         cfg.swarm.n = 60;
         cfg.swarm.area_side_m = 1500.0;
         cfg.obstacle.center_m = [4000.0, 0.0];

@@ -114,7 +114,7 @@ fn conservation(mac: MacKind) {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
     cfg.radio.mac = mac;
     cfg.swarm.n = 120;
-    cfg.network.protocol = binc_sim::config::ProtocolKind::Binc;
+    cfg.set_protocol(binc_sim::config::ProtocolKind::Binc);
     cfg.sim.duration_s = 60.0;
     cfg.output.trajectory_interval_s = 0.0;
     cfg.traffic.flows = 60;

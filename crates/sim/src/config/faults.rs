@@ -201,17 +201,17 @@ impl FaultConfig {
             return fail("count", written(self.count), "role = \"top_degree\" needs count >= 1");
         }
         match self.kind {
-            FaultKind::PacketLoss if !self.probability.is_some_and(|p| p > 0.0 && p <= 1.0) => fail(
-                "probability",
-                written(self.probability),
-                "a packet_loss fault needs probability in (0, 1]",
-            ),
+            FaultKind::PacketLoss if !self.probability.is_some_and(|p| p > 0.0 && p <= 1.0) => {
+                fail("probability", written(self.probability), "a packet_loss fault needs probability in (0, 1]")
+            }
             FaultKind::Jam if !self.radius_m.is_some_and(|r| r.is_finite() && r > 0.0) => {
                 fail("radius_m", written(self.radius_m), "a jam fault needs a finite radius_m > 0")
             }
-            FaultKind::Jam if !self.center_m.is_some_and(|c| c.iter().all(|v| v.is_finite())) => {
-                fail("center_m", written(self.center_m.map(|[x, y]| format!("[{x}, {y}]"))), "a jam fault needs center_m = [x, y]")
-            }
+            FaultKind::Jam if !self.center_m.is_some_and(|c| c.iter().all(|v| v.is_finite())) => fail(
+                "center_m",
+                written(self.center_m.map(|[x, y]| format!("[{x}, {y}]"))),
+                "a jam fault needs center_m = [x, y]",
+            ),
             FaultKind::GpsError if !self.sigma_m.is_some_and(|s| s.is_finite() && s > 0.0) => {
                 fail("sigma_m", written(self.sigma_m), "a gps_error fault needs a finite sigma_m > 0")
             }

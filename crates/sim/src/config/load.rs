@@ -390,7 +390,10 @@ mod tests {
     #[test]
     fn the_default_is_the_co_design_and_the_controller_follows_a_later_protocol() {
         let c = with_sets(&[]).unwrap();
-        assert_eq!((c.network.protocol, c.control.algorithm, c.traffic.flows), (ProtocolKind::Binc, ControlAlgorithm::Binc, 20));
+        assert_eq!(
+            (c.network.protocol, c.control.algorithm, c.traffic.flows),
+            (ProtocolKind::Binc, ControlAlgorithm::Binc, 20)
+        );
         // One --set for a baseline: the default controller becomes Boids.
         let c = with_sets(&["network.protocol=olsr"]).unwrap();
         assert_eq!(c.control.algorithm, ControlAlgorithm::Boids);

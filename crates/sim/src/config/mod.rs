@@ -572,6 +572,16 @@ impl Config {
         }
     }
 
+    /// Sets `network.protocol` as a later layer than the controller's
+    /// would (docs/config.md, `control.algorithm`): with another protocol
+    /// than binc, BINC control becomes Boids.
+    pub fn set_protocol(&mut self, protocol: ProtocolKind) {
+        self.network.protocol = protocol;
+        if protocol != ProtocolKind::Binc && self.control.algorithm == ControlAlgorithm::Binc {
+            self.control.algorithm = ControlAlgorithm::Boids;
+        }
+    }
+
     /// The configuration as TOML, every key present.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a configuration always serialises")
