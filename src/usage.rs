@@ -117,6 +117,6 @@ mod tests {
         let e = error(&["binc", "run", "--threads", "many"]);
         assert!(!e.contains('\n') && e.contains("'many'") && e.contains("--threads"), "{e}");
         let e = error(&["binc", "fly"]);
-        assert!(!e.contains('\n') && e.contains("'fly'") && e.ends_with("; commands: run"), "{e}");
+        assert!(!e.contains('\n') && e.contains("'fly'") && e.contains("; commands: run; see binc --help"), "{e}");
     }
 }
