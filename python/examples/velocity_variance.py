@@ -30,6 +30,7 @@ n, duration, seeds, side = (60, 60, 2, 1500) if args.quick else (520, 180, 5, No
 base = binc.scenario("straight")
 overrides = dict(
     network__protocol="binc",
+    traffic__flows=0,
     swarm__initial_velocity="random",
     swarm__n=n,
     sim__duration_s=duration,
