@@ -1,6 +1,6 @@
 //! From finished runs to tables and figures: per experiment a tidy CSV of
-//! every run's figures, and per plot an aggregate CSV (mean and 95 % CI
-//! over seeds) with its SVG and PNG.
+//! every run's figures, and per plot an aggregate CSV (mean and spread over
+//! seeds, `stats.rs`) with its SVG and PNG.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 
 use binc_sim::Config;
 
+use crate::domain::{domain, is_share, spread_note};
 use crate::dotted::has_path;
 pub use crate::dotted::lookup;
-use crate::plot::{self, Line, Panel, Reference};
+use crate::plot::{self, Line, Panel, Point, Reference};
 use crate::runs::{RunRef, run_dir};
 use crate::spec::{Experiment, Plot, PlotKind};
-use crate::stats::mean_ci;
+use crate::stats::{ROLLING_S, Spread, bare, estimate, rolling};
 use crate::{ReproError, file_err, io_err};
 
 /// Summary values every experiment's tidy CSV lists, beside those its
@@ -42,9 +43,11 @@ pub struct FigureResult {
     pub csv: PathBuf,
     /// Its title as drawn.
     pub title: String,
-    /// Lines drawn: label and (x, mean, ci) points; for a `relative` plot,
-    /// the differences in percent (ci NaN: no interval).
+    /// Lines drawn; for a `relative` plot, the differences in percent
+    /// (without spread).
     pub lines: Vec<Line>,
+    /// The footnote under it: what the spread is, over how many seeds.
+    pub note: String,
     /// The paper's values drawn beside them.
     pub references: Vec<Reference>,
 }
@@ -157,6 +160,7 @@ pub fn analyse(
         let lines = if p.relative { relative_lines(p, &lines) } else { lines };
         let references = references(p);
         let mut drawn_title = title.clone();
+        let mut note = String::new();
         let files = [dir.join(format!("{}.svg", p.file)), dir.join(format!("{}.png", p.file))];
         let csv = dir.join(format!("{}.csv", p.file));
         match p.kind {
@@ -174,11 +178,22 @@ pub fn analyse(
                     _ => "Time (s)".into(),
                 };
                 drawn_title = panel_title(p, k, &title, &sizes);
-                plot::lines(&files, &drawn_title, &x_label, &p.y_label, &lines, &references, kind == PlotKind::Sweep)
+                note = spread_note(p, &lines);
+                let f = plot::Figure {
+                    title: &drawn_title,
+                    x_label: &x_label,
+                    y_label: &p.y_label,
+                    lines: &lines,
+                    refs: &references,
+                    error_bars: kind == PlotKind::Sweep,
+                    domain: domain(p),
+                    note: &note,
+                };
+                plot::lines(&files, &f)
                     .map_err(|source| ReproError::Plot { path: files[0].display().to_string(), source })?;
             }
         }
-        figures.push(FigureResult { plot: p.clone(), files, csv, title: drawn_title, lines, references });
+        figures.push(FigureResult { plot: p.clone(), files, csv, title: drawn_title, lines, note, references });
     }
     let mut experiment = e.clone();
     experiment.title = title;
@@ -196,8 +211,8 @@ pub fn references(p: &Plot) -> Vec<Reference> {
 /// For a `relative` plot: each line that is not a `relative_to` line,
 /// against each `relative_to` line of the same value, scenario and N, as
 /// `100 (mean / mean_ref - 1)` at every x both have (and the reference is
-/// not 0). The ratio of means has no interval here: ci is NaN, and the
-/// count is the smaller of the two.
+/// not 0). The ratio of means has no spread here, and its count is the
+/// smaller of the two.
 pub fn relative_lines(p: &Plot, lines: &[Line]) -> Vec<Line> {
     let mut out = Vec::new();
     for reference in &p.relative_to {
@@ -211,8 +226,9 @@ pub fn relative_lines(p: &Plot, lines: &[Line]) -> Vec<Line> {
                 .points
                 .iter()
                 .filter_map(|q| {
-                    let b = base.points.iter().find(|b| b.0 == q.0 && b.1 != 0.0)?;
-                    Some((q.0, 100.0 * (q.1 / b.1 - 1.0), f64::NAN, q.3.min(b.3)))
+                    let b = base.points.iter().find(|b| b.x == q.x && b.est.mean != 0.0)?;
+                    let count = q.est.count.min(b.est.count);
+                    Some(Point { x: q.x, est: bare(100.0 * (q.est.mean / b.est.mean - 1.0), count) })
                 })
                 .collect();
             let label = format!("{} vs {}", l.label, base.label);
@@ -291,9 +307,10 @@ fn sweep_lines(
                 by_n.entry(r.n).or_default().push(lookup(&summaries[&r.id], y).unwrap_or(f64::NAN));
             }
             let points =
-                by_n.into_iter().filter_map(|(n, v)| mean_ci(&v).map(|(m, ci, c)| (f64::from(n), m, ci, c))).collect();
+                by_n.into_iter().filter_map(|(n, v)| estimate(&v).map(|est| Point { x: f64::from(n), est })).collect();
             let label = label(s, series.len() > 1, y_name(p, k), None);
-            lines.push(Line { label, series: s.to_string(), scenario: scenario_of(e, s), y: k, n: None, points });
+            let (series, scenario) = (s.to_string(), scenario_of(e, s));
+            lines.push(Line { label, series, scenario, y: k, n: None, points, raw: Vec::new() });
         }
     }
     lines
@@ -310,8 +327,9 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
     let mut lines = Vec::new();
     for s in &series {
         for &n in &sizes {
-            // time -> per value, the seeds' samples
-            let mut acc: Vec<BTreeMap<u64, Vec<f64>>> = vec![BTreeMap::new(); p.y.len()];
+            // Per value, each seed's (time in ms, value) samples: times in ms
+            // so that seeds line up.
+            let mut acc: Vec<Vec<Vec<(u64, f64)>>> = vec![Vec::new(); p.y.len()];
             for r in refs.iter().filter(|r| r.series == *s && r.n == n) {
                 let (header, rows) = timeseries(out, &r.id)?;
                 let col = |name: &str| header.iter().position(|h| h == name);
@@ -321,21 +339,37 @@ fn time_lines(e: &Experiment, p: &Plot, refs: &[RunRef], out: &Path) -> Result<V
                         let m = format!("plot `{}`: `{y}` is not a timeseries.csv column (docs/outputs.md)", p.file);
                         return Err(ReproError::spec(&e.source, m));
                     };
-                    for row in &rows {
-                        // Times keyed in ms so that seeds line up.
-                        acc[k].entry((row[t] * 1000.0).round() as u64).or_default().push(row[c]);
-                    }
+                    acc[k].push(rows.iter().map(|row| ((row[t] * 1000.0).round() as u64, row[c])).collect());
                 }
             }
-            for (k, by_t) in acc.into_iter().enumerate() {
-                let points = by_t
+            for (k, seeds) in acc.into_iter().enumerate() {
+                let smooth = is_share(&p.y[k]);
+                let by_t = |seeds: &[Vec<(u64, f64)>]| {
+                    let mut m: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+                    for (t, v) in seeds.iter().flatten() {
+                        m.entry(*t).or_default().push(*v);
+                    }
+                    m
+                };
+                let raw = if smooth {
+                    let mean = |v: &[f64]| estimate(v).map(|e| e.mean);
+                    by_t(&seeds).into_iter().filter_map(|(t, v)| mean(&v).map(|m| (t as f64 / 1000.0, m))).collect()
+                } else {
+                    Vec::new()
+                };
+                let seeds: Vec<Vec<(u64, f64)>> =
+                    if smooth { seeds.iter().map(|v| rolling(v)).collect() } else { seeds };
+                let points = by_t(&seeds)
                     .into_iter()
-                    .filter_map(|(t, v)| mean_ci(&v).map(|(m, ci, c)| (t as f64 / 1000.0, m, ci, c)))
+                    .filter_map(|(t, v)| estimate(&v).map(|est| Point { x: t as f64 / 1000.0, est }))
                     .collect();
                 let n_tag = (sizes.len() > 1).then_some(n);
-                let label = label(s, series.len() > 1, y_name(p, k), n_tag);
+                let mut label = label(s, series.len() > 1, y_name(p, k), n_tag);
+                if smooth {
+                    label.push_str(&format!(" ({ROLLING_S:.0} s rolling mean)"));
+                }
                 let scenario = scenario_of(e, s);
-                lines.push(Line { label, series: s.to_string(), scenario, y: k, n: Some(n), points });
+                lines.push(Line { label, series: s.to_string(), scenario, y: k, n: Some(n), points, raw });
             }
         }
     }
@@ -346,16 +380,22 @@ fn write_aggregate(path: &Path, kind: PlotKind, lines: &[Line]) -> Result<(), Re
     // A sweep's x is N; a time line has its N and the time.
     let sweep = kind == PlotKind::Sweep;
     let x: &[&str] = if sweep { &["n"] } else { &["n", "time_s"] };
-    let header: Vec<String> =
-        std::iter::once("line").chain(x.iter().copied()).chain(["mean", "ci95", "count"]).map(String::from).collect();
+    let header: Vec<String> = std::iter::once("line")
+        .chain(x.iter().copied())
+        .chain(["mean", "lo", "hi", "spread", "count"])
+        .map(String::from)
+        .collect();
     let mut rows = Vec::new();
     for l in lines {
-        for &(xv, m, ci, c) in &l.points {
+        for q in &l.points {
             let mut row = vec![l.label.clone()];
             if !sweep {
                 row.push(l.n.map_or(String::new(), |n| n.to_string()));
             }
-            row.extend([format!("{xv}"), format!("{m}"), fmt(Some(ci).filter(|c| c.is_finite())), c.to_string()]);
+            let e = &q.est;
+            let bound = |v: f64| if e.spread == Spread::None { String::new() } else { format!("{v}") };
+            row.extend([format!("{}", q.x), format!("{}", e.mean), bound(e.lo), bound(e.hi)]);
+            row.extend([e.spread.name().to_string(), e.count.to_string()]);
             rows.push(row);
         }
     }
@@ -439,7 +479,8 @@ mod tests {
             scenario: "straight".into(),
             y: 0,
             n: None,
-            points: pts.into_iter().map(|(x, m)| (x, m, 0.1, 3)).collect(),
+            points: pts.into_iter().map(|(x, m)| Point { x, est: estimate(&[m - 0.1, m, m + 0.1]).unwrap() }).collect(),
+            raw: Vec::new(),
         };
         let lines = [
             line("A", vec![(520.0, 1.0), (1000.0, 3.0)]),
@@ -449,10 +490,15 @@ mod tests {
         let r = relative_lines(&e.plot[0], &lines);
         let labels: Vec<&str> = r.iter().map(|l| l.label.as_str()).collect();
         assert_eq!(labels, ["A vs B", "A vs C"]);
-        assert_eq!(r[0].points.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>(), [(520.0, -75.0), (1000.0, 50.0)]);
-        // No point where the reference is 0; no interval.
+        let means = |k: usize| r[k].points.iter().map(|p| (p.x, p.est.mean)).collect::<Vec<_>>();
+        assert_eq!(means(0).len(), 2);
+        for ((x, m), want) in means(0).into_iter().zip([(520.0, -75.0), (1000.0, 50.0)]) {
+            assert!(x == want.0 && (m - want.1).abs() < 1e-9, "{x} {m}");
+        }
+        // No point where the reference is 0; no spread, the seeds counted.
         assert_eq!(r[1].points.len(), 1);
-        assert!((r[1].points[0].1 + 50.0).abs() < 1e-9 && r[1].points[0].2.is_nan());
+        let p = &r[1].points[0];
+        assert!((p.est.mean + 50.0).abs() < 1e-9 && p.est.spread == Spread::None && p.est.count == 3);
     }
 
     #[test]

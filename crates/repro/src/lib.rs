@@ -3,6 +3,7 @@
 //! resolved configuration, run in parallel and resumably, then turned into
 //! tidy and aggregate CSVs, SVG and PNG figures and a report.
 
+pub mod domain;
 mod dotted;
 pub mod figures;
 pub mod plot;

@@ -10,6 +10,7 @@ use base64::Engine as _;
 
 use crate::figures::{ExperimentResult, FigureResult};
 use crate::spec::PlotKind;
+use crate::stats::Spread;
 use crate::{ReproError, io_err};
 
 fn esc(s: &str) -> String {
@@ -35,7 +36,10 @@ fn relative_to(f: &FigureResult, reference: &str) -> Vec<(String, String, f64)> 
             let d: Vec<f64> = l
                 .points
                 .iter()
-                .filter_map(|p| base.points.iter().find(|b| b.0 == p.0).filter(|b| b.1 != 0.0).map(|b| p.1 / b.1 - 1.0))
+                .filter_map(|p| {
+                    let b = base.points.iter().find(|b| b.x == p.x).filter(|b| b.est.mean != 0.0)?;
+                    Some(p.est.mean / b.est.mean - 1.0)
+                })
                 .collect();
             let name = base.label.clone();
             (!d.is_empty()).then(|| (l.label.clone(), name, 100.0 * d.iter().sum::<f64>() / d.len() as f64))
@@ -49,13 +53,13 @@ pub fn table(f: &FigureResult) -> String {
     let mut s = String::new();
     let xs: Vec<f64> = match f.plot.kind {
         PlotKind::Sweep => {
-            let mut v: Vec<f64> = f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).collect();
+            let mut v: Vec<f64> = f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.x)).collect();
             v.sort_by(f64::total_cmp);
             v.dedup();
             v
         }
         PlotKind::Time => {
-            let end = f.lines.iter().flat_map(|l| l.points.last().map(|p| p.0)).fold(0.0, f64::max);
+            let end = f.lines.iter().flat_map(|l| l.points.last().map(|p| p.x)).fold(0.0, f64::max);
             [0.0, 0.1, 0.2, 0.5, 1.0].iter().map(|k| (k * end / 10.0).round() * 10.0).collect()
         }
         PlotKind::Trajectories => return s,
@@ -63,7 +67,7 @@ pub fn table(f: &FigureResult) -> String {
     let x = if f.plot.kind == PlotKind::Sweep { "N" } else { "t (s)" };
     let _ = write!(s, "| {x} |");
     for l in &f.lines {
-        let _ = write!(s, " {} |", l.label);
+        let _ = write!(s, " {} ({}) |", l.label, seeds(l));
     }
     s.push_str("\n|---|");
     s.push_str(&"---|".repeat(f.lines.len()));
@@ -72,13 +76,14 @@ pub fn table(f: &FigureResult) -> String {
         let _ = write!(s, "| {xv} |");
         for l in &f.lines {
             // The point at or just before x (none past the line's end).
-            let past_end = l.points.last().is_none_or(|p| xv > p.0 + 1e-9);
-            match l.points.iter().rev().find(|p| p.0 <= xv + 1e-9).filter(|_| !past_end) {
-                Some(p) if p.3 > 1 && p.2.is_finite() => {
-                    let _ = write!(s, " {} ± {} |", sig(p.1), sig(p.2));
+            let past_end = l.points.last().is_none_or(|p| xv > p.x + 1e-9);
+            match l.points.iter().rev().find(|p| p.x <= xv + 1e-9).filter(|_| !past_end) {
+                Some(p) if p.est.spread != Spread::None => {
+                    let e = &p.est;
+                    let _ = write!(s, " {} [{}, {}] |", sig(e.mean), sig(e.lo), sig(e.hi));
                 }
                 Some(p) => {
-                    let _ = write!(s, " {} |", sig(p.1));
+                    let _ = write!(s, " {} |", sig(p.est.mean));
                 }
                 None => s.push_str(" |"),
             }
@@ -86,6 +91,14 @@ pub fn table(f: &FigureResult) -> String {
         s.push('\n');
     }
     s
+}
+
+/// A line's seed count for its column head: `5 seeds`, `2 to 10 seeds`.
+fn seeds(l: &crate::plot::Line) -> String {
+    let lo = l.points.iter().map(|p| p.est.count).min().unwrap_or(0);
+    let hi = l.points.iter().map(|p| p.est.count).max().unwrap_or(0);
+    let word = if hi == 1 { "seed" } else { "seeds" };
+    if lo == hi { format!("{lo} {word}") } else { format!("{lo} to {hi} {word}") }
 }
 
 fn sig(v: f64) -> String {
@@ -125,8 +138,9 @@ pub fn header(results: &[ExperimentResult], quick: bool) -> String {
     };
     format!(
         "{what} {} simulation {} (each configuration and seed is run once and shared between the figures that use it), \
-         {} s of compute in total (the runs' own times, added up). Every value is a mean over seeds; \
-         ± is the half-width of its 95 % confidence interval (Student's t).",
+         {} s of compute in total (the runs' own times, added up). Every value is a mean over seeds (the count \
+         heads each column); in brackets, the spread the figure draws: with 5 seeds or more the 95 % percentile \
+         bootstrap interval of the mean, with fewer the smallest and largest seed's value.",
         thousands(runs as f64),
         if runs == 1 { "run" } else { "runs" },
         thousands(total)
@@ -177,7 +191,8 @@ fn caption(f: &FigureResult) -> String {
     if f.plot.relative {
         c.push_str(", the difference of the means at each point (no interval)");
     }
-    c.push('.');
+    c.push_str(". ");
+    c.push_str(&f.note);
     c
 }
 
@@ -227,7 +242,7 @@ pub fn write(out: &Path, results: &[ExperimentResult], quick: bool) -> Result<()
                 html.push_str(&md_table_to_html(&t));
             }
             let sizes: Vec<f64> = {
-                let mut v: Vec<f64> = f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)).collect();
+                let mut v: Vec<f64> = f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.x)).collect();
                 v.sort_by(f64::total_cmp);
                 v.dedup();
                 v
