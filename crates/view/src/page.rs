@@ -1,4 +1,5 @@
-//! view.html: the player (assets/view.html, view.css, view.js, included at
+//! view.html: the player (assets/view.html, view.css and the scripts
+//! stream.js, draw.js, markers.js, plots.js and controls.js, included at
 //! build time) with the run's description as JSON and its frames as a
 //! base64 gzip stream ([`crate::stream`]).
 
@@ -10,7 +11,18 @@ use crate::stream;
 
 const TEMPLATE: &str = include_str!("../assets/view.html");
 const CSS: &str = include_str!("../assets/view.css");
-const JS: &str = include_str!("../assets/view.js");
+/// The player's scripts, in this order, as the body of one function: they
+/// share its scope, controls.js (the last) starts the player once the others
+/// have declared theirs, and the page gets no global but `window.bincView`.
+const JS: &str = concat!(
+    "\"use strict\";\n(() => {\n",
+    include_str!("../assets/stream.js"),
+    include_str!("../assets/draw.js"),
+    include_str!("../assets/markers.js"),
+    include_str!("../assets/plots.js"),
+    include_str!("../assets/controls.js"),
+    "})();\n",
+);
 
 /// `v` kept to 5 significant digits (the plots need no more; the page gets
 /// smaller).
