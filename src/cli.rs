@@ -343,16 +343,13 @@ fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
             ),
         ));
     }
+    let lost = |l: &binc_sim::summary::LostCounts| {
+        format!("{} lost (fading {}, collision {}, half-duplex {})", l.total, l.fading, l.collision, l.half_duplex)
+    };
+    let by = &s.packets_lost_by_channel;
     rows.push((
         "receptions",
-        format!(
-            "{} intact; {} lost (fading {}, collision {}, half-duplex {})",
-            s.packets.receptions,
-            s.packets_lost.total,
-            s.packets_lost.fading,
-            s.packets_lost.collision,
-            s.packets_lost.half_duplex
-        ),
+        format!("{} intact; short radio {}; long radio {}", s.packets.receptions, lost(&by.short), lost(&by.long)),
     ));
     rows.push((
         "200 m graph (start -> end)",

@@ -119,6 +119,7 @@ fn a_run_writes_every_documented_output() {
         "largest_component_fraction",
         "overhead_kbps_per_node",
         "packets_lost",
+        "packets_lost_by_channel",
         "min_obstacle_distance_m",
         "obstacle_intrusions",
         "collisions",
@@ -134,6 +135,9 @@ fn a_run_writes_every_documented_output() {
     assert_eq!((&s["protocol"], &s["control"], &s["data"]["flows"]), (&"binc".into(), &"binc".into(), &20.into()));
     for cause in ["fading", "collision", "half_duplex", "total"] {
         assert!(s["packets_lost"][cause].is_u64(), "packets_lost.{cause}");
+        let by = &s["packets_lost_by_channel"];
+        let sum = by["short"][cause].as_u64().unwrap() + by["long"][cause].as_u64().unwrap();
+        assert_eq!(Some(sum), s["packets_lost"][cause].as_u64(), "the channels add up to packets_lost.{cause}");
     }
     assert!(s["min_obstacle_distance_m"].as_f64().unwrap() > 0.0);
 

@@ -40,6 +40,18 @@ impl Losses {
     pub fn total(&self) -> u64 {
         self.fading + self.collision + self.half_duplex + self.jammed + self.injected
     }
+
+    /// Both channels' counts added, cause by cause.
+    pub fn sum(l: &[Losses; 2]) -> Losses {
+        let [a, b] = l;
+        Losses {
+            fading: a.fading + b.fading,
+            collision: a.collision + b.collision,
+            half_duplex: a.half_duplex + b.half_duplex,
+            jammed: a.jammed + b.jammed,
+            injected: a.injected + b.injected,
+        }
+    }
 }
 
 /// Traffic counters of a run, all derived from transmitted bytes.
@@ -58,8 +70,8 @@ pub struct NetStats {
     /// Messages inside the packets received intact (each well-formed
     /// message of a packet counts once per receiver).
     pub message_receptions: u64,
-    /// Receptions lost, by cause.
-    pub lost: Losses,
+    /// Receptions lost, by cause, per channel (0 short, 1 long).
+    pub lost: [Losses; 2],
     /// Transmitted packets that did not parse (a protocol bug if non-zero).
     pub malformed_tx: u64,
     /// Routing bytes (packet and message headers, routing fields), per

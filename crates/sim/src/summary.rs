@@ -174,6 +174,15 @@ impl From<Losses> for LostCounts {
     }
 }
 
+/// Lost receptions by cause on each channel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LostByChannel {
+    /// The short channel.
+    pub short: LostCounts,
+    /// The long channel.
+    pub long: LostCounts,
+}
+
 /// The MAC section of summary.json.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MacSummary {
@@ -225,6 +234,8 @@ pub struct Summary {
     pub packets: PacketCounts,
     /// Lost receptions by cause.
     pub packets_lost: LostCounts,
+    /// The same per channel.
+    pub packets_lost_by_channel: LostByChannel,
     /// radio.mac and what the MAC did.
     pub mac: MacSummary,
     /// Messages transmitted per type (originated and forwarded).

@@ -141,8 +141,8 @@ fn senders_in_carrier_sense_range_never_overlap() {
     let s = sim.net_stats();
     // A same-slot pair is lost at the listener (collision) and at each
     // sender (half duplex); every other frame reaches both other nodes.
-    assert_eq!(s.lost.collision, 2 * same_slot);
-    assert_eq!(s.lost.half_duplex, 2 * same_slot);
+    assert_eq!(s.lost[0].collision, 2 * same_slot);
+    assert_eq!(s.lost[0].half_duplex, 2 * same_slot);
     assert_eq!(s.receptions, 20 * 2 - 4 * same_slot);
     assert_eq!(s.mac.acks_sent, 0, "broadcast frames are not acknowledged");
 }
@@ -160,7 +160,7 @@ fn hidden_terminals_still_collide_at_the_receiver_between_them() {
     let (sim, log) = run(cfg.clone(), init.clone(), protos());
     let starts: Vec<u64> = log.lock().unwrap().iter().map(|e| e.0.0).collect();
     assert_eq!(starts, vec![1_000_000, 1_000_100], "2 does not defer");
-    assert_eq!(sim.net_stats().lost.collision, 2, "both receptions at 1 are lost");
+    assert_eq!(sim.net_stats().lost[0].collision, 2, "both receptions at 1 are lost");
     assert_eq!(sim.net_stats().receptions, 0);
 
     // With carrier sense at 2 x range, 2 senses 0 and waits for it.
@@ -168,7 +168,7 @@ fn hidden_terminals_still_collide_at_the_receiver_between_them() {
     let (sim, log) = run(cfg, init, protos());
     let starts: Vec<u64> = log.lock().unwrap().iter().map(|e| e.0.0).collect();
     assert!(starts[1] >= starts[0] + airtime(packet(0, 200).len()) + 50, "{starts:?}");
-    assert_eq!(sim.net_stats().lost.collision, 0);
+    assert_eq!(sim.net_stats().lost[0].collision, 0);
     assert_eq!(sim.net_stats().receptions, 2);
 }
 

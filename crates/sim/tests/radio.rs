@@ -98,18 +98,19 @@ fn overlapping_packets_are_both_lost_at_a_common_receiver() {
     // Both send at 1 s; the second starts within the first's airtime.
     let sim = three_nodes(&layout, [&[1_000_000], &[], &[1_000_000 + AIR_32B - 1]], true, true);
     let s = sim.net_stats();
-    assert_eq!(s.lost.collision, 2, "both receptions at node 1 are lost");
+    assert_eq!(s.lost[0].collision, 2, "both receptions at node 1 are lost");
+    assert_eq!(s.lost[1].total(), 0, "on the short channel, not the long one");
     assert_eq!(s.receptions, 0);
     assert_eq!(s.packets_sent[0], 2);
 
     // Without overlap (the second starts as the first ends) both arrive.
     let sim = three_nodes(&layout, [&[1_000_000], &[], &[1_000_000 + AIR_32B]], true, true);
-    assert_eq!(sim.net_stats().lost.collision, 0);
+    assert_eq!(sim.net_stats().lost[0].collision, 0);
     assert_eq!(sim.net_stats().receptions, 2);
 
     // With collisions switched off, overlap does no harm.
     let sim = three_nodes(&layout, [&[1_000_000], &[], &[1_000_000 + 10]], false, true);
-    assert_eq!(sim.net_stats().lost.collision, 0);
+    assert_eq!(sim.net_stats().lost[0].collision, 0);
     assert_eq!(sim.net_stats().receptions, 2);
 }
 
@@ -118,11 +119,11 @@ fn a_transmitting_node_cannot_receive() {
     // 0 and 1 hear each other and send at overlapping times.
     let layout = [(0.0, 0.0), (100.0, 0.0), (5000.0, 0.0)];
     let sim = three_nodes(&layout, [&[1_000_000], &[1_000_000 + 100], &[]], true, true);
-    assert_eq!(sim.net_stats().lost.half_duplex, 2);
+    assert_eq!(sim.net_stats().lost[0].half_duplex, 2);
     assert_eq!(sim.net_stats().receptions, 0);
     let sim = three_nodes(&layout, [&[1_000_000], &[1_000_000 + 100], &[]], true, false);
     // Without half duplex each node hears the other's packet.
-    assert_eq!(sim.net_stats().lost.half_duplex, 0);
+    assert_eq!(sim.net_stats().lost[0].half_duplex, 0);
     assert_eq!(sim.net_stats().receptions, 2);
 }
 
@@ -133,7 +134,7 @@ fn back_to_back_packets_queue_on_the_interface() {
     let layout = [(0.0, 0.0), (100.0, 0.0), (5000.0, 0.0)];
     let sim = three_nodes(&layout, [&[1_000_000, 1_000_000], &[], &[]], true, true);
     assert_eq!(sim.net_stats().receptions, 2);
-    assert_eq!(sim.net_stats().lost.total(), 0);
+    assert_eq!(binc_sim::metrics::Losses::sum(&sim.net_stats().lost).total(), 0);
 }
 
 #[test]
@@ -188,7 +189,7 @@ fn with_collisions_tables_never_invent_neighbours() {
         }
         want_total += (0..pos.len()).filter(|&j| j != i && pos[i].distance(pos[j]) <= 200.0).count();
     }
-    assert!(sim.net_stats().lost.collision > 0, "dense enough to collide");
+    assert!(sim.net_stats().lost[0].collision > 0, "dense enough to collide");
     assert!(got_total as f64 >= 0.95 * want_total as f64, "{got_total} of {want_total}");
 }
 
@@ -201,8 +202,8 @@ fn a_frame_lost_to_half_duplex_still_interferes() {
     let sim = three_nodes(&layout, [&[1_000_100], &[1_000_000], &[1_000_400]], true, true);
     let s = sim.net_stats();
     assert_eq!(s.receptions, 1, "only 1 -> 2 arrives");
-    assert_eq!(s.lost.half_duplex, 2, "1 -> 0 and 0 -> 1");
-    assert_eq!(s.lost.collision, 1, "2 -> 1 overlaps 0's frame");
+    assert_eq!(s.lost[0].half_duplex, 2, "1 -> 0 and 0 -> 1");
+    assert_eq!(s.lost[0].collision, 1, "2 -> 1 overlaps 0's frame");
 }
 
 #[test]
@@ -213,6 +214,6 @@ fn a_frame_ending_at_t_does_not_overlap_one_starting_at_t() {
     let layout = [(0.0, 0.0), (150.0, 0.0), (300.0, 0.0)];
     let sim = three_nodes(&layout, [&[1_000_000, 1_000_000], &[], &[1_000_000]], true, true);
     let s = sim.net_stats();
-    assert_eq!(s.lost.collision, 2);
+    assert_eq!(s.lost[0].collision, 2);
     assert_eq!(s.receptions, 1);
 }

@@ -333,7 +333,7 @@ impl Simulation {
             }
             if !self.medium.channels[c].receives(d, &mut self.medium.chan_rng[j as usize]) {
                 if count_losses && d <= self.medium.channels[c].range() {
-                    self.recorder.net.lost.fading += 1;
+                    self.recorder.net.lost[c].fading += 1;
                 }
                 continue;
             }
@@ -341,14 +341,14 @@ impl Simulation {
             // takes its share (a draw from the receiver's channel stream).
             if self.faults.any_jam() && self.faults.jammed(c, self.world.position_at(j, age)) {
                 if count_losses {
-                    self.recorder.net.lost.jammed += 1;
+                    self.recorder.net.lost[c].jammed += 1;
                 }
                 continue;
             }
             let extra = self.faults.extra_loss(c);
             if extra > 0.0 && self.medium.chan_rng[j as usize].random::<f64>() < extra {
                 if count_losses {
-                    self.recorder.net.lost.injected += 1;
+                    self.recorder.net.lost[c].injected += 1;
                 }
                 continue;
             }
@@ -511,8 +511,8 @@ impl Simulation {
         let mut out = std::mem::take(&mut self.medium.out_buf);
         for rx in receivers {
             match rx.fate {
-                Fate::Collided => self.recorder.net.lost.collision += 1,
-                Fate::HalfDuplex => self.recorder.net.lost.half_duplex += 1,
+                Fate::Collided => self.recorder.net.lost[channel.index()].collision += 1,
+                Fate::HalfDuplex => self.recorder.net.lost[channel.index()].half_duplex += 1,
                 Fate::Ok if !self.faults.node_up(rx.node) => {} // went down while it listened
                 Fate::Ok => {
                     let j = rx.node;

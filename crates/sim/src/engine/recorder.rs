@@ -10,9 +10,9 @@ use glam::DVec2;
 use super::traffic::Walk;
 use super::{NodeState, Observer, SimError, Simulation, Snapshot};
 use crate::clusters::{ClusterSample, ClusterTracker};
-use crate::metrics::{NetStats, Sample, UnionFind, velocity_stats};
+use crate::metrics::{Losses, NetStats, Sample, UnionFind, velocity_stats};
 use crate::recovery::{RecoveryPoint, RecoveryTracker, bits};
-use crate::summary::{LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
+use crate::summary::{LostByChannel, LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
 
 /// What the run has measured so far.
 pub(super) struct Recorder {
@@ -305,7 +305,7 @@ impl Simulation {
             cumulative_overhead_kbit: rec.net.total_bytes() as f64 * 8.0 / 1000.0,
             cumulative_overhead_short_kbit: rec.net.bytes_sent[0] as f64 * 8.0 / 1000.0,
             cumulative_overhead_long_kbit: rec.net.bytes_sent[1] as f64 * 8.0 / 1000.0,
-            cumulative_packets_lost: rec.net.lost.total(),
+            cumulative_packets_lost: Losses::sum(&rec.net.lost).total(),
             route_reachability: reachability,
             route_connected_share: connected_share,
             cumulative_data_delivered: self.traffic.data.delivered,
@@ -359,7 +359,8 @@ impl Simulation {
                 malformed_tx: rec.net.malformed_tx,
                 malformed_rx: self.protocols.iter().map(|p| p.stats().rx_malformed).sum(),
             },
-            packets_lost: LostCounts::from(rec.net.lost),
+            packets_lost: LostCounts::from(Losses::sum(&rec.net.lost)),
+            packets_lost_by_channel: LostByChannel { short: rec.net.lost[0].into(), long: rec.net.lost[1].into() },
             mac: MacSummary { kind: self.cfg.radio.mac.name(), counters: rec.net.mac },
             messages_by_type: rec.net.messages_by_type(),
             data: self.traffic.data.summary(self.cfg.traffic.flows),
