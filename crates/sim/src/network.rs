@@ -80,6 +80,7 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         timing: olsr_timing(cfg),
         c_hello_interval: s(n.c_hello_interval_s),
         htc_interval: s(n.htc_interval_s),
+        htc_trigger: (n.htc_trigger_s > 0.0).then(|| s(n.htc_trigger_s)),
         cmn_interval: s(n.cmn_interval_s),
         max_waiting_time: s(n.max_waiting_time_s),
         election_delay: s(3.0 * n.hello_interval_s),

@@ -72,6 +72,8 @@ struct Timers {
     c_hello: SimTime,
     htc: SimTime,
     cmn: SimTime,
+    /// When the last HTC went out (for the triggered HTC's rate limit).
+    last_htc: Option<SimTime>,
 }
 
 /// One BINC node.
@@ -131,6 +133,7 @@ impl Binc {
             c_hello: emitter.first(params.c_hello_interval),
             htc: emitter.first(params.htc_interval),
             cmn: emitter.first(params.cmn_interval),
+            last_htc: None,
         };
         let start = SimTime::ZERO + params.election_delay;
         Binc {
@@ -208,6 +211,9 @@ impl Protocol for Binc {
             self.maintain(now);
             msgs[Channel::Short.index()].extend(set.hello_round(self, now, own));
             self.timers.hello = self.emitter.next_after(now, self.params.timing.hello_interval);
+            if self.htc_triggered(now) {
+                self.timers.htc = now;
+            }
         }
         if now >= self.timers.cmn {
             if self.role.is_head() {
@@ -228,6 +234,7 @@ impl Protocol for Binc {
         if now >= self.timers.htc {
             if self.on_backbone(now) {
                 msgs[upper.index()].push(self.htc(now));
+                self.timers.last_htc = Some(now);
             }
             self.timers.htc = self.emitter.next_after(now, self.params.htc_interval);
         }

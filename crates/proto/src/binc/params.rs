@@ -20,6 +20,11 @@ pub struct BincParams {
     pub c_hello_interval: SimDuration,
     /// T_HTC. Default 5 s.
     pub htc_interval: SimDuration,
+    /// Triggered HTCs (a departure from the paper, which sends them only
+    /// every T_HTC): a head whose backbone links or member list changed
+    /// sends an HTC at its next HELLO round, at most once per this
+    /// interval. Default none.
+    pub htc_trigger: Option<SimDuration>,
     /// T_CMN. Default 2 s.
     pub cmn_interval: SimDuration,
     /// T_MWT, MAX_WAITING_TIME. Default 10 s.
@@ -45,6 +50,7 @@ impl Default for BincParams {
             timing: OlsrTiming::default(),
             c_hello_interval: s(2.0),
             htc_interval: s(5.0),
+            htc_trigger: None,
             cmn_interval: s(2.0),
             max_waiting_time: s(10.0),
             election_delay: s(6.0),

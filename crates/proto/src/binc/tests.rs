@@ -178,3 +178,84 @@ fn a_cmn_is_processed_once_whoever_relays_it() {
     assert_eq!(head_of(&net, 5), Some((1, 2)));
     assert_eq!(net.nodes[5].stats().rx_stale, 1);
 }
+
+#[test]
+fn a_triggered_htc_tells_the_other_heads_of_a_new_member_before_the_periodic_one() {
+    // Stars 0 (leaves 1, 2, 3) and 10 (leaves 11, 12), the heads linked on
+    // the long channel, HTCs only every 60 s. At 60 s node 4 joins 0. With
+    // triggered HTCs (at most one per 1 s) 10 learns 4's cluster within
+    // 8 s (4 hears a CMN within 2 s and 0's next HELLO round is within 2 s
+    // after that); without, not before 0's next periodic HTC.
+    let learnt = |trigger: Option<f64>| {
+        let params = BincParams {
+            htc_interval: secs_d(60.0),
+            htc_trigger: trigger.map(secs_d),
+            timing: crate::olsr::OlsrTiming { top_hold: secs_d(180.0), ..Default::default() },
+            ..BincParams::default()
+        };
+        let node = |i: u32| Binc::new(i, params, Pcg64Mcg::seed_from_u64(40 + u64::from(i)), Arc::new(NoGroupLaw));
+        let mut net = TestNet::new((0..13).map(node).collect());
+        let star = |with_4: bool| {
+            let mut l = vec![(0, 1), (0, 2), (0, 3), (10, 11), (10, 12)];
+            if with_4 {
+                l.push((0, 4));
+            }
+            Links::short(&l).with_long(&[(0, 10)])
+        };
+        net.run(60.0, &star(false));
+        assert!(net.nodes[0].role().is_head() && net.nodes[10].role().is_head());
+        let mut t = 60.0;
+        while t < 100.0 {
+            t += 0.5;
+            net.run(t, &star(true));
+            if net.nodes[10].topology.clusters.cluster_of(4, net.now) == Some(0) {
+                return t - 60.0;
+            }
+        }
+        f64::INFINITY
+    };
+    let fast = learnt(Some(1.0));
+    assert!(fast <= 8.0, "with triggered HTCs: {fast} s");
+    let slow = learnt(None);
+    assert!(slow > 8.0, "periodic HTCs only: {slow} s");
+}
+
+#[test]
+fn triggered_htcs_are_rate_limited() {
+    // A leaf that comes and goes every 10 s changes 0's member list more
+    // often than a 15 s limit allows: 0 sends triggered HTCs, never two
+    // within 15 s (the periodic ones come every 300 s here).
+    let params = BincParams {
+        htc_interval: secs_d(300.0),
+        htc_trigger: Some(secs_d(15.0)),
+        timing: crate::olsr::OlsrTiming { top_hold: secs_d(900.0), ..Default::default() },
+        ..BincParams::default()
+    };
+    let node = |i: u32| Binc::new(i, params, Pcg64Mcg::seed_from_u64(70 + u64::from(i)), Arc::new(NoGroupLaw));
+    let mut net = TestNet::new((0..11).map(node).collect());
+    let links = |k: u32| {
+        let mut l = vec![(0, 1), (0, 2), (10, 3)];
+        if k % 2 == 0 {
+            l.push((0, 4));
+        }
+        Links::short(&l).with_long(&[(0, 10)])
+    };
+    net.run(30.0, &links(1));
+    let before = net.log.len();
+    for k in 0..12 {
+        net.run(30.0 + 10.0 * f64::from(k + 1), &links(k));
+    }
+    let own_htc = |s: &&crate::testnet::Sent| {
+        s.from == 0
+            && s.channel == Channel::Long
+            && s.packet
+                .messages
+                .iter()
+                .any(|m| m.originator == node_to_addr(0) && matches!(m.body, MessageBody::Htc(_)))
+    };
+    let htcs: Vec<f64> = net.log[before..].iter().filter(own_htc).map(|s| s.at.as_secs_f64()).collect();
+    assert!(htcs.len() >= 3, "membership changes trigger HTCs: {htcs:?}");
+    for w in htcs.windows(2) {
+        assert!(w[1] - w[0] >= 15.0 - 1e-6, "at most one per 15 s: {htcs:?}");
+    }
+}

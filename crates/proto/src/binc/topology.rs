@@ -228,6 +228,21 @@ impl Binc {
         self.emitter.message(ttl::NETWORK, hold, MessageBody::Htc(body))
     }
 
+    /// Whether a triggered HTC is due ([`super::BincParams::htc_trigger`]):
+    /// the node is on the backbone, what its HTC would say differs from
+    /// what it last said, and the last HTC is at least the trigger's
+    /// interval old.
+    pub(super) fn htc_triggered(&self, now: SimTime) -> bool {
+        let Some(gap) = self.params.htc_trigger else { return false };
+        if !self.on_backbone(now) || self.timers.last_htc.is_some_and(|t| now < t + gap) {
+            return false;
+        }
+        let links = self.backbone.advertised_links(self, now);
+        let members: Vec<NodeId> = self.members(now).into_keys().collect();
+        let (said_links, said_members) = self.advertised.htc.content();
+        links != *said_links || members != *said_members
+    }
+
     /// An intra-cluster TC (the caller checked the sender: a symmetric
     /// neighbour of the own cluster).
     pub(super) fn on_tc(&mut self, now: SimTime, origin: NodeId, m: &MessageRepr, tc: &TcRepr) {

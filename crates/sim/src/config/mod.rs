@@ -337,6 +337,13 @@ pub struct NetworkConfig {
     pub tc_interval_s: f64,
     /// T_HTC, s. Default 5.
     pub htc_interval_s: f64,
+    /// Triggered HTCs, s: 0 sends them only every T_HTC (the paper); above
+    /// 0, a head whose backbone links or members changed also sends one at
+    /// its next HELLO round, at most once per this interval. Default 0.
+    /// Written to config.toml only when set, so that runs without it keep
+    /// their reproduction ids.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub htc_trigger_s: f64,
     /// T_CMN, s. Default 2.
     pub cmn_interval_s: f64,
     /// T_MWT, MAX_WAITING_TIME, s. Default 10.
@@ -531,6 +538,7 @@ impl Config {
                     c_hello_interval_s: b.c_hello_interval.as_secs_f64(),
                     tc_interval_s: t.tc_interval.as_secs_f64(),
                     htc_interval_s: b.htc_interval.as_secs_f64(),
+                    htc_trigger_s: 0.0,
                     cmn_interval_s: b.cmn_interval.as_secs_f64(),
                     max_waiting_time_s: b.max_waiting_time.as_secs_f64(),
                     neighbour_hold_s: t.neighb_hold.as_secs_f64(),

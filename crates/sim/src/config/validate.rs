@@ -217,6 +217,7 @@ impl Config {
         ] {
             c.within(key, v, 0.001, 3600.0);
         }
+        c.within("network.htc_trigger_s", n.htc_trigger_s, 0.0, 3600.0);
         // Vtime cannot express more than 3968 s (RFC 3626 section 18.3).
         c.within("network.neighbour_hold_s", n.neighbour_hold_s, 0.0625, 3968.0);
         c.within("network.max_jitter_fraction", n.max_jitter_fraction, 0.0, 0.99);
