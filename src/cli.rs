@@ -331,8 +331,8 @@ fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
     let by_type: Vec<String> = o.by_type.iter().map(|(k, v)| format!("{k} {v:.3}")).collect();
     rows.push(("  by message type", format!("{}; packet headers {:.3}", by_type.join(", "), o.packet_header)));
     rows.push((
-        "collisions",
-        format!("{} UAV pairs closer than the safety distance ({:.1} pair-s)", s.collisions, s.collision_pair_s),
+        "UAV collisions",
+        format!("{} pairs closer than the safety distance ({:.1} pair-s)", s.collisions, s.collision_pair_s),
     ));
     if let Some(m) = s.min_obstacle_distance_m {
         rows.push((
