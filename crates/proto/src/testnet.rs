@@ -22,6 +22,8 @@ pub(crate) fn secs(s: f64) -> SimTime {
 pub(crate) struct Links {
     short: BTreeSet<(NodeId, NodeId)>,
     long: BTreeSet<(NodeId, NodeId)>,
+    /// Short-channel links that carry packets one way only: (from, to).
+    one_way: BTreeSet<(NodeId, NodeId)>,
 }
 
 impl Links {
@@ -42,12 +44,20 @@ impl Links {
         self
     }
 
+    /// Adds short-channel links that carry packets only from the first
+    /// node of each pair to the second (a fading link heard one way).
+    pub(crate) fn with_one_way(mut self, pairs: &[(NodeId, NodeId)]) -> Links {
+        self.one_way.extend(pairs.iter().copied());
+        self
+    }
+
+    /// Whether a packet `a` sends on `ch` reaches `b`.
     fn linked(&self, ch: Channel, a: NodeId, b: NodeId) -> bool {
         let set = match ch {
             Channel::Short => &self.short,
             Channel::Long => &self.long,
         };
-        set.contains(&(a.min(b), a.max(b)))
+        set.contains(&(a.min(b), a.max(b))) || (ch == Channel::Short && self.one_way.contains(&(a, b)))
     }
 }
 

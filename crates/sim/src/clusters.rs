@@ -4,11 +4,12 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use binc_proto::{ClusterRole, ClusterView, Protocol};
+use binc_proto::{ClusterRole, ClusterView, Protocol, SimTime};
 use glam::DVec2;
 use serde::Serialize;
 
 use crate::grid::Grid;
+use crate::link_graph::LinkGraph;
 use binc_control::starling::{Group, Pattern, neighbour_groups};
 
 /// The average radial difference (the edge-to-edge gap
@@ -83,8 +84,14 @@ pub struct ClusterTracker {
     /// hops from their head.
     member_samples: u64,
     beyond_samples: u64,
+    /// Of those, members more than two links from their head on the
+    /// links the protocols hold.
+    beyond_link_samples: u64,
     peak_clusters: usize,
     leader_changes: u64,
+    /// Headships that ended: their number and summed length, s.
+    headships_ended: u64,
+    headship_s: f64,
 }
 
 /// Cluster state at one sample.
@@ -107,6 +114,10 @@ pub struct ClusterSample {
     /// Members more than two true hops from their head (the cluster
     /// invariant broken).
     pub members_beyond_two_hops: usize,
+    /// Members more than two links from their head on the links the
+    /// protocols hold ([`LinkGraph`]: symmetric at both ends), the graph
+    /// routing uses.
+    pub members_beyond_two_link_hops: usize,
     /// Cluster switches so far (all nodes).
     pub cumulative_switches: u64,
     /// Times a head named a different leader, so far.
@@ -158,6 +169,11 @@ pub struct ClusterSummary {
     /// Share of member-samples (member-seconds at a 1 s sample interval)
     /// spent more than two true hops from the own head.
     pub member_time_beyond_two_hops_share: f64,
+    /// The same on the links the protocols hold ([`LinkGraph`]).
+    pub member_time_beyond_two_link_hops_share: f64,
+    /// Mean time a node stayed head, s: every headship of the run, those
+    /// still on at the end counted to the end.
+    pub mean_head_lifetime_s: f64,
 }
 
 impl ClusterTracker {
@@ -168,15 +184,27 @@ impl ClusterTracker {
 
     /// Compares every node's view with the last one; returns the changes.
     /// A node that is not `up` (a fault holds it down) is in no cluster.
-    pub fn observe(&mut self, protocols: &[Box<dyn Protocol>], up: &dyn Fn(u32) -> bool) -> Vec<ClusterEvent> {
+    pub fn observe(
+        &mut self,
+        now: SimTime,
+        protocols: &[Box<dyn Protocol>],
+        up: &dyn Fn(u32) -> bool,
+    ) -> Vec<ClusterEvent> {
         let mut events = Vec::new();
         for (i, p) in protocols.iter().enumerate() {
             let Some(v) = p.cluster() else { continue };
+            let was_head = self.prev[i].filter(|o| o.role == ClusterRole::Head);
+            if let Some(o) = was_head
+                && (!up(i as u32) || v.role != ClusterRole::Head || v.since != o.since)
+            {
+                self.headships_ended += 1;
+                self.headship_s += now.saturating_since(o.since).as_secs_f64();
+            }
             if !up(i as u32) {
                 self.prev[i] = None;
                 continue;
             }
-            let old = self.prev[i].unwrap_or(ClusterView::unclustered(binc_proto::SimTime::ZERO));
+            let old = self.prev[i].unwrap_or(ClusterView::unclustered(SimTime::ZERO));
             let both_head = old.role == ClusterRole::Head && v.role == ClusterRole::Head;
             if both_head && old.leader.is_some() && v.leader != old.leader {
                 self.leader_changes += 1;
@@ -210,11 +238,13 @@ impl ClusterTracker {
     }
 
     /// The cluster state now; `grid` indexes the positions with cells of at
-    /// least `range`. Formations whose centres are within `neighbour_range`
-    /// may be neighbours; a formation at rest looks toward `destination`.
+    /// least `range`, and `links` holds the protocols' short-channel links.
+    /// Formations whose centres are within `neighbour_range` may be
+    /// neighbours; a formation at rest looks toward `destination`.
     pub fn sample(
         &mut self,
         (pos, vel): (&[DVec2], &[DVec2]),
+        links: &LinkGraph,
         grid: &Grid,
         range: f64,
         neighbour_range: f64,
@@ -247,6 +277,9 @@ impl ClusterTracker {
         let (max_head_hops, beyond) = member_hops(&formations, pos, grid, range);
         self.member_samples += formations.values().map(|f| f.len() as u64 - 1).sum::<u64>();
         self.beyond_samples += beyond as u64;
+        let beyond_links: usize =
+            formations.iter().map(|(&h, f)| f[1..].iter().filter(|&&m| !links.within_two(h, m)).count()).sum();
+        self.beyond_link_samples += beyond_links as u64;
         self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
         let clusters = heads.len();
         self.samples += 1;
@@ -264,6 +297,7 @@ impl ClusterTracker {
             detached,
             max_head_hops,
             members_beyond_two_hops: beyond,
+            members_beyond_two_link_hops: beyond_links,
             cumulative_switches: self.switches.iter().map(|s| u64::from(*s)).sum(),
             cumulative_leader_changes: self.leader_changes,
             collective: pattern(|p| *p == Pattern::Collective),
@@ -274,11 +308,16 @@ impl ClusterTracker {
         })
     }
 
-    /// The summary, if any node reported a cluster view.
-    pub fn summary(&self, last: Option<&ClusterSample>) -> Option<ClusterSummary> {
+    /// The summary at `now`, if any node reported a cluster view.
+    pub fn summary(&self, now: SimTime, last: Option<&ClusterSample>) -> Option<ClusterSummary> {
         let last = last?;
+        let on: Vec<SimTime> =
+            self.prev.iter().flatten().filter(|v| v.role == ClusterRole::Head).map(|v| v.since).collect();
+        let headships = self.headships_ended + on.len() as u64;
+        let lived = self.headship_s + on.iter().map(|&t| now.saturating_since(t).as_secs_f64()).sum::<f64>();
         let total: u64 = self.switches.iter().map(|s| u64::from(*s)).sum();
         let mean_clusters = self.sum_clusters / self.samples.max(1) as f64;
+        let share = |k: u64| if self.member_samples > 0 { k as f64 / self.member_samples as f64 } else { 0.0 };
         Some(ClusterSummary {
             final_clusters: last.clusters,
             mean_clusters,
@@ -293,11 +332,9 @@ impl ClusterTracker {
             role_changes: self.role_changes,
             leader_changes: self.leader_changes,
             max_head_hops_seen: self.max_hops_seen,
-            member_time_beyond_two_hops_share: if self.member_samples > 0 {
-                self.beyond_samples as f64 / self.member_samples as f64
-            } else {
-                0.0
-            },
+            member_time_beyond_two_hops_share: share(self.beyond_samples),
+            member_time_beyond_two_link_hops_share: share(self.beyond_link_samples),
+            mean_head_lifetime_s: if headships > 0 { lived / headships as f64 } else { 0.0 },
         })
     }
 }

@@ -8,6 +8,7 @@ pub mod config;
 pub mod engine;
 pub mod event;
 pub mod grid;
+pub mod link_graph;
 pub mod memory;
 pub mod metrics;
 pub mod network;

@@ -340,6 +340,9 @@ pub struct Sample {
     pub max_head_hops: Option<u8>,
     /// Members more than two true hops from their head.
     pub members_beyond_two_hops: Option<usize>,
+    /// Members more than two links from their head on the links the
+    /// protocols hold (symmetric at both ends).
+    pub members_beyond_two_link_hops: Option<usize>,
     /// Cluster switches so far.
     pub cumulative_cluster_switches: Option<u64>,
     /// Times a head named a different formation leader, so far.

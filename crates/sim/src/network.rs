@@ -3,13 +3,13 @@
 use std::sync::Arc;
 
 use binc_control::starling::StarlingLaw;
-use binc_proto::binc::Variant;
+use binc_proto::binc::{Membership, Variant};
 use binc_proto::law::{GroupLaw, NoGroupLaw};
 use binc_proto::olsr::Interfaces;
 use binc_proto::olsr::state::Hysteresis;
 use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
-use crate::config::{Config, HysteresisMode, LinkModel, OlsrInterfaces, ProtocolKind};
+use crate::config::{Config, HysteresisMode, LinkModel, MembershipMode, OlsrInterfaces, ProtocolKind};
 use crate::rng::{Stream, node_stream};
 
 /// The protocol instance of node `id`, with its own random stream.
@@ -82,6 +82,11 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         htc_interval: s(n.htc_interval_s),
         htc_trigger: (n.htc_trigger_s > 0.0).then(|| s(n.htc_trigger_s)),
         cmn_interval: s(n.cmn_interval_s),
+        membership: match n.binc_membership {
+            MembershipMode::Paper => Membership::Paper,
+            MembershipMode::Symmetric => Membership::Symmetric,
+            MembershipMode::Links => Membership::Links,
+        },
         max_waiting_time: s(n.max_waiting_time_s),
         election_delay: s(3.0 * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),

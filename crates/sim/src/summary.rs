@@ -105,6 +105,36 @@ pub struct RouteWalks {
     pub no_route_by_role: RoleCounts,
     /// The two no-route cases by the cause a clustered protocol gives.
     pub no_route_cause: NoRouteCounts,
+    /// The `no_list_from_destinations_head` failures by how long the head
+    /// without the list, and the destination's head, had been heads.
+    pub no_list_by_head_age: NoListAges,
+}
+
+/// Head ages of the failures for want of a member list: seconds since the
+/// head was elected, in the bins [0, 5), [5, 10), [10, 20), [20, 40) and
+/// 40 or more (docs/outputs.md, `route_walks`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct NoListAges {
+    /// The head that had no list.
+    pub at_head_s: [u64; 5],
+    /// The destination's head (as the destination believes).
+    pub destination_head_s: [u64; 5],
+    /// The destination's head was no longer a head (the destination waits
+    /// out MAX_WAITING_TIME).
+    pub destination_head_gone: u64,
+}
+
+impl NoListAges {
+    /// The bin of an age of `s` seconds.
+    pub fn bin(s: f64) -> usize {
+        match s {
+            a if a < 5.0 => 0,
+            a if a < 10.0 => 1,
+            a if a < 20.0 => 2,
+            a if a < 40.0 => 3,
+            _ => 4,
+        }
+    }
 }
 
 /// No-route failures by cause (docs/outputs.md, `route_walks`).

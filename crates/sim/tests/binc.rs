@@ -50,6 +50,12 @@ fn line_heads_are_the_highest_degree_then_the_next_round() {
     assert_eq!(heads, vec![1, 5]);
     assert_eq!(of, vec![Some(1), Some(1), Some(1), Some(1), Some(5), Some(5), Some(5)]);
     assert_eq!(view(&sim, 3).hops, 2);
+    // Two headships, both still on: each counted from its election to now.
+    let since = |i: u32| view(&sim, i).since.as_secs_f64();
+    let lifetime = sim.summary(0.0).clustering.unwrap().mean_head_lifetime_s;
+    let expected = (60.0 - since(1) + 60.0 - since(5)) / 2.0;
+    assert!((lifetime - expected).abs() < 1e-9, "{lifetime} against {expected}");
+    assert!(since(5) > since(1) + 5.0, "5 won a later round");
 }
 
 #[test]
@@ -457,5 +463,49 @@ fn the_no_route_cause_is_given_exactly_when_there_is_no_route() {
             }
         }
         assert!(with > 1000 && without > 1000, "{protocol:?}: both cases occur ({with} with, {without} without)");
+    }
+}
+
+/// A fading run of 120 UAVs at the paper's density for 120 s, with the
+/// given membership rule.
+fn fading_summary(membership: binc_sim::config::MembershipMode) -> binc_sim::summary::Summary {
+    let mut cfg = Config::builtin(ScenarioKind::Straight);
+    cfg.seed = 4;
+    cfg.swarm.n = 120;
+    cfg.swarm.area_side_m = 6000.0 * (120.0f64 / 1000.0).sqrt();
+    cfg.network.binc_membership = membership;
+    cfg.sim.duration_s = 120.0;
+    cfg.traffic.start_s = 20.0;
+    cfg.output.trajectory_interval_s = 0.0;
+    let init = InitialState::from_config(&cfg).unwrap();
+    let mut sim = Simulation::new(cfg, init);
+    while !sim.finished() {
+        sim.step_once(&mut NullObserver).unwrap();
+    }
+    sim.summary(0.0)
+}
+
+#[test]
+fn membership_on_the_links_keeps_members_within_two_links_where_the_papers_rule_does_not() {
+    use binc_sim::config::MembershipMode;
+    let paper = fading_summary(MembershipMode::Paper);
+    let links = fading_summary(MembershipMode::Links);
+    let share = |s: &binc_sim::summary::Summary| {
+        let c = s.clustering.as_ref().expect("BINC clusters");
+        (c.member_time_beyond_two_link_hops_share, c.member_time_beyond_two_hops_share)
+    };
+    let (paper_links, _) = share(&paper);
+    let (links_links, links_disk) = share(&links);
+    assert!(paper_links > 0.05, "under fading the paper's rule keeps members beyond two links: {paper_links}");
+    assert!(links_links < paper_links / 3.0, "links {links_links} against the paper's {paper_links}");
+    assert!(links_disk <= links_links + 0.01, "beyond two links covers beyond two disk hops: {links_disk}");
+    // Only heads look destinations up, so every failure for want of a
+    // member list has the age of the head it happened at.
+    for s in [&paper, &links] {
+        let w = &s.route_walks;
+        let ages = &w.no_list_by_head_age;
+        assert_eq!(ages.at_head_s.iter().sum::<u64>(), w.no_route_cause.no_list_from_destinations_head);
+        let dest: u64 = ages.destination_head_s.iter().sum::<u64>() + ages.destination_head_gone;
+        assert!(dest <= w.no_route_cause.no_list_from_destinations_head);
     }
 }

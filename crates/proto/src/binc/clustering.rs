@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 
 use binc_wire::{HtcRepr, MemberEntry, MessageBody, StateBits};
 
-use super::Binc;
 use super::cluster::{Role, steps_down, switches_to, wins_election};
+use super::{Binc, Membership};
 use crate::olsr::{Neighbourhood, TopologySet, ttl};
 use crate::{NodeId, SimTime};
 
@@ -47,6 +47,13 @@ impl Binc {
                 // Splitting: no CMN for MAX_WAITING_TIME starts a new
                 // head-selection round that ignores clustered neighbours.
                 self.role = Role::Unclustered { round: 2, since: now };
+                self.routes.dirty = true;
+            }
+            Role::Member { .. } if self.params.membership == Membership::Links && !self.head_within_two_hops(now) => {
+                // The head left the 2-hop neighbourhood: leave now, and
+                // give a head within 2 hops one T_CMN to claim the node
+                // before it stands itself.
+                self.role = Role::Unclustered { round: 2, since: now + self.params.cmn_interval };
                 self.routes.dirty = true;
             }
             Role::Unclustered { round, since } if now >= since => {
@@ -115,6 +122,12 @@ impl Binc {
             Role::Unclustered { .. } => self.become_member(head, hops, now),
             Role::Member { head: h, .. } if h == head => self.role = Role::Member { head, hops, last_cmn: now },
             Role::Member { hops: current, .. } => {
+                // On the links routing uses, a head that left the 2-hop
+                // neighbourhood is no nearer than any other.
+                let current = match self.params.membership {
+                    Membership::Links if !self.head_within_two_hops(now) => u8::MAX,
+                    _ => current,
+                };
                 if switches_to(current, hops) {
                     self.become_member(head, hops, now);
                 }
@@ -125,6 +138,15 @@ impl Binc {
                 }
             }
         }
+    }
+
+    /// Whether the node's head is within 2 hops on its short-channel
+    /// links: a symmetric neighbour, or in the 2-hop set through one.
+    pub(super) fn head_within_two_hops(&self, now: SimTime) -> bool {
+        let Some(head) = self.my_head() else { return false };
+        head == self.id
+            || self.short.is_sym_neighbour(head, now)
+            || self.short.two_hop_pairs(now).any(|(_, z)| z == head)
     }
 
     /// The head's members and their hops: 1-hop symmetric neighbours that

@@ -6,7 +6,7 @@
 
 use binc_wire::{Message, MessageBody, MessageRepr, msg_type};
 
-use super::Binc;
+use super::{Binc, Membership};
 use crate::received::{Incoming, IncomingBody};
 use crate::{Channel, NodeId, Received, SimDuration, SimTime};
 
@@ -88,12 +88,15 @@ impl Binc {
         body: &MessageBody,
     ) -> bool {
         let short = rx.channel == Channel::Short;
+        // Unless membership is the paper's, a CMN or CIA counts only over
+        // a symmetric link, as a TC does (section 9.5).
+        let linked = self.params.membership == Membership::Paper || self.short.is_sym_neighbour(rx.source, now);
         match body {
-            MessageBody::Cmn(c) if short => {
+            MessageBody::Cmn(c) if short && linked => {
                 self.on_membership(now, origin, m.hop_count, c.degree);
                 self.formation_from_cmn(origin, &c.members, Some(c.force));
             }
-            MessageBody::Cia(c) if short => {
+            MessageBody::Cia(c) if short && linked => {
                 self.on_membership(now, origin, m.hop_count, c.degree);
                 self.formation_from_cmn(origin, &[], None);
             }

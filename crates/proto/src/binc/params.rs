@@ -27,6 +27,8 @@ pub struct BincParams {
     pub htc_trigger: Option<SimDuration>,
     /// T_CMN. Default 2 s.
     pub cmn_interval: SimDuration,
+    /// How membership keeps the two-hop bound. Default the paper's.
+    pub membership: Membership,
     /// T_MWT, MAX_WAITING_TIME. Default 10 s.
     pub max_waiting_time: SimDuration,
     /// When the first clustering round starts: enough HELLO rounds for
@@ -52,6 +54,7 @@ impl Default for BincParams {
             htc_interval: s(5.0),
             htc_trigger: None,
             cmn_interval: s(2.0),
+            membership: Membership::Paper,
             max_waiting_time: s(10.0),
             election_delay: s(6.0),
             variant: Variant::Binc,
@@ -59,6 +62,24 @@ impl Default for BincParams {
             leader_margin_m: 20.0,
         }
     }
+}
+
+/// How a member holds to the two-hop bound of its cluster (IV-B-2/3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Membership {
+    /// The paper's: a CMN (or CIA) counts whoever transmitted the copy,
+    /// its TTL of 2 being the bound, and a member leaves only when no CMN
+    /// of its head arrived for MAX_WAITING_TIME.
+    #[default]
+    Paper,
+    /// A CMN counts only when the copy came over a symmetric short link
+    /// (RFC 3626's rule for TCs, section 9.5); leaving as in the paper.
+    Symmetric,
+    /// [`Membership::Symmetric`], and a member whose head is neither a
+    /// symmetric neighbour nor in its 2-hop set leaves at once (or switches
+    /// to a head whose CMN arrives), waiting one T_CMN for a CMN before it
+    /// stands for election itself.
+    Links,
 }
 
 /// The protocols that run on the same two-level hierarchy: a message set

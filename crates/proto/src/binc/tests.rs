@@ -259,3 +259,71 @@ fn triggered_htcs_are_rate_limited() {
         assert!(w[1] - w[0] >= 15.0 - 1e-6, "at most one per 15 s: {htcs:?}");
     }
 }
+
+fn net_with(n: u32, seed: u64, params: BincParams) -> TestNet<Binc> {
+    let node = |i: u32| Binc::new(i, params, Pcg64Mcg::seed_from_u64(seed * 1000 + u64::from(i)), Arc::new(NoGroupLaw));
+    TestNet::new((0..n).map(node).collect())
+}
+
+#[test]
+fn a_cmn_heard_over_a_one_way_link_makes_a_member_only_under_the_papers_rule() {
+    // Star 0 (leaves 1, 2, 3); 4 and 5 linked to each other, and 4 hears
+    // 0 one way (0 never hears 4). Under the paper's rule 0's CMN makes 4
+    // a member at one hop of a head it has no link with; on the links
+    // routing uses, 4 stays out of 0's cluster and clusters with 5.
+    let links = Links::short(&[(0, 1), (0, 2), (0, 3), (4, 5)]).with_one_way(&[(0, 4)]);
+    for seed in 1..=3 {
+        let mut paper = net(6, seed);
+        paper.run(40.0, &links);
+        assert_eq!(head_of(&paper, 4), Some((0, 1)), "seed {seed}: the paper's rule");
+        for membership in [super::Membership::Symmetric, super::Membership::Links] {
+            let mut linked = net_with(6, seed, BincParams { membership, ..BincParams::default() });
+            linked.run(40.0, &links);
+            let h = head_of(&linked, 4).map(|(h, _)| h);
+            assert!(h == Some(4) || h == Some(5), "seed {seed}, {membership:?}: 4 is in {h:?}'s cluster");
+            assert_eq!(head_of(&linked, 1), Some((0, 1)), "seed {seed}: the star is untouched");
+        }
+    }
+}
+
+#[test]
+fn on_the_links_routing_uses_a_member_whose_head_left_its_two_hop_set_leaves_though_cmns_still_arrive() {
+    // Star 0 (leaves 1, 2, 3), and 4 and 6 behind 1: members two hops
+    // from 0, with 1 as 0's MPR. At 30 s the link 1-4 fades to one way: 4
+    // still hears 1, and so 0's CMNs relayed by 1 (its MPR for 6), but 1
+    // no longer hears 4. Under the paper's
+    // rule the relayed CMNs keep 4 in a cluster it has no route into. When
+    // only CMNs over symmetric links count, they no longer refresh 4's
+    // membership, and it leaves MAX_WAITING_TIME after the last; on the links
+    // routing uses, 4 leaves once its link to 1 is no longer symmetric
+    // (within NEIGHB_HOLD, 6 s, and a HELLO interval).
+    let before = Links::short(&[(0, 1), (0, 2), (0, 3), (1, 4), (1, 6)]);
+    let after = Links::short(&[(0, 1), (0, 2), (0, 3), (1, 6)]).with_one_way(&[(1, 4)]);
+    for seed in 1..=3 {
+        let mut paper = net(7, seed);
+        paper.run(30.0, &before);
+        assert_eq!(head_of(&paper, 4), Some((0, 2)), "seed {seed}");
+        paper.run(90.0, &after);
+        assert_eq!(head_of(&paper, 4), Some((0, 2)), "seed {seed}: the paper's rule keeps 4");
+        let left_after = |membership: super::Membership| {
+            let mut linked = net_with(7, seed, BincParams { membership, ..BincParams::default() });
+            linked.run(30.0, &before);
+            assert_eq!(head_of(&linked, 4), Some((0, 2)), "seed {seed}");
+            let mut t = 30.0;
+            while head_of(&linked, 4) == Some((0, 2)) {
+                t += 0.25;
+                assert!(t <= 60.0, "seed {seed}, {membership:?}: 4 still in 0's cluster at {t} s");
+                linked.run(t, &after);
+            }
+            linked.run(90.0, &after);
+            assert_ne!(head_of(&linked, 4).map(|(h, _)| h), Some(0), "seed {seed}: 4 did not come back");
+            t - 30.0
+        };
+        let links = left_after(super::Membership::Links);
+        assert!(links <= 8.25, "seed {seed}: left {links} s after the link faded");
+        let symmetric = left_after(super::Membership::Symmetric);
+        // The link stays symmetric in 4's view for up to NEIGHB_HOLD, and
+        // CMNs over it count until then; MAX_WAITING_TIME runs from there.
+        assert!(symmetric > 10.0 && symmetric <= 6.0 + 10.0 + 2.25, "seed {seed}: left after {symmetric} s");
+    }
+}

@@ -344,6 +344,15 @@ pub struct NetworkConfig {
     /// their reproduction ids.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub htc_trigger_s: f64,
+    /// How a member keeps the two-hop bound (BINC, HOLSR, CLSR): `paper`
+    /// (a CMN from any transmitter counts; a member leaves after
+    /// MAX_WAITING_TIME without one), `symmetric` (a CMN counts only over
+    /// a symmetric link) or `links` (that, and a member whose head left
+    /// its 2-hop set leaves at once). Default paper. Written to
+    /// config.toml only when not `paper`, so that runs without it keep
+    /// their reproduction ids.
+    #[serde(default, skip_serializing_if = "MembershipMode::is_paper")]
+    pub binc_membership: MembershipMode,
     /// T_CMN, s. Default 2.
     pub cmn_interval_s: f64,
     /// T_MWT, MAX_WAITING_TIME, s. Default 10.
@@ -388,6 +397,25 @@ pub enum OlsrInterfaces {
     /// One interface on each radio, with two addresses and MID messages
     /// (RFC 3626 section 5).
     Both,
+}
+
+/// `network.binc_membership`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MembershipMode {
+    /// The paper's: the CMN's TTL of 2 is the bound.
+    #[default]
+    Paper,
+    /// CMNs only over symmetric links.
+    Symmetric,
+    /// That, and leaving once the head is beyond two links.
+    Links,
+}
+
+impl MembershipMode {
+    fn is_paper(&self) -> bool {
+        *self == MembershipMode::Paper
+    }
 }
 
 /// `network.link_hysteresis`.
@@ -539,6 +567,7 @@ impl Config {
                     tc_interval_s: t.tc_interval.as_secs_f64(),
                     htc_interval_s: b.htc_interval.as_secs_f64(),
                     htc_trigger_s: 0.0,
+                    binc_membership: MembershipMode::Paper,
                     cmn_interval_s: b.cmn_interval.as_secs_f64(),
                     max_waiting_time_s: b.max_waiting_time.as_secs_f64(),
                     neighbour_hold_s: t.neighb_hold.as_secs_f64(),

@@ -4,15 +4,16 @@
 
 use std::collections::HashSet;
 
-use binc_proto::{Channel, ClusterRole, NoRouteCause, SimDuration, SimTime};
+use binc_proto::{Channel, ClusterRole, ClusterView, NoRouteCause, SimDuration, SimTime};
 use glam::DVec2;
 
 use super::traffic::Walk;
 use super::{NodeState, Observer, SimError, Simulation, Snapshot};
 use crate::clusters::{ClusterSample, ClusterTracker};
+use crate::link_graph::LinkGraph;
 use crate::metrics::{Losses, NetStats, Sample, UnionFind, velocity_stats};
 use crate::recovery::{RecoveryPoint, RecoveryTracker, bits};
-use crate::summary::{LostByChannel, LostCounts, MacSummary, PacketCounts, RouteWalks, RunTotals, Summary};
+use crate::summary::{LostByChannel, LostCounts, MacSummary, NoListAges, PacketCounts, RouteWalks, RunTotals, Summary};
 
 /// What the run has measured so far.
 pub(super) struct Recorder {
@@ -35,6 +36,8 @@ pub(super) struct Recorder {
     pub clusters: ClusterTracker,
     /// Cluster statistics of the last sample.
     pub last_clusters: Option<ClusterSample>,
+    /// The protocols' short-channel links at the last sample.
+    pub short_links: LinkGraph,
     /// Scratch: every node's state for a snapshot.
     nodes: Vec<NodeState>,
     /// Scratch: the links of a link snapshot, per radio.
@@ -63,6 +66,7 @@ impl Recorder {
             last_sample: None,
             clusters: ClusterTracker::new(n),
             last_clusters: None,
+            short_links: LinkGraph::default(),
             nodes: Vec::with_capacity(n),
             links: [Vec::new(), Vec::new()],
             neighbours: Vec::new(),
@@ -86,7 +90,7 @@ impl Simulation {
     /// Phase **observe clusters**: role and head changes the deliver phase
     /// caused, reported as of `end`.
     pub(super) fn observe_clusters(&mut self, end: SimTime, obs: &mut dyn Observer) -> Result<(), SimError> {
-        let events = self.recorder.clusters.observe(&self.protocols, &|i| self.faults.node_up(i));
+        let events = self.recorder.clusters.observe(self.now, &self.protocols, &|i| self.faults.node_up(i));
         if !events.is_empty() {
             obs.cluster_events(end, &events)?;
         }
@@ -191,7 +195,24 @@ impl Simulation {
         let (pos, vel) = (&world.pos, &world.vel);
         let short_range = medium.channels[0].range();
         let destination = DVec2::from(cfg.mission.destination_m);
-        let cl = rec.clusters.sample((pos, vel), &world.grids[0], short_range, medium.channels[1].range(), destination);
+        // The links the protocols hold, only where there are clusters.
+        if self.protocols.first().is_some_and(|p| p.cluster().is_some()) {
+            let (protocols, now) = (&self.protocols, self.now);
+            let mut buf = Vec::new();
+            rec.short_links.rebuild(n, |a, out| {
+                buf.clear();
+                protocols[a as usize].symmetric_neighbours(now, Channel::Short, &mut buf);
+                out.extend_from_slice(&buf);
+            });
+        }
+        let cl = rec.clusters.sample(
+            (pos, vel),
+            &rec.short_links,
+            &world.grids[0],
+            short_range,
+            medium.channels[1].range(),
+            destination,
+        );
         rec.last_clusters = cl;
         let mut uf = UnionFind::new(n);
         // The graph of the radios that are on, over links whose reception
@@ -255,6 +276,22 @@ impl Simulation {
                 if unknown && dest_head.is_none() {
                     causes.destination_unclustered += 1;
                 }
+                if cause == Some(NoRouteCause::NoListFromDestinationsHead) {
+                    let now = self.now.as_secs_f64();
+                    let age = |v: Option<ClusterView>| {
+                        v.filter(|v| v.role == ClusterRole::Head).map(|v| NoListAges::bin(now - v.since.as_secs_f64()))
+                    };
+                    let ages = &mut w.no_list_by_head_age;
+                    if let Some(k) = age(self.protocols[at as usize].cluster()) {
+                        ages.at_head_s[k] += 1;
+                    }
+                    if let Some(t) = dest_head {
+                        match age(self.protocols[t as usize].cluster()) {
+                            Some(k) => ages.destination_head_s[k] += 1,
+                            None => ages.destination_head_gone += 1,
+                        }
+                    }
+                }
                 *match cause {
                     None => &mut causes.not_given,
                     Some(NoRouteCause::DestinationNotInItsHeadsList) => &mut causes.destination_not_in_its_heads_list,
@@ -316,6 +353,7 @@ impl Simulation {
             detached_members: cl.map(|c| c.detached),
             max_head_hops: cl.map(|c| c.max_head_hops),
             members_beyond_two_hops: cl.map(|c| c.members_beyond_two_hops),
+            members_beyond_two_link_hops: cl.map(|c| c.members_beyond_two_link_hops),
             cumulative_cluster_switches: cl.map(|c| c.cumulative_switches),
             cumulative_leader_changes: cl.map(|c| c.cumulative_leader_changes),
             pattern_collective: cl.map(|c| c.collective),
@@ -367,7 +405,7 @@ impl Simulation {
             final_route_reachability: last.route_reachability,
             final_route_connected_share: last.route_connected_share,
             route_walks: rec.walks,
-            clustering: rec.clusters.summary(rec.last_clusters.as_ref()),
+            clustering: rec.clusters.summary(self.now, rec.last_clusters.as_ref()),
             min_obstacle_distance_m: self.cfg.obstacle.enabled.then_some(rec.totals.min_obstacle_distance_m),
             obstacle_intrusions: rec.totals.intrusion_uav_s,
             obstacle_intruders: self.world.ever_inside.iter().filter(|b| **b).count(),
