@@ -53,8 +53,32 @@ pub struct Figure<'a> {
 /// An axis' range.
 type Span = (f64, f64);
 
+/// Height of one line of the footnote's strip, px.
+const FOOT_LINE: u32 = 17;
+
+/// Characters per footnote line (13 px sans-serif across the chart).
+const FOOT_CHARS: usize = 145;
+
+/// The footnote broken into lines at spaces, none longer than
+/// [`FOOT_CHARS`] unless one word is.
+pub fn foot_lines(note: &str) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in note.split(' ') {
+        match lines.last_mut() {
+            Some(l) if l.len() + 1 + word.len() <= FOOT_CHARS => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
 /// Height of the footnote's strip, px.
-const FOOT: u32 = 22;
+fn foot_height(note: &str) -> u32 {
+    FOOT_LINE * foot_lines(note).len().max(1) as u32 + 5
+}
 
 /// What a chart draws, in data coordinates.
 #[derive(Debug, Clone)]
@@ -153,12 +177,47 @@ fn coords(f: &Figure, xs: (f64, f64)) -> Vec<(f64, f64)> {
     out
 }
 
+/// A sweep whose every line is one point at the same swarm size (the
+/// faults, one N): drawn with the lines side by side, line k at x = k
+/// (from 1), named "k: label" in the legend, instead of on top of each
+/// other. Returns the lines so placed and the x axis' name.
+fn side_by_side(f: &Figure) -> Option<(Vec<Line>, String)> {
+    // Lines without a point (a value the series does not have) draw
+    // nothing and are left out.
+    let drawn: Vec<&Line> = f.lines.iter().filter(|l| !l.points.is_empty()).collect();
+    let first = drawn.first()?.points[0].x;
+    let one_x = drawn.iter().all(|l| l.points.len() == 1 && l.points[0].x == first);
+    // The paper's points are placed by swarm size: such a figure stays
+    // as it is.
+    let paper_points = f.refs.iter().any(|r| matches!(r, Reference::Point { .. }));
+    if !f.error_bars || drawn.len() < 2 || !one_x || paper_points {
+        return None;
+    }
+    let lines = drawn
+        .into_iter()
+        .enumerate()
+        .map(|(k, l)| {
+            let mut l = (*l).clone();
+            l.points[0].x = (k + 1) as f64;
+            l.label = format!("{}: {}", k + 1, l.label);
+            l
+        })
+        .collect();
+    let x = format!("{first}");
+    Some((lines, format!("Series, as numbered in the legend ({}: {})", f.x_label, x.trim_end_matches(".0"))))
+}
+
 /// The axes and everything drawn, as [`lines`] draws `f`.
 pub fn drawn(f: &Figure) -> Result<Drawn, PlotError> {
+    let placed = side_by_side(f);
+    let f = &match &placed {
+        Some((lines, x_label)) => Figure { lines, x_label, ..*f },
+        None => *f,
+    };
     fonts();
     let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-    let (chart, _) = root.split_vertically(SIZE.1 - FOOT);
+    let (chart, _) = root.split_vertically(SIZE.1 - foot_height(f.note));
     let (xs, ys, _) = axes(&chart, f)?;
     Ok(Drawn { xs, ys, coords: coords(f, xs) })
 }
@@ -173,8 +232,14 @@ fn axes<DB: DrawingBackend>(
         Reference::Point { x, .. } => vec![*x],
     });
     let xs = range(f.lines.iter().flat_map(|l| l.points.iter().map(|p| p.x)).chain(ref_x));
-    let (y0, y1) = range(coords(f, xs).into_iter().map(|c| c.1));
+    let ys_data: Vec<f64> = coords(f, xs).into_iter().map(|c| c.1).collect();
+    let (y0, y1) = range(ys_data.iter().copied());
     let mut ys = (y0.min(0.0), y1.max(0.0));
+    // Nothing drawn below 0: the axis starts there (overhead, times and
+    // counts are never negative).
+    if ys_data.iter().all(|y| *y >= 0.0) {
+        ys.0 = 0.0;
+    }
     let top = match f.domain {
         Domain::Share => {
             ys = (ys.0.max(0.0), ys.1.min(1.0));
@@ -230,14 +295,23 @@ fn build<'a, DB: DrawingBackend>(
 }
 
 fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<(), PlotError> {
+    let placed = side_by_side(f);
+    let categories = placed.as_ref().map_or(0, |(l, _)| l.len());
+    let f = &match &placed {
+        Some((lines, x_label)) => Figure { lines, x_label, ..*f },
+        None => *f,
+    };
     root.fill(&WHITE).map_err(err)?;
-    let (area, foot) = root.split_vertically(SIZE.1 - FOOT);
+    let (area, foot) = root.split_vertically(SIZE.1 - foot_height(f.note));
     let (xs, ys, position) = axes(&area, f)?;
     let mut chart = build(&area, f, xs, ys)?;
     // Swarm sizes and times are whole numbers: "550", not "550.0".
+    // Side by side, only the lines' numbers.
     let x_tick = |x: &f64| {
         let t = format!("{x:.2}");
-        t.trim_end_matches('0').trim_end_matches('.').to_string()
+        let t = t.trim_end_matches('0').trim_end_matches('.').to_string();
+        let numbered = x.fract() == 0.0 && *x >= 1.0 && *x <= categories as f64;
+        if categories > 0 && !numbered { String::new() } else { t }
     };
     // Over a span of more than 10 the y ticks are whole numbers too.
     let whole = ys.1 - ys.0 > 10.0;
@@ -246,9 +320,11 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> R
         t if whole => t,
         _ => <RangedCoordf64 as ValueFormatter<f64>>::format(y),
     };
-    chart
-        .configure_mesh()
-        .x_desc(f.x_label)
+    let mut mesh = chart.configure_mesh();
+    if categories > 0 {
+        mesh.x_labels(categories + 2);
+    }
+    mesh.x_desc(f.x_label)
         .y_desc(f.y_label)
         .x_label_formatter(&x_tick)
         .y_label_formatter(&y_tick)
@@ -290,7 +366,10 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> R
         .position(position)
         .draw()
         .map_err(err)?;
-    foot.draw_text(f.note, &("sans-serif", 13).into_font().color(&RGBColor(0x44, 0x44, 0x44)), (14, 2)).map_err(err)?;
+    let font = ("sans-serif", 13).into_font().color(&RGBColor(0x44, 0x44, 0x44));
+    for (k, line) in foot_lines(f.note).iter().enumerate() {
+        foot.draw_text(line, &font, (14, 2 + FOOT_LINE as i32 * k as i32)).map_err(err)?;
+    }
     root.present().map_err(err)
 }
 

@@ -146,3 +146,41 @@ fn an_overhead_panel_has_no_negative_bound() {
         assert!(p.est.lo >= 0.0 && p.est.lo <= p.est.mean && p.est.mean <= p.est.hi, "{:?}", p.est);
     }
 }
+
+#[test]
+fn a_long_footnote_is_wrapped_into_lines_that_fit_and_keep_every_word() {
+    let note = "Mean over 2 to 10 seeds; CLSR, BINC: bars: 95 % percentile bootstrap interval of the mean (2000 \
+                resamples) over 10 seeds; OLSR (both radios): bars: range of 2 seeds (fewer than 5), each seed as points.";
+    let lines = foot_lines(note);
+    assert!(lines.len() >= 2, "{lines:?}");
+    assert!(lines.iter().all(|l| l.len() <= FOOT_CHARS), "{lines:?}");
+    assert_eq!(lines.join(" "), note);
+    assert_eq!(foot_lines("note"), vec!["note".to_string()]);
+}
+
+#[test]
+fn a_non_negative_panel_starts_its_axis_at_zero() {
+    let points = vec![at(520.0, &[2.0, 2.2]), at(1000.0, &[1.5, 1.7])];
+    let lines = [line("BINC", None, points)];
+    let d = drawn(&figure(&lines, &[], true, Domain::Real)).unwrap();
+    assert_eq!(d.ys.0, 0.0, "{:?}", d.ys);
+    assert!(d.ys.1 > 2.2);
+}
+
+#[test]
+fn lines_of_one_point_at_one_swarm_size_are_drawn_side_by_side() {
+    let lines = [
+        line("A", None, vec![at(520.0, &[1.0, 2.0])]),
+        line("B", None, vec![]),
+        line("C", None, vec![at(520.0, &[3.0, 4.0])]),
+    ];
+    let d = drawn(&figure(&lines, &[], true, Domain::Real)).unwrap();
+    let xs: std::collections::BTreeSet<u64> = d.coords.iter().map(|c| c.0.to_bits()).collect();
+    let xs: Vec<f64> = xs.into_iter().map(f64::from_bits).collect();
+    assert_eq!(xs, vec![1.0, 2.0], "A at 1, C at 2, B (no point) left out");
+    assert!(d.xs.0 < 1.0 && d.xs.1 > 2.0, "{:?}", d.xs);
+    // Lines over several swarm sizes stay where they are.
+    let sweep = [line("A", None, vec![at(520.0, &[1.0, 2.0]), at(640.0, &[1.0, 2.0])])];
+    let d = drawn(&figure(&sweep, &[], true, Domain::Real)).unwrap();
+    assert!(d.coords.iter().all(|c| c.0 >= 520.0 && c.0 <= 640.0));
+}
