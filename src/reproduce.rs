@@ -13,7 +13,8 @@ use crate::args::{BadArgument, count, handle_interrupts, memory_limit, plural, s
 #[derive(Args)]
 pub(crate) struct ReproduceArgs {
     /// Experiments to run: overhead, layers, switches, clusters, radial,
-    /// variance, obstacle, or all (default), or your own from --experiments.
+    /// variance, obstacle, faults, codesign, or all (default), or your own
+    /// from --experiments.
     names: Vec<String>,
     /// Small swarms, few seeds, short runs: a smoke test of the pipeline.
     #[arg(long)]

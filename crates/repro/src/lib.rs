@@ -97,7 +97,7 @@ pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> ReproError {
 }
 
 /// The experiments shipped with binc (the files of `experiments/`).
-pub const BUILTIN: [(&str, &str); 8] = [
+pub const BUILTIN: [(&str, &str); 9] = [
     ("overhead", include_str!("../../../experiments/overhead.toml")),
     ("layers", include_str!("../../../experiments/layers.toml")),
     ("switches", include_str!("../../../experiments/switches.toml")),
@@ -106,6 +106,7 @@ pub const BUILTIN: [(&str, &str); 8] = [
     ("variance", include_str!("../../../experiments/variance.toml")),
     ("obstacle", include_str!("../../../experiments/obstacle.toml")),
     ("faults", include_str!("../../../experiments/faults.toml")),
+    ("codesign", include_str!("../../../experiments/codesign.toml")),
 ];
 
 /// Marks a directory as a reproduction's: `binc reproduce --out` writes
