@@ -24,6 +24,8 @@ pub(crate) struct Links {
     long: BTreeSet<(NodeId, NodeId)>,
     /// Short-channel links that carry packets one way only: (from, to).
     one_way: BTreeSet<(NodeId, NodeId)>,
+    /// Long-channel links that carry packets one way only: (from, to).
+    long_one_way: BTreeSet<(NodeId, NodeId)>,
 }
 
 impl Links {
@@ -51,13 +53,24 @@ impl Links {
         self
     }
 
+    /// Adds long-channel links that carry packets only from the first
+    /// node of each pair to the second.
+    pub(crate) fn with_long_one_way(mut self, pairs: &[(NodeId, NodeId)]) -> Links {
+        self.long_one_way.extend(pairs.iter().copied());
+        self
+    }
+
     /// Whether a packet `a` sends on `ch` reaches `b`.
     fn linked(&self, ch: Channel, a: NodeId, b: NodeId) -> bool {
         let set = match ch {
             Channel::Short => &self.short,
             Channel::Long => &self.long,
         };
-        set.contains(&(a.min(b), a.max(b))) || (ch == Channel::Short && self.one_way.contains(&(a, b)))
+        let one_way = match ch {
+            Channel::Short => &self.one_way,
+            Channel::Long => &self.long_one_way,
+        };
+        set.contains(&(a.min(b), a.max(b))) || one_way.contains(&(a, b))
     }
 }
 

@@ -3,13 +3,13 @@
 use std::sync::Arc;
 
 use binc_control::starling::StarlingLaw;
-use binc_proto::binc::{Membership, Variant};
+use binc_proto::binc::{Directory, Membership, Variant};
 use binc_proto::law::{GroupLaw, NoGroupLaw};
 use binc_proto::olsr::Interfaces;
 use binc_proto::olsr::state::Hysteresis;
 use binc_proto::{BeaconProtocol, Binc, BincParams, Olsr, OlsrParams, OlsrTiming, Protocol, SimDuration};
 
-use crate::config::{Config, HysteresisMode, LinkModel, MembershipMode, OlsrInterfaces, ProtocolKind};
+use crate::config::{Config, DirectoryMode, HysteresisMode, LinkModel, MembershipMode, OlsrInterfaces, ProtocolKind};
 use crate::rng::{Stream, node_stream};
 
 /// The protocol instance of node `id`, with its own random stream.
@@ -86,6 +86,10 @@ pub fn binc_params(cfg: &Config) -> BincParams {
             MembershipMode::Paper => Membership::Paper,
             MembershipMode::Symmetric => Membership::Symmetric,
             MembershipMode::Links => Membership::Links,
+        },
+        directory: match n.binc_directory {
+            DirectoryMode::Paper => Directory::Paper,
+            DirectoryMode::Heard => Directory::Heard,
         },
         max_waiting_time: s(n.max_waiting_time_s),
         election_delay: s(3.0 * n.hello_interval_s),

@@ -108,6 +108,26 @@ pub struct RouteWalks {
     /// The `no_list_from_destinations_head` failures by how long the head
     /// without the list, and the destination's head, had been heads.
     pub no_list_by_head_age: NoListAges,
+    /// The head-to-head failures (`no_list_from_destinations_head` and
+    /// `destination_head_unreachable` at a head) by what the long channel
+    /// offered between the two heads.
+    pub head_failures_by_backbone: BackboneGaps,
+}
+
+/// Where the backbone between a head without a route and the destination's
+/// head was missing (docs/outputs.md, `route_walks`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct BackboneGaps {
+    /// No path of long links (radios on, reception probability at least
+    /// `output.reach_min_link_probability`) joined the two heads: only
+    /// short-channel paths through members of other clusters did.
+    pub heads_apart: u64,
+    /// A path of such long links joined them, but not one of long links
+    /// both ends held symmetric (link sensing had not caught up).
+    pub links_not_sensed: u64,
+    /// A path of long links both ends held symmetric joined them: the
+    /// HTCs did not carry what routing needs over it.
+    pub links_sensed: u64,
 }
 
 /// Head ages of the failures for want of a member list: seconds since the

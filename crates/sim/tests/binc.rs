@@ -507,5 +507,13 @@ fn membership_on_the_links_keeps_members_within_two_links_where_the_papers_rule_
         assert_eq!(ages.at_head_s.iter().sum::<u64>(), w.no_route_cause.no_list_from_destinations_head);
         let dest: u64 = ages.destination_head_s.iter().sum::<u64>() + ages.destination_head_gone;
         assert!(dest <= w.no_route_cause.no_list_from_destinations_head);
+        // The head-to-head failures by backbone are a subset of those two
+        // causes (only at heads, only with a destination head).
+        let g = &w.head_failures_by_backbone;
+        let c = &w.no_route_cause;
+        let gaps = g.heads_apart + g.links_not_sensed + g.links_sensed;
+        assert!(gaps <= c.no_list_from_destinations_head + c.destination_head_unreachable, "{g:?} {c:?}");
     }
+    let g = &paper.route_walks.head_failures_by_backbone;
+    assert!(g.heads_apart + g.links_not_sensed + g.links_sensed > 0, "the paper's rule fails between heads: {g:?}");
 }

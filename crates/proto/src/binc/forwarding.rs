@@ -6,7 +6,7 @@
 
 use binc_wire::{Message, MessageBody, MessageRepr, msg_type};
 
-use super::{Binc, Membership};
+use super::{Binc, Directory, Membership};
 use crate::received::{Incoming, IncomingBody};
 use crate::{Channel, NodeId, Received, SimDuration, SimTime};
 
@@ -108,7 +108,8 @@ impl Binc {
             MessageBody::Htc(h)
                 if rx.channel == self.backbone.channel()
                     && self.knows_backbone(now)
-                    && self.neighbourhood(rx.channel).is_sym_neighbour(rx.source, now) =>
+                    && (self.params.directory == Directory::Heard
+                        || self.neighbourhood(rx.channel).is_sym_neighbour(rx.source, now)) =>
             {
                 self.on_htc(now, origin, m, h)
             }

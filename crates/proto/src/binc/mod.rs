@@ -54,7 +54,7 @@ use self::cluster::Role;
 use self::formation::Formation;
 use self::hello::NeighbourInfo;
 use self::message_set::MessageSet;
-pub use self::params::{BincParams, Membership, Variant};
+pub use self::params::{BincParams, Directory, Membership, Variant};
 use self::routing::{Backbone, Routes};
 use self::topology::{Advertised, Topology};
 use crate::law::GroupLaw;

@@ -29,6 +29,9 @@ pub struct BincParams {
     pub cmn_interval: SimDuration,
     /// How membership keeps the two-hop bound. Default the paper's.
     pub membership: Membership,
+    /// Which HTCs a head takes its backbone view from. Default the
+    /// paper's.
+    pub directory: Directory,
     /// T_MWT, MAX_WAITING_TIME. Default 10 s.
     pub max_waiting_time: SimDuration,
     /// When the first clustering round starts: enough HELLO rounds for
@@ -55,6 +58,7 @@ impl Default for BincParams {
             htc_trigger: None,
             cmn_interval: s(2.0),
             membership: Membership::Paper,
+            directory: Directory::Paper,
             max_waiting_time: s(10.0),
             election_delay: s(6.0),
             variant: Variant::Binc,
@@ -80,6 +84,21 @@ pub enum Membership {
     /// to a head whose CMN arrives), waiting one T_CMN for a CMN before it
     /// stands for election itself.
     Links,
+}
+
+/// Which HTCs a head takes its backbone topology and member lists from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Directory {
+    /// The paper's (RFC 3626 section 9.5 for TCs): an HTC is processed
+    /// only if the neighbour that transmitted the copy is a symmetric
+    /// backbone neighbour, so a new head learns nothing until its long
+    /// links pass link sensing (and hysteresis).
+    #[default]
+    Paper,
+    /// An HTC is processed whichever neighbour transmitted the copy: what
+    /// it says is its originator's, however it came. Forwarding keeps the
+    /// MPR rule, which needs a symmetric link.
+    Heard,
 }
 
 /// The protocols that run on the same two-level hierarchy: a message set

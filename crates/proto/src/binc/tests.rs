@@ -327,3 +327,44 @@ fn on_the_links_routing_uses_a_member_whose_head_left_its_two_hop_set_leaves_tho
         assert!(symmetric > 10.0 && symmetric <= 6.0 + 10.0 + 2.25, "seed {seed}: left after {symmetric} s");
     }
 }
+
+#[test]
+fn a_head_that_hears_htcs_over_a_link_not_yet_symmetric_takes_their_lists_only_when_the_directory_is_heard() {
+    // Stars 0 (leaves 1, 2) and 10 (leaves 11, 12), heads linked on the
+    // long channel; head 20, alone on the short channel, hears 10 one way
+    // on the long channel (a link that has not passed link sensing: 10
+    // never hears 20). Under the paper's rule 20 takes nothing from 10's
+    // HTCs; with the heard directory it has 10's list within one T_HTC
+    // (5 s) of the clusters forming, and still no route to them, since it
+    // has no symmetric long link. 0's HTCs do not reach 20 either way: 0
+    // has no reason to pick 10 as an MPR (20 is not 10's neighbour), so
+    // 10 does not relay them.
+    let links = Links::short(&[(0, 1), (0, 2), (10, 11), (10, 12)]).with_long(&[(0, 10)]).with_long_one_way(&[(10, 20)]);
+    for seed in 1..=3 {
+        for directory in [super::Directory::Paper, super::Directory::Heard] {
+            let mut net = net_with(21, seed, BincParams { directory, ..BincParams::default() });
+            // Elections at 6 s; CMNs, HELLOs and a first HTC within 5 s.
+            net.run(20.0, &links);
+            for h in [0, 10, 20] {
+                assert!(net.nodes[h as usize].role().is_head(), "seed {seed}: {h} heads");
+            }
+            let now = net.now;
+            let d = &net.nodes[20].topology.clusters;
+            let learnt = [d.cluster_of(1, now), d.cluster_of(11, now), d.cluster_of(10, now)];
+            match directory {
+                super::Directory::Paper => assert_eq!(learnt, [None; 3], "seed {seed}"),
+                super::Directory::Heard => assert_eq!(learnt, [None, Some(10), Some(10)], "seed {seed}"),
+            }
+            assert_eq!(
+                net.nodes[20].route_failure(now, 11, Some(10)),
+                Some(match directory {
+                    super::Directory::Paper => crate::NoRouteCause::NoListFromDestinationsHead,
+                    super::Directory::Heard => crate::NoRouteCause::DestinationHeadUnreachable,
+                }),
+                "seed {seed}, {directory:?}"
+            );
+            // The other heads, linked both ways, know each other either way.
+            assert_eq!(net.nodes[0].topology.clusters.cluster_of(11, now), Some(10), "seed {seed}");
+        }
+    }
+}

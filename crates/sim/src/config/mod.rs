@@ -353,6 +353,12 @@ pub struct NetworkConfig {
     /// their reproduction ids.
     #[serde(default, skip_serializing_if = "MembershipMode::is_paper")]
     pub binc_membership: MembershipMode,
+    /// Where a head takes HTCs from (BINC, HOLSR): `paper` (only from a
+    /// symmetric long-channel neighbour, RFC 3626's rule for TCs) or
+    /// `heard` (from any neighbour it hears). Default paper. Written to
+    /// config.toml only when not `paper`.
+    #[serde(default, skip_serializing_if = "DirectoryMode::is_paper")]
+    pub binc_directory: DirectoryMode,
     /// T_CMN, s. Default 2.
     pub cmn_interval_s: f64,
     /// T_MWT, MAX_WAITING_TIME, s. Default 10.
@@ -415,6 +421,23 @@ pub enum MembershipMode {
 impl MembershipMode {
     fn is_paper(&self) -> bool {
         *self == MembershipMode::Paper
+    }
+}
+
+/// `network.binc_directory`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DirectoryMode {
+    /// HTCs only from symmetric neighbours.
+    #[default]
+    Paper,
+    /// HTCs from any neighbour heard.
+    Heard,
+}
+
+impl DirectoryMode {
+    fn is_paper(&self) -> bool {
+        *self == DirectoryMode::Paper
     }
 }
 
@@ -568,6 +591,7 @@ impl Config {
                     htc_interval_s: b.htc_interval.as_secs_f64(),
                     htc_trigger_s: 0.0,
                     binc_membership: MembershipMode::Paper,
+                    binc_directory: DirectoryMode::Paper,
                     cmn_interval_s: b.cmn_interval.as_secs_f64(),
                     max_waiting_time_s: b.max_waiting_time.as_secs_f64(),
                     neighbour_hold_s: t.neighb_hold.as_secs_f64(),

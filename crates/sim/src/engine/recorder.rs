@@ -38,6 +38,8 @@ pub(super) struct Recorder {
     pub last_clusters: Option<ClusterSample>,
     /// The protocols' short-channel links at the last sample.
     pub short_links: LinkGraph,
+    /// The protocols' long-channel links at the last sample.
+    pub long_links: LinkGraph,
     /// Scratch: every node's state for a snapshot.
     nodes: Vec<NodeState>,
     /// Scratch: the links of a link snapshot, per radio.
@@ -67,6 +69,7 @@ impl Recorder {
             clusters: ClusterTracker::new(n),
             last_clusters: None,
             short_links: LinkGraph::default(),
+            long_links: LinkGraph::default(),
             nodes: Vec::with_capacity(n),
             links: [Vec::new(), Vec::new()],
             neighbours: Vec::new(),
@@ -235,7 +238,28 @@ impl Simulation {
             }
         });
         let (components, largest) = uf.components();
-        world.grids[1].for_each_pair_within(link_range[1], |a, b, _| usable.union(a, b));
+        // The long links alone, as the channel offers them and as the
+        // protocols hold them (for where the backbone failed).
+        let mut long_usable = UnionFind::new(n);
+        world.grids[1].for_each_pair_within(link_range[1], |a, b, _| {
+            usable.union(a, b);
+            long_usable.union(a, b);
+        });
+        let mut long_sensed = UnionFind::new(n);
+        if self.protocols.first().is_some_and(|p| p.cluster().is_some()) {
+            let (protocols, now) = (&self.protocols, self.now);
+            let mut buf = Vec::new();
+            rec.long_links.rebuild(n, |a, out| {
+                buf.clear();
+                protocols[a as usize].symmetric_neighbours(now, Channel::Long, &mut buf);
+                out.extend_from_slice(&buf);
+            });
+            for a in 0..n as u32 {
+                for b in rec.long_links.neighbours(a) {
+                    long_sensed.union(a, b);
+                }
+            }
+        }
         rec.component.clear();
         rec.component.extend((0..n as u32).map(|i| usable.find(i)));
         // Pairs with an endpoint a fault holds down are left out (without
@@ -291,6 +315,22 @@ impl Simulation {
                             None => ages.destination_head_gone += 1,
                         }
                     }
+                }
+                let at_head = self.protocols[at as usize].cluster().is_some_and(|v| v.role == ClusterRole::Head);
+                if let Some(t) = dest_head.filter(|_| at_head)
+                    && matches!(
+                        cause,
+                        Some(NoRouteCause::NoListFromDestinationsHead | NoRouteCause::DestinationHeadUnreachable)
+                    )
+                {
+                    let g = &mut w.head_failures_by_backbone;
+                    *if long_usable.find(at) != long_usable.find(t) {
+                        &mut g.heads_apart
+                    } else if long_sensed.find(at) != long_sensed.find(t) {
+                        &mut g.links_not_sensed
+                    } else {
+                        &mut g.links_sensed
+                    } += 1;
                 }
                 *match cause {
                     None => &mut causes.not_given,
