@@ -368,3 +368,40 @@ fn a_head_that_hears_htcs_over_a_link_not_yet_symmetric_takes_their_lists_only_w
         }
     }
 }
+
+#[test]
+fn a_new_head_link_is_routable_after_the_c_hellos_its_hysteresis_needs_and_one_htc() {
+    // Stars 0 (leaves 1, 2) and 10 (leaves 11, 12), heads apart until 30 s,
+    // when their long link comes up (lossless). 0 routes to 11 once the
+    // link has passed hysteresis both ways and 10's next HTC has come over
+    // it. With HYST_SCALING 0.5 a link is established after three
+    // C-HELLOs in a row (quality 0.5, 0.75, 0.875 > 0.8), with 0.25 after
+    // six (0.25, 0.44, 0.58, 0.68, 0.76, 0.82): at T_C-HELLO = 2 s that is
+    // at least 4 s and 10 s after the first, and at most one more T_C-HELLO
+    // (the other end's phase) and one T_HTC (5 s) later.
+    use crate::olsr::state::Hysteresis;
+    let routable_after = |scaling: f64| {
+        let h = Some(Hysteresis { scaling, ..Hysteresis::default() });
+        // Hysteresis on the long channel only, so the stars form as usual.
+        let timing = crate::olsr::OlsrTiming { hysteresis: [None, h], ..Default::default() };
+        let mut net = net_with(13, 5, BincParams { timing, ..BincParams::default() });
+        let stars = [(0, 1), (0, 2), (10, 11), (10, 12)];
+        net.run(30.0, &Links::short(&stars));
+        assert!(net.nodes[0].role().is_head() && net.nodes[10].role().is_head());
+        assert!(net.nodes[0].route(net.now, 11).is_none());
+        let linked = Links::short(&stars).with_long(&[(0, 10)]);
+        let mut t = 30.0;
+        while net.nodes[0].route(net.now, 11).is_none() {
+            t += 0.1;
+            assert!(t < 60.0, "HYST_SCALING {scaling}: 11 not routable by {t} s");
+            net.run(t, &linked);
+        }
+        assert_eq!(net.nodes[0].route(net.now, 11).map(|h| (h.node, h.channel)), Some((10, Channel::Long)));
+        t - 30.0
+    };
+    let rfc = routable_after(0.5);
+    assert!((4.0..=4.0 + 2.0 + 2.0 + 5.0 + 0.2).contains(&rfc), "HYST_SCALING 0.5: {rfc} s");
+    let smooth = routable_after(0.25);
+    assert!((10.0..=10.0 + 2.0 + 2.0 + 5.0 + 0.2).contains(&smooth), "HYST_SCALING 0.25: {smooth} s");
+    assert!(smooth > rfc, "{smooth} s against {rfc} s");
+}
