@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 
-use binc_proto::{Channel, ClusterRole, ClusterView, NoRouteCause, SimDuration, SimTime};
+use binc_proto::{Channel, ClusterRole, ClusterView, NoRouteCause, Protocol, SimDuration, SimTime};
 use glam::DVec2;
 
 use super::traffic::Walk;
@@ -199,14 +199,10 @@ impl Simulation {
         let short_range = medium.channels[0].range();
         let destination = DVec2::from(cfg.mission.destination_m);
         // The links the protocols hold, only where there are clusters.
-        if self.protocols.first().is_some_and(|p| p.cluster().is_some()) {
-            let (protocols, now) = (&self.protocols, self.now);
-            let mut buf = Vec::new();
-            rec.short_links.rebuild(n, |a, out| {
-                buf.clear();
-                protocols[a as usize].symmetric_neighbours(now, Channel::Short, &mut buf);
-                out.extend_from_slice(&buf);
-            });
+        let clustered = self.protocols.first().is_some_and(|p| p.cluster().is_some());
+        if clustered {
+            held_links(&self.protocols, self.now, Channel::Short, &mut rec.short_links);
+            held_links(&self.protocols, self.now, Channel::Long, &mut rec.long_links);
         }
         let cl = rec.clusters.sample(
             (pos, vel),
@@ -246,14 +242,7 @@ impl Simulation {
             long_usable.union(a, b);
         });
         let mut long_sensed = UnionFind::new(n);
-        if self.protocols.first().is_some_and(|p| p.cluster().is_some()) {
-            let (protocols, now) = (&self.protocols, self.now);
-            let mut buf = Vec::new();
-            rec.long_links.rebuild(n, |a, out| {
-                buf.clear();
-                protocols[a as usize].symmetric_neighbours(now, Channel::Long, &mut buf);
-                out.extend_from_slice(&buf);
-            });
+        if clustered {
             for a in 0..n as u32 {
                 for b in rec.long_links.neighbours(a) {
                     long_sensed.union(a, b);
@@ -491,4 +480,15 @@ fn recovery_point(
         counted: Vec::new(),
         reached: Vec::new(),
     }
+}
+
+/// Rebuilds `graph` from the symmetric neighbours every protocol holds on
+/// `channel`.
+fn held_links(protocols: &[Box<dyn Protocol>], now: SimTime, channel: Channel, graph: &mut LinkGraph) {
+    let mut buf = Vec::new();
+    graph.rebuild(protocols.len(), |a, out| {
+        buf.clear();
+        protocols[a as usize].symmetric_neighbours(now, channel, &mut buf);
+        out.extend_from_slice(&buf);
+    });
 }
