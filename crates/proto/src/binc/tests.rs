@@ -339,7 +339,8 @@ fn a_head_that_hears_htcs_over_a_link_not_yet_symmetric_takes_their_lists_only_w
     // has no symmetric long link. 0's HTCs do not reach 20 either way: 0
     // has no reason to pick 10 as an MPR (20 is not 10's neighbour), so
     // 10 does not relay them.
-    let links = Links::short(&[(0, 1), (0, 2), (10, 11), (10, 12)]).with_long(&[(0, 10)]).with_long_one_way(&[(10, 20)]);
+    let links =
+        Links::short(&[(0, 1), (0, 2), (10, 11), (10, 12)]).with_long(&[(0, 10)]).with_long_one_way(&[(10, 20)]);
     for seed in 1..=3 {
         for directory in [super::Directory::Paper, super::Directory::Heard] {
             let mut net = net_with(21, seed, BincParams { directory, ..BincParams::default() });
