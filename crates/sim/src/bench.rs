@@ -177,11 +177,12 @@ impl Case {
         set.extend(workload.iter().map(|s| s.to_string()));
         // Each case names its controller, its traffic and its link layer,
         // so that its figures stay comparable whatever the defaults: Boids,
-        // no data flows, the DCF or no MAC, and link hysteresis off, as the
-        // suite was first measured.
+        // no data flows, the DCF or no MAC, link hysteresis off and the
+        // paper's membership rule, as the suite was first measured.
         set.extend(["control.algorithm=boids", "traffic.flows=0"].map(String::from));
         set.push(format!("radio.mac={}", if self.csma { "csma" } else { "none" }));
         set.push("network.link_hysteresis=off".to_string());
+        set.push("network.binc_membership=paper".to_string());
         set
     }
 
