@@ -5,7 +5,7 @@
 
 use binc_wire::{
     BeaconRepr, BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HelloRepr, HnaRepr, HtcRepr, MidRepr,
-    TcRepr,
+    TcRepr, TierHelloRepr,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -21,7 +21,7 @@ macro_rules! round_trip {
 
 fuzz_target!(|data: &[u8]| {
     let Some((&pick, body)) = data.split_first() else { return };
-    match pick % 11 {
+    match pick % 12 {
         0 => round_trip!(HelloRepr, body),
         1 => round_trip!(TcRepr, body),
         2 => round_trip!(MidRepr, body),
@@ -32,6 +32,7 @@ fuzz_target!(|data: &[u8]| {
         7 => round_trip!(CmnRepr, body),
         8 => round_trip!(HtcRepr, body),
         9 => round_trip!(ClusterStateRepr, body),
+        10 => round_trip!(TierHelloRepr, body),
         _ => round_trip!(CiaRepr, body),
     }
 });

@@ -1,5 +1,6 @@
 -- binc.lua: a Wireshark dissector for binc's private OLSR messages (types
--- 128-135: BEACON, BINC HELLO, C-HELLO, CMN, HTC, CLUSTER_STATE, CIA).
+-- 128-136: BEACON, BINC HELLO, C-HELLO, CMN, HTC, CLUSTER_STATE, CIA,
+-- TIER_HELLO).
 --
 -- Wireshark's own OLSR dissector keeps the packet and message headers and
 -- shows these bodies as opaque data; this post-dissector walks the same
@@ -12,7 +13,8 @@
 --
 -- Install for Wireshark: copy this file into ~/.local/lib/wireshark/plugins/.
 -- Field names: binc.msg.* (header), binc.hello.*, binc.chello.*, binc.cmn.*,
--- binc.htc.*, binc.cs.* (CLUSTER_STATE), binc.cia.*, binc.beacon.*; a body
+-- binc.htc.*, binc.cs.* (CLUSTER_STATE), binc.cia.*, binc.tier.* (TIER_HELLO),
+-- binc.beacon.*; a body
 -- shorter than its counts say gets the expert info binc.malformed.
 --
 -- How it is built: LAYOUTS below holds one layout per message type, copied
@@ -30,6 +32,7 @@ local binc = Proto("binc", "BINC (binc's OLSR private messages)")
 local NAMES = {
   [128] = "BEACON", [129] = "BINC HELLO", [131] = "C-HELLO", [132] = "CMN",
   [133] = "HTC", [134] = "CLUSTER_STATE", [135] = "CIA",
+  [136] = "TIER_HELLO",
 }
 local LINK_TYPES = { [0] = "UNSPEC", [1] = "ASYM", [2] = "SYM", [3] = "LOST" }
 local NEIGH_TYPES = { [0] = "NOT", [1] = "SYM", [2] = "MPR" }
@@ -236,6 +239,27 @@ local LAYOUTS = {
         { 0, 4, R, "member id", ip("cia.member", "Member") },
         { 4, 1, R, "hops from the head", u8("cia.hops", "Hops from the head") },
         { 5, 3, R, "reserved", UNSHOWN },
+      },
+    },
+  },
+  [136] = { -- TIER_HELLO
+    fixed = {
+      { 0, 1, R, "level of the tier (3: heads clustering among themselves)", u8("tier.level", "Level") },
+      { 1, 1, R, "state: bit 0 clustered, bit 1 tier head",
+        bits { { "tier.clustered", "Clustered", 0x01 }, { "tier.is_head", "Tier head", 0x02 } } },
+      { 2, 1, R, "clustering round (0 for a member)", u8("tier.round", "Clustering round") },
+      { 3, 1, R, "hops to the tier head (0 head, 255 unknown)", u8("tier.hops", "Hops to the tier head (255 unknown)") },
+      { 4, 2, R, "degree in the tier's graph (as the election counts it)", u16("tier.degree", "Tier degree") },
+      { 6, 2, R, "number of entries k", u16("tier.neighbours", "Tier neighbours"), count = true },
+      { 8, 4, R, "tier head id (0.0.0.0 unclustered)", ip("tier.head", "Tier head") },
+    },
+    list = {
+      12, "8 k", "R", "tier neighbours (below)", label = "Tier neighbour",
+      entry = {
+        { 0, 4, R, "tier neighbour id", ip("tier.nb.addr", "Tier neighbour") },
+        { 4, 2, R, "its degree, as its last TIER_HELLO said", u16("tier.nb.degree", "Its degree") },
+        { 6, 1, R, "its state bits, and bit 2: in the sender's tier cluster", hex("tier.nb.flags", "Flags") },
+        { 7, 1, R, "reserved", UNSHOWN },
       },
     },
   },

@@ -29,8 +29,8 @@ pub use addr::{MAX_NODES, MAX_SECOND_IFACE_NODES, NodeId, addr_to_node, node_to_
 pub use beacon::BeaconRepr;
 pub use binc::{
     BincHello, BincHelloRepr, CHello, CHelloRepr, Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry,
-    ClusterStateRepr, Cmn, CmnRepr, FollowTag, GroupEntry, HelloEntry, Htc, HtcRepr, MemberEntry, StateBits,
-    purpose_split,
+    ClusterStateRepr, Cmn, CmnRepr, FollowTag, GroupEntry, HelloEntry, Htc, HtcRepr, MemberEntry, StateBits, TierEntry,
+    TierHello, TierHelloRepr, purpose_split,
 };
 pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;
@@ -69,6 +69,9 @@ pub mod msg_type {
     pub const CLUSTER_STATE: u8 = 134;
     /// HOLSR baseline: cluster ID announcement.
     pub const CIA: u8 = 135;
+    /// BINC with more than two levels: heads clustering among themselves
+    /// (long channel).
+    pub const TIER_HELLO: u8 = 136;
 
     /// A short stable name for a message type, used as a key in outputs.
     pub fn name(t: u8) -> &'static str {
@@ -84,6 +87,7 @@ pub mod msg_type {
             HTC => "HTC",
             CLUSTER_STATE => "CLUSTER_STATE",
             CIA => "CIA",
+            TIER_HELLO => "TIER_HELLO",
             0..=127 => "OTHER_STANDARD",
             _ => "OTHER_PRIVATE",
         }

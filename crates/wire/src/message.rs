@@ -17,7 +17,7 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
-use crate::binc::{BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HtcRepr};
+use crate::binc::{BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HtcRepr, TierHelloRepr};
 use crate::hello::HelloRepr;
 use crate::tc::{HnaRepr, MidRepr, TcRepr};
 use crate::{Result, WireError, msg_type};
@@ -185,6 +185,8 @@ pub enum MessageBody {
     ClusterState(ClusterStateRepr),
     /// HOLSR cluster ID announcement.
     Cia(CiaRepr),
+    /// BINC clustering of heads among themselves (more than two levels).
+    TierHello(TierHelloRepr),
     /// A type this crate does not decode; kept as bytes so that the default
     /// forwarding algorithm of RFC 3626 section 3.4 can still relay it.
     Unknown {
@@ -211,6 +213,7 @@ impl MessageBody {
             MessageBody::Htc(_) => msg_type::HTC,
             MessageBody::ClusterState(_) => msg_type::CLUSTER_STATE,
             MessageBody::Cia(_) => msg_type::CIA,
+            MessageBody::TierHello(_) => msg_type::TIER_HELLO,
             MessageBody::Unknown { msg_type, .. } => *msg_type,
         }
     }
@@ -228,6 +231,7 @@ impl MessageBody {
             MessageBody::Htc(h) => h.buffer_len(),
             MessageBody::ClusterState(c) => c.buffer_len(),
             MessageBody::Cia(c) => c.buffer_len(),
+            MessageBody::TierHello(t) => t.buffer_len(),
             MessageBody::Unknown { bytes, .. } => bytes.len(),
         }
     }
@@ -267,6 +271,7 @@ impl MessageRepr {
             msg_type::HTC => MessageBody::Htc(HtcRepr::parse(m.body())?),
             msg_type::CLUSTER_STATE => MessageBody::ClusterState(ClusterStateRepr::parse(m.body())?),
             msg_type::CIA => MessageBody::Cia(CiaRepr::parse(m.body())?),
+            msg_type::TIER_HELLO => MessageBody::TierHello(TierHelloRepr::parse(m.body())?),
             _ => MessageBody::Unknown { msg_type: t, bytes: m.body().to_vec() },
         };
         Ok(MessageRepr {
@@ -316,6 +321,7 @@ impl MessageRepr {
             MessageBody::Htc(h) => h.emit(out)?,
             MessageBody::ClusterState(c) => c.emit(out)?,
             MessageBody::Cia(c) => c.emit(out)?,
+            MessageBody::TierHello(t) => t.emit(out)?,
             MessageBody::Unknown { bytes, .. } => out.extend_from_slice(bytes),
         }
         Ok(())

@@ -36,6 +36,7 @@ mod holsr;
 mod message_set;
 pub mod params;
 mod routing;
+pub mod tier;
 mod topology;
 
 #[cfg(test)]

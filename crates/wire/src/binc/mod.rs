@@ -26,6 +26,7 @@ mod holsr;
 mod htc;
 mod layout;
 mod split;
+mod tier;
 
 use std::net::Ipv4Addr;
 
@@ -35,6 +36,7 @@ pub use hello::{BincHello, BincHelloRepr, HelloEntry};
 pub use holsr::{Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry, ClusterStateRepr};
 pub use htc::{Htc, HtcRepr};
 pub use split::purpose_split;
+pub use tier::{TierEntry, TierHello, TierHelloRepr};
 
 use crate::addr::checked_node_to_addr;
 use crate::{NodeId, Result, WireError, addr_to_node};

@@ -2,18 +2,19 @@
 //! accounting, computed from the layouts' R/C-tagged fields.
 
 use super::layout::Layout;
-use super::{chello, cmn, hello, holsr, htc};
+use super::{chello, cmn, hello, holsr, htc, tier};
 use crate::{MESSAGE_HEADER_LEN, msg_type};
 
 /// Every BINC body layout, with the heading that starts its section in
 /// docs/messages.md.
-const LAYOUTS: [(&str, Layout); 6] = [
+const LAYOUTS: [(&str, Layout); 7] = [
     ("### BINC HELLO (type 129)", hello::field::LAYOUT),
     ("### C-HELLO (type 131)", chello::field::LAYOUT),
     ("### CMN, cluster member notification (type 132)", cmn::field::LAYOUT),
     ("### HTC, hierarchical TC (type 133)", htc::field::LAYOUT),
     ("### CLUSTER_STATE (type 134)", holsr::state_field::LAYOUT),
     ("### CIA, cluster ID announcement (type 135)", holsr::cia_field::LAYOUT),
+    ("### TIER_HELLO (type 136)", tier::field::LAYOUT),
 ];
 
 fn layout_of(t: u8) -> Option<&'static Layout> {
