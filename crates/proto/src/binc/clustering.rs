@@ -102,6 +102,7 @@ impl Binc {
                 self.topology.clusters.clear();
             }
             self.formation.groups.clear();
+            self.tier = None;
         }
         self.role = Role::Member { head, hops, last_cmn: now };
         self.formation.reset();

@@ -59,6 +59,7 @@ impl Binc {
                 self.sense(ch, now, origin, m.vtime, interval, h.willingness, &links);
             }
             (MessageBody::ClusterState(c), Channel::Short) if direct => self.on_cluster_state(now, origin, m, c),
+            (MessageBody::TierHello(t), Channel::Long) if direct => self.on_tier_hello(now, origin, m, t),
             (MessageBody::Beacon(b), Channel::Short) => {
                 self.motion.accept_beacon(now, self.id, m, b);
             }
@@ -67,6 +68,7 @@ impl Binc {
                 | MessageBody::CHello(_)
                 | MessageBody::Hello(_)
                 | MessageBody::ClusterState(_)
+                | MessageBody::TierHello(_)
                 | MessageBody::Beacon(_),
                 _,
             ) => {}
@@ -108,6 +110,7 @@ impl Binc {
             MessageBody::Htc(h)
                 if rx.channel == self.backbone.channel()
                     && self.knows_backbone(now)
+                    && self.same_tier(rx.source, now)
                     && (self.params.directory == Directory::Heard
                         || self.neighbourhood(rx.channel).is_sym_neighbour(rx.source, now)) =>
             {
@@ -137,6 +140,10 @@ impl Binc {
         }
         let kind = m.message_type();
         if kind == msg_type::TC && !self.same_cluster(rx.source, now) {
+            return;
+        }
+        // With tiers, an HTC stays inside the tier cluster.
+        if kind == msg_type::HTC && !self.same_tier(rx.source, now) {
             return;
         }
         let relay = nb.is_selector(rx.source, now)

@@ -33,6 +33,7 @@ mod formation;
 mod forwarding;
 mod hello;
 mod holsr;
+mod levels;
 mod message_set;
 pub mod params;
 mod routing;
@@ -106,6 +107,8 @@ pub struct Binc {
     advertised: Advertised,
     /// A head that stepped down says so once on the backbone.
     farewell: Option<MessageRepr>,
+    /// A head's clustering among the heads, with more than two levels.
+    tier: Option<tier::Tier>,
     routes: Routes,
     /// Duplicate set (RFC 3626 section 3.4).
     duplicates: DuplicateSet,
@@ -155,6 +158,7 @@ impl Binc {
             topology: Topology::default(),
             advertised: Advertised::default(),
             farewell: None,
+            tier: None,
             routes: Routes::default(),
             duplicates: DuplicateSet::default(),
             stats: ProtocolStats::default(),
@@ -210,6 +214,7 @@ impl Protocol for Binc {
         if now >= self.timers.hello {
             self.purge(now);
             self.maintain(now);
+            self.maintain_tier(now);
             msgs[Channel::Short.index()].extend(set.hello_round(self, now, own));
             self.timers.hello = self.emitter.next_after(now, self.params.timing.hello_interval);
             if self.htc_triggered(now) {
@@ -229,6 +234,7 @@ impl Protocol for Binc {
         if now >= self.timers.c_hello {
             if self.role.is_head() && upper == Channel::Long {
                 msgs[Channel::Long.index()].push(set.head_hello(self, now, own));
+                msgs[Channel::Long.index()].extend(self.tier_hello(now));
             }
             self.timers.c_hello = self.emitter.next_after(now, self.params.c_hello_interval);
         }

@@ -39,6 +39,11 @@ pub struct BincParams {
     pub election_delay: SimDuration,
     /// Which message set the hierarchy speaks. Default BINC's fused one.
     pub variant: Variant,
+    /// Levels of the hierarchy: 2 is the paper's (UAVs in clusters, heads
+    /// on the long channel); 3 also clusters the heads among themselves
+    /// ([`super::tier`]), confines HTCs to those tier clusters and lets
+    /// tier heads keep the swarm's directory. Default 2.
+    pub levels: u8,
     /// The mission's destination, m: the formation's forward direction
     /// while it has no velocity yet (for naming the leader). Default none.
     pub destination: Option<DVec2>,
@@ -62,6 +67,7 @@ impl Default for BincParams {
             max_waiting_time: s(10.0),
             election_delay: s(6.0),
             variant: Variant::Binc,
+            levels: 2,
             destination: None,
             leader_margin_m: 20.0,
         }

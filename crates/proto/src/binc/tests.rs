@@ -406,3 +406,42 @@ fn a_new_head_link_is_routable_after_the_c_hellos_its_hysteresis_needs_and_one_h
     assert!((10.0..=10.0 + 2.0 + 2.0 + 5.0 + 0.2).contains(&smooth), "HYST_SCALING 0.25: {smooth} s");
     assert!(smooth > rfc, "{smooth} s against {rfc} s");
 }
+
+#[test]
+fn with_three_levels_heads_elect_tier_heads_and_htcs_stay_inside_the_tier_cluster() {
+    // Nine UAVs with no short links: each heads its own cluster. On the
+    // long channel 0 is linked to 1, 2 and 3, 3 to 4, 4 to 5, and 5 to 6,
+    // 7 and 8. In the heads' own clustering 5 (degree 4) and 0 (degree
+    // 3, three hops from 5) win round 1; 3 is one hop from 0, 4 one hop
+    // from 5. HTCs then stay inside each tier cluster.
+    let long = [(0, 1), (0, 2), (0, 3), (3, 4), (4, 5), (5, 6), (5, 7), (5, 8)];
+    let links = Links::short(&[]).with_long(&long);
+    for levels in [2, 3] {
+        let mut net = net_with(9, 1, BincParams { levels, ..BincParams::default() });
+        net.run(40.0, &links);
+        let now = net.now;
+        assert!(net.nodes.iter().all(|n| n.role().is_head()));
+        let tier_heads: Vec<Option<NodeId>> = net.nodes.iter().map(|n| n.tier_head()).collect();
+        let knows = |i: usize, h: NodeId| net.nodes[i].topology.clusters.has_list(h, now);
+        if levels == 2 {
+            assert!(tier_heads.iter().all(Option::is_none), "the paper's hierarchy has no tiers");
+            assert!(knows(8, 1) && knows(1, 8), "every HTC floods the whole head graph");
+            assert_eq!(net.messages(msg_type::TIER_HELLO).count(), 0);
+            continue;
+        }
+        let want = [0, 0, 0, 0, 5, 5, 5, 5, 5].map(Some);
+        assert_eq!(tier_heads, want.to_vec());
+        for (i, n) in net.nodes.iter().enumerate() {
+            let role = n.tier.as_ref().unwrap().role();
+            match i {
+                0 | 5 => assert!(matches!(role, Role::Head { round: 1, .. }), "{i}: {role:?}"),
+                2 | 7 => assert!(matches!(role, Role::Member { hops: 1, .. }), "{i}: {role:?}"),
+                _ => assert!(matches!(role, Role::Member { .. }), "{i}: {role:?}"),
+            }
+        }
+        // Inside a tier cluster the lists go everywhere; across, nowhere.
+        assert!(knows(2, 3) && knows(3, 1) && knows(0, 2), "inside 0's tier cluster");
+        assert!(knows(4, 8) && knows(8, 4) && knows(6, 7), "inside 5's tier cluster");
+        assert!(!knows(8, 1) && !knows(1, 8) && !knows(4, 3) && !knows(3, 4), "across the tier border");
+    }
+}
