@@ -5,7 +5,7 @@
 
 use binc_wire::{
     BeaconRepr, BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HelloRepr, HnaRepr, HtcRepr, MidRepr,
-    TcRepr, TierHelloRepr,
+    TcRepr, TierHelloRepr, TierHtcRepr,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -21,7 +21,7 @@ macro_rules! round_trip {
 
 fuzz_target!(|data: &[u8]| {
     let Some((&pick, body)) = data.split_first() else { return };
-    match pick % 12 {
+    match pick % 13 {
         0 => round_trip!(HelloRepr, body),
         1 => round_trip!(TcRepr, body),
         2 => round_trip!(MidRepr, body),
@@ -33,6 +33,7 @@ fuzz_target!(|data: &[u8]| {
         8 => round_trip!(HtcRepr, body),
         9 => round_trip!(ClusterStateRepr, body),
         10 => round_trip!(TierHelloRepr, body),
+        11 => round_trip!(TierHtcRepr, body),
         _ => round_trip!(CiaRepr, body),
     }
 });

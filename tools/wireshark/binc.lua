@@ -1,6 +1,6 @@
 -- binc.lua: a Wireshark dissector for binc's private OLSR messages (types
--- 128-136: BEACON, BINC HELLO, C-HELLO, CMN, HTC, CLUSTER_STATE, CIA,
--- TIER_HELLO).
+-- 128-137: BEACON, BINC HELLO, C-HELLO, CMN, HTC, CLUSTER_STATE, CIA,
+-- TIER_HELLO, TIER_HTC).
 --
 -- Wireshark's own OLSR dissector keeps the packet and message headers and
 -- shows these bodies as opaque data; this post-dissector walks the same
@@ -14,6 +14,7 @@
 -- Install for Wireshark: copy this file into ~/.local/lib/wireshark/plugins/.
 -- Field names: binc.msg.* (header), binc.hello.*, binc.chello.*, binc.cmn.*,
 -- binc.htc.*, binc.cs.* (CLUSTER_STATE), binc.cia.*, binc.tier.* (TIER_HELLO),
+-- binc.thtc.* (TIER_HTC),
 -- binc.beacon.*; a body
 -- shorter than its counts say gets the expert info binc.malformed.
 --
@@ -32,7 +33,7 @@ local binc = Proto("binc", "BINC (binc's OLSR private messages)")
 local NAMES = {
   [128] = "BEACON", [129] = "BINC HELLO", [131] = "C-HELLO", [132] = "CMN",
   [133] = "HTC", [134] = "CLUSTER_STATE", [135] = "CIA",
-  [136] = "TIER_HELLO",
+  [136] = "TIER_HELLO", [137] = "TIER_HTC",
 }
 local LINK_TYPES = { [0] = "UNSPEC", [1] = "ASYM", [2] = "SYM", [3] = "LOST" }
 local NEIGH_TYPES = { [0] = "NOT", [1] = "SYM", [2] = "MPR" }
@@ -260,6 +261,22 @@ local LAYOUTS = {
         { 4, 2, R, "its degree, as its last TIER_HELLO said", u16("tier.nb.degree", "Its degree") },
         { 6, 1, R, "its state bits, and bit 2: in the sender's tier cluster", hex("tier.nb.flags", "Flags") },
         { 7, 1, R, "reserved", UNSHOWN },
+      },
+    },
+  },
+  [137] = { -- TIER_HTC
+    fixed = {
+      { 0, 2, R, "ANSN", u16("thtc.ansn", "ANSN") },
+      { 2, 2, R, "number of bordering tier heads t", u16("thtc.tiers", "Bordering tier heads"), count = true },
+      { 4, 2, R, "number of heads h", u16("thtc.heads", "Heads"), count = true },
+      { 6, 2, R, "number of UAVs u", u16("thtc.uavs", "UAVs"), count = true },
+    },
+    list = {
+      8, "4 (t + h + u)", "R", "addresses (below)",
+      entry = {
+        { 0, 4, R,
+          "address: the t tier heads whose tier clusters border the originator's, then the h heads of its tier cluster, then the u other UAVs of their clusters",
+          by_count = { ip("thtc.tier", "Bordering tier head"), ip("thtc.head", "Head"), ip("thtc.uav", "UAV") } },
       },
     },
   },

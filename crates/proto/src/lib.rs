@@ -237,6 +237,14 @@ pub trait Protocol: Send + Sync {
         None
     }
 
+    /// [`Protocol::next_hop`] for a packet that carries a waypoint: a node
+    /// it must reach first, set and cleared by the protocol (BINC with more
+    /// than two levels; docs/messages.md, Data packets). Without one the
+    /// protocol routes as `next_hop` does.
+    fn next_hop_via(&mut self, now: SimTime, dest: NodeId, _via: &mut Option<NodeId>) -> Option<NextHop> {
+        self.next_hop(now, dest)
+    }
+
     /// The routing state for inspection (`--dump-routing`): MPR set and
     /// routing table.
     fn routing_snapshot(&mut self, _now: SimTime) -> RoutingSnapshot {

@@ -30,7 +30,7 @@ pub use beacon::BeaconRepr;
 pub use binc::{
     BincHello, BincHelloRepr, CHello, CHelloRepr, Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry,
     ClusterStateRepr, Cmn, CmnRepr, FollowTag, GroupEntry, HelloEntry, Htc, HtcRepr, MemberEntry, StateBits, TierEntry,
-    TierHello, TierHelloRepr, purpose_split,
+    TierHello, TierHelloRepr, TierHtc, TierHtcRepr, purpose_split,
 };
 pub use data::{DATA_HEADER_LEN, DataPacket, DataRepr};
 pub use error::WireError;
@@ -72,6 +72,9 @@ pub mod msg_type {
     /// BINC with more than two levels: heads clustering among themselves
     /// (long channel).
     pub const TIER_HELLO: u8 = 136;
+    /// BINC with more than two levels: a tier head's directory entry (long
+    /// channel).
+    pub const TIER_HTC: u8 = 137;
 
     /// A short stable name for a message type, used as a key in outputs.
     pub fn name(t: u8) -> &'static str {
@@ -88,6 +91,7 @@ pub mod msg_type {
             CLUSTER_STATE => "CLUSTER_STATE",
             CIA => "CIA",
             TIER_HELLO => "TIER_HELLO",
+            TIER_HTC => "TIER_HTC",
             0..=127 => "OTHER_STANDARD",
             _ => "OTHER_PRIVATE",
         }

@@ -17,7 +17,7 @@
 use std::net::Ipv4Addr;
 
 use crate::beacon::BeaconRepr;
-use crate::binc::{BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HtcRepr, TierHelloRepr};
+use crate::binc::{BincHelloRepr, CHelloRepr, CiaRepr, ClusterStateRepr, CmnRepr, HtcRepr, TierHelloRepr, TierHtcRepr};
 use crate::hello::HelloRepr;
 use crate::tc::{HnaRepr, MidRepr, TcRepr};
 use crate::{Result, WireError, msg_type};
@@ -187,6 +187,8 @@ pub enum MessageBody {
     Cia(CiaRepr),
     /// BINC clustering of heads among themselves (more than two levels).
     TierHello(TierHelloRepr),
+    /// BINC tier head's directory entry (more than two levels).
+    TierHtc(TierHtcRepr),
     /// A type this crate does not decode; kept as bytes so that the default
     /// forwarding algorithm of RFC 3626 section 3.4 can still relay it.
     Unknown {
@@ -214,6 +216,7 @@ impl MessageBody {
             MessageBody::ClusterState(_) => msg_type::CLUSTER_STATE,
             MessageBody::Cia(_) => msg_type::CIA,
             MessageBody::TierHello(_) => msg_type::TIER_HELLO,
+            MessageBody::TierHtc(_) => msg_type::TIER_HTC,
             MessageBody::Unknown { msg_type, .. } => *msg_type,
         }
     }
@@ -232,6 +235,7 @@ impl MessageBody {
             MessageBody::ClusterState(c) => c.buffer_len(),
             MessageBody::Cia(c) => c.buffer_len(),
             MessageBody::TierHello(t) => t.buffer_len(),
+            MessageBody::TierHtc(t) => t.buffer_len(),
             MessageBody::Unknown { bytes, .. } => bytes.len(),
         }
     }
@@ -272,6 +276,7 @@ impl MessageRepr {
             msg_type::CLUSTER_STATE => MessageBody::ClusterState(ClusterStateRepr::parse(m.body())?),
             msg_type::CIA => MessageBody::Cia(CiaRepr::parse(m.body())?),
             msg_type::TIER_HELLO => MessageBody::TierHello(TierHelloRepr::parse(m.body())?),
+            msg_type::TIER_HTC => MessageBody::TierHtc(TierHtcRepr::parse(m.body())?),
             _ => MessageBody::Unknown { msg_type: t, bytes: m.body().to_vec() },
         };
         Ok(MessageRepr {
@@ -322,6 +327,7 @@ impl MessageRepr {
             MessageBody::ClusterState(c) => c.emit(out)?,
             MessageBody::Cia(c) => c.emit(out)?,
             MessageBody::TierHello(t) => t.emit(out)?,
+            MessageBody::TierHtc(t) => t.emit(out)?,
             MessageBody::Unknown { bytes, .. } => out.extend_from_slice(bytes),
         }
         Ok(())

@@ -116,6 +116,9 @@ impl Binc {
             {
                 self.on_htc(now, origin, m, h)
             }
+            MessageBody::TierHtc(t) if rx.channel == Channel::Long && self.long.is_sym_neighbour(rx.source, now) => {
+                return self.on_tier_htc(now, origin, m, t);
+            }
             _ => return false,
         }
         true

@@ -109,6 +109,10 @@ pub struct Binc {
     farewell: Option<MessageRepr>,
     /// A head's clustering among the heads, with more than two levels.
     tier: Option<tier::Tier>,
+    /// A tier head's view of the other tier clusters.
+    tier_view: Option<levels::TierView>,
+    /// What its TIER_HTC last said: bordering tier heads, heads, UAVs.
+    tier_advertised: crate::olsr::AdvertisedSet<(Vec<NodeId>, Vec<NodeId>, Vec<NodeId>)>,
     routes: Routes,
     /// Duplicate set (RFC 3626 section 3.4).
     duplicates: DuplicateSet,
@@ -159,6 +163,8 @@ impl Binc {
             advertised: Advertised::default(),
             farewell: None,
             tier: None,
+            tier_view: None,
+            tier_advertised: Default::default(),
             routes: Routes::default(),
             duplicates: DuplicateSet::default(),
             stats: ProtocolStats::default(),
@@ -215,6 +221,7 @@ impl Protocol for Binc {
             self.purge(now);
             self.maintain(now);
             self.maintain_tier(now);
+            self.purge_tier_view(now);
             msgs[Channel::Short.index()].extend(set.hello_round(self, now, own));
             self.timers.hello = self.emitter.next_after(now, self.params.timing.hello_interval);
             if self.htc_triggered(now) {
@@ -241,6 +248,7 @@ impl Protocol for Binc {
         if now >= self.timers.htc {
             if self.on_backbone(now) {
                 msgs[upper.index()].push(self.htc(now));
+                msgs[upper.index()].extend(self.tier_htc(now));
                 self.timers.last_htc = Some(now);
             }
             self.timers.htc = self.emitter.next_after(now, self.params.htc_interval);
@@ -272,6 +280,10 @@ impl Protocol for Binc {
 
     fn next_hop(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
         self.route(now, dest)
+    }
+
+    fn next_hop_via(&mut self, now: SimTime, dest: NodeId, via: &mut Option<NodeId>) -> Option<NextHop> {
+        self.route_via(now, dest, via)
     }
 
     fn no_route_cause(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Option<crate::NoRouteCause> {

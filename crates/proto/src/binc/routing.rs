@@ -125,7 +125,14 @@ impl Binc {
     /// a head looks the destination's cluster up in the HTC member lists
     /// and routes to its head over the backbone.
     pub(super) fn route(&mut self, now: SimTime, dest: NodeId) -> Option<NextHop> {
-        self.decide(now, dest, None).ok()
+        self.decide(now, dest, None, &mut None).ok()
+    }
+
+    /// [`Binc::route`] for a packet that names a head to reach first
+    /// (`via`, set by a tier head upstream with more than two levels): the
+    /// head it names clears it, and a tier head may set it.
+    pub(super) fn route_via(&mut self, now: SimTime, dest: NodeId, via: &mut Option<NodeId>) -> Option<NextHop> {
+        self.decide(now, dest, None, via).ok()
     }
 
     /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
@@ -137,12 +144,18 @@ impl Binc {
         dest: NodeId,
         dest_head: Option<NodeId>,
     ) -> Option<NoRouteCause> {
-        self.decide(now, dest, dest_head).err()
+        self.decide(now, dest, dest_head, &mut None).err()
     }
 
     /// The next hop of [`Binc::route`], or why there is none; `dest_head`
     /// only refines the cause.
-    fn decide(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Result<NextHop, NoRouteCause> {
+    fn decide(
+        &mut self,
+        now: SimTime,
+        dest: NodeId,
+        dest_head: Option<NodeId>,
+        via: &mut Option<NodeId>,
+    ) -> Result<NextHop, NoRouteCause> {
         self.refresh_routes(now);
         let short = |r: &Route| NextHop { node: r.next_hop, channel: Channel::Short };
         if let Some(r) = self.routes.intra.get(dest) {
@@ -150,7 +163,16 @@ impl Binc {
         }
         if self.knows_backbone(now) {
             let upper = self.backbone.channel();
+            if let Some(w) = *via {
+                if w == self.id {
+                    *via = None;
+                } else {
+                    let r = self.routes.heads.get(w).ok_or(NoRouteCause::DestinationHeadUnreachable)?;
+                    return Ok(NextHop { node: r.next_hop, channel: upper });
+                }
+            }
             let hop = match self.topology.clusters.cluster_of(dest, now) {
+                None if self.tiered() => self.tier_route(now, dest, via),
                 None if dest_head.is_some_and(|h| self.topology.clusters.has_list(h, now)) => {
                     Err(NoRouteCause::DestinationNotInItsHeadsList)
                 }

@@ -445,3 +445,38 @@ fn with_three_levels_heads_elect_tier_heads_and_htcs_stay_inside_the_tier_cluste
         assert!(!knows(8, 1) && !knows(1, 8) && !knows(4, 3) && !knows(3, 4), "across the tier border");
     }
 }
+
+#[test]
+fn with_three_levels_an_address_resolves_through_the_tier_heads() {
+    // The head graph of the test above (tier heads 0 and 5), and two UAVs
+    // in clusters: 9 (member of head 1) and 10 (member of head 8). Head 1
+    // holds no list of 8's cluster, as it is in the other tier cluster: it
+    // sends the packet to its tier head 0, which finds 10's tier cluster
+    // (5's, from 5's TIER_HTC), takes the head of it that it reaches first
+    // (4, through 3) as the waypoint, and the heads of 5's tier cluster
+    // carry it on from their own lists.
+    let long = [(0, 1), (0, 2), (0, 3), (3, 4), (4, 5), (5, 6), (5, 7), (5, 8)];
+    let links = Links::short(&[(1, 9), (8, 10)]).with_long(&long);
+    let mut net = net_with(11, 1, BincParams { levels: 3, ..BincParams::default() });
+    net.run(60.0, &links);
+    let now = net.now;
+    assert_eq!((head_of(&net, 9), head_of(&net, 10)), (Some((1, 1)), Some((8, 1))));
+    assert_eq!((net.nodes[1].tier_head(), net.nodes[8].tier_head()), (Some(0), Some(5)));
+    assert!(!net.nodes[1].topology.clusters.has_list(8, now), "8's list stays in its tier cluster");
+    assert!(net.messages(msg_type::TIER_HTC).any(|(from, _)| from == 5));
+    let mut path = vec![9];
+    let mut via = None;
+    let mut vias = Vec::new();
+    while *path.last().unwrap() != 10 {
+        let at = *path.last().unwrap();
+        let hop = net.nodes[at as usize].next_hop_via(now, 10, &mut via).expect("a route at every hop");
+        vias.push(via);
+        path.push(hop.node);
+        assert!(path.len() < 20, "{path:?}");
+    }
+    assert_eq!(path, vec![9, 1, 0, 3, 4, 5, 8, 10]);
+    assert_eq!(vias, vec![None, None, Some(4), Some(4), None, None, None], "0 names 4, and 4 clears it");
+    // Gone from the directory, the destination is unreachable, and says so.
+    let mut gone = None;
+    assert!(net.nodes[0].next_hop_via(now, 99, &mut gone).is_none() && gone.is_none());
+}

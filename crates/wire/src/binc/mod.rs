@@ -27,6 +27,7 @@ mod htc;
 mod layout;
 mod split;
 mod tier;
+mod tier_htc;
 
 use std::net::Ipv4Addr;
 
@@ -37,6 +38,7 @@ pub use holsr::{Cia, CiaMember, CiaRepr, ClusterState, ClusterStateEntry, Cluste
 pub use htc::{Htc, HtcRepr};
 pub use split::purpose_split;
 pub use tier::{TierEntry, TierHello, TierHelloRepr};
+pub use tier_htc::{TierHtc, TierHtcRepr};
 
 use crate::addr::checked_node_to_addr;
 use crate::{NodeId, Result, WireError, addr_to_node};

@@ -2,12 +2,12 @@
 //! accounting, computed from the layouts' R/C-tagged fields.
 
 use super::layout::Layout;
-use super::{chello, cmn, hello, holsr, htc, tier};
+use super::{chello, cmn, hello, holsr, htc, tier, tier_htc};
 use crate::{MESSAGE_HEADER_LEN, msg_type};
 
 /// Every BINC body layout, with the heading that starts its section in
 /// docs/messages.md.
-const LAYOUTS: [(&str, Layout); 7] = [
+const LAYOUTS: [(&str, Layout); 8] = [
     ("### BINC HELLO (type 129)", hello::field::LAYOUT),
     ("### C-HELLO (type 131)", chello::field::LAYOUT),
     ("### CMN, cluster member notification (type 132)", cmn::field::LAYOUT),
@@ -15,6 +15,7 @@ const LAYOUTS: [(&str, Layout); 7] = [
     ("### CLUSTER_STATE (type 134)", holsr::state_field::LAYOUT),
     ("### CIA, cluster ID announcement (type 135)", holsr::cia_field::LAYOUT),
     ("### TIER_HELLO (type 136)", tier::field::LAYOUT),
+    ("### TIER_HTC (type 137)", tier_htc::field::LAYOUT),
 ];
 
 fn layout_of(t: u8) -> Option<&'static Layout> {
