@@ -42,18 +42,19 @@ fn summary_without_wall_time(dir: &Path) -> serde_json::Value {
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let d = scratch("det");
     // Every protocol with the MAC (the default); BINC control; flat OLSR
-    // on both radios; and without a MAC.
+    // on both radios; BINC with three levels; and without a MAC.
     let protocols = ["beacon", "olsr", "binc", "holsr", "clsr"];
     let mut cases: Vec<(&str, &str, &str, &str)> =
         protocols.iter().map(|p| (*p, "boids", "csma", "network.olsr_interfaces=short")).collect();
     cases.extend([
         ("binc", "binc", "csma", "network.olsr_interfaces=short"),
         ("olsr", "boids", "csma", "network.olsr_interfaces=both"),
+        ("binc", "binc", "csma", "network.binc_levels=3"),
         ("olsr", "boids", "none", "network.olsr_interfaces=short"),
         ("binc", "binc", "none", "network.olsr_interfaces=short"),
     ]);
     for (protocol, control, mac, iface) in cases {
-        let name = format!("{protocol}-{control}-{mac}-{}", &iface[24..]);
+        let name = format!("{protocol}-{control}-{mac}-{}", iface.rsplit('=').next().unwrap_or_default());
         for (out, threads) in [("a", "1"), ("b", "2")] {
             let out = format!("{name}-{out}");
             let p = format!("network.protocol={protocol}");

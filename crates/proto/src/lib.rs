@@ -237,6 +237,17 @@ pub trait Protocol: Send + Sync {
         None
     }
 
+    /// The head of the node's tier cluster, for a head in a hierarchy of
+    /// more than two levels that is in one.
+    fn tier_head(&self) -> Option<NodeId> {
+        None
+    }
+
+    /// Whether the node is a head in a hierarchy of more than two levels.
+    fn tiered(&self) -> bool {
+        false
+    }
+
     /// [`Protocol::next_hop`] for a packet that carries a waypoint: a node
     /// it must reach first, set and cleared by the protocol (BINC with more
     /// than two levels; docs/messages.md, Data packets). Without one the

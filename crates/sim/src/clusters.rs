@@ -92,6 +92,13 @@ pub struct ClusterTracker {
     /// Headships that ended: their number and summed length, s.
     headships_ended: u64,
     headship_s: f64,
+    /// With more than two levels, at the last observation: heads that are
+    /// tier heads, and heads in no tier cluster.
+    tiers_now: Option<(usize, usize)>,
+    /// Those summed over samples.
+    tier_heads_sum: u64,
+    untiered_heads_sum: u64,
+    heads_sum: u64,
 }
 
 /// Cluster state at one sample.
@@ -174,6 +181,14 @@ pub struct ClusterSummary {
     /// Mean time a node stayed head, s: every headship of the run, those
     /// still on at the end counted to the end.
     pub mean_head_lifetime_s: f64,
+    /// With more than two levels (`network.binc_levels`): tier heads,
+    /// averaged over samples; absent with two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_tier_heads: Option<f64>,
+    /// With more than two levels: the share of head-samples in which the
+    /// head was in no tier cluster (a new head, before its tier round).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub head_time_without_tier_head_share: Option<f64>,
 }
 
 impl ClusterTracker {
@@ -191,8 +206,16 @@ impl ClusterTracker {
         up: &dyn Fn(u32) -> bool,
     ) -> Vec<ClusterEvent> {
         let mut events = Vec::new();
+        let (mut tier_heads, mut untiered, mut tiered) = (0, 0, false);
         for (i, p) in protocols.iter().enumerate() {
             let Some(v) = p.cluster() else { continue };
+            if let Some(t) = p.tier_head() {
+                tiered = true;
+                tier_heads += usize::from(t == i as u32);
+            } else if v.role == ClusterRole::Head && p.tiered() {
+                tiered = true;
+                untiered += 1;
+            }
             let was_head = self.prev[i].filter(|o| o.role == ClusterRole::Head);
             if let Some(o) = was_head
                 && (!up(i as u32) || v.role != ClusterRole::Head || v.since != o.since)
@@ -234,6 +257,7 @@ impl ClusterTracker {
             }
             self.prev[i] = Some(v);
         }
+        self.tiers_now = tiered.then_some((tier_heads, untiered));
         events
     }
 
@@ -282,6 +306,11 @@ impl ClusterTracker {
         self.beyond_link_samples += beyond_links as u64;
         self.max_hops_seen = self.max_hops_seen.max(max_head_hops);
         let clusters = heads.len();
+        if let Some((t, u)) = self.tiers_now {
+            self.tier_heads_sum += t as u64;
+            self.untiered_heads_sum += u as u64;
+            self.heads_sum += clusters as u64;
+        }
         self.samples += 1;
         self.sum_clusters += clusters as f64;
         self.peak_clusters = self.peak_clusters.max(clusters);
@@ -335,6 +364,9 @@ impl ClusterTracker {
             member_time_beyond_two_hops_share: share(self.beyond_samples),
             member_time_beyond_two_link_hops_share: share(self.beyond_link_samples),
             mean_head_lifetime_s: if headships > 0 { lived / headships as f64 } else { 0.0 },
+            mean_tier_heads: (self.heads_sum > 0).then(|| self.tier_heads_sum as f64 / self.samples.max(1) as f64),
+            head_time_without_tier_head_share: (self.heads_sum > 0)
+                .then(|| self.untiered_heads_sum as f64 / self.heads_sum as f64),
         })
     }
 }

@@ -92,6 +92,7 @@ pub fn binc_params(cfg: &Config) -> BincParams {
             DirectoryMode::Heard => Directory::Heard,
         },
         max_waiting_time: s(n.max_waiting_time_s),
+        levels: n.binc_levels,
         election_delay: s(3.0 * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
         leader_margin_m: cfg.control.binc.leader_margin_m,

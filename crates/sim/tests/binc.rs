@@ -502,11 +502,15 @@ fn the_no_route_cause_is_given_exactly_when_there_is_no_route() {
 /// A fading run of 120 UAVs at the paper's density for 120 s, with the
 /// given membership rule.
 fn fading_summary(membership: binc_sim::config::MembershipMode) -> binc_sim::summary::Summary {
+    fading_summary_with(|c| c.network.binc_membership = membership)
+}
+
+fn fading_summary_with(tweak: impl FnOnce(&mut Config)) -> binc_sim::summary::Summary {
     let mut cfg = Config::builtin(ScenarioKind::Straight);
     cfg.seed = 4;
     cfg.swarm.n = 120;
     cfg.swarm.area_side_m = 6000.0 * (120.0f64 / 1000.0).sqrt();
-    cfg.network.binc_membership = membership;
+    tweak(&mut cfg);
     cfg.sim.duration_s = 120.0;
     cfg.traffic.start_s = 20.0;
     cfg.output.trajectory_interval_s = 0.0;
@@ -549,4 +553,32 @@ fn membership_on_the_links_keeps_members_within_two_links_where_the_papers_rule_
     }
     let g = &paper.route_walks.head_failures_by_backbone;
     assert!(g.heads_apart + g.links_not_sensed + g.links_sensed > 0, "the paper's rule fails between heads: {g:?}");
+}
+
+#[test]
+fn with_three_levels_htcs_stay_in_tier_clusters_and_data_still_crosses_them() {
+    // The same fading run with the paper's two levels and with three.
+    let two = fading_summary_with(|_| {});
+    let three = fading_summary_with(|c| c.network.binc_levels = 3);
+    let by_type =
+        |s: &binc_sim::summary::Summary, t: &str| s.overhead_kbps_per_node.by_type.get(t).copied().unwrap_or(0.0);
+    assert_eq!(by_type(&two, "TIER_HTC"), 0.0);
+    assert!(two.clustering.as_ref().unwrap().mean_tier_heads.is_none(), "no tiers in the paper's hierarchy");
+    let c = three.clustering.as_ref().unwrap();
+    let tier_heads = c.mean_tier_heads.unwrap();
+    assert!(
+        tier_heads >= 1.0 && tier_heads < c.mean_clusters / 2.0,
+        "{tier_heads} tier heads of {} heads",
+        c.mean_clusters
+    );
+    assert!(by_type(&three, "TIER_HELLO") > 0.0 && by_type(&three, "TIER_HTC") > 0.0);
+    assert!(
+        by_type(&three, "HTC") < by_type(&two, "HTC") / 2.0,
+        "HTCs confined: {} against {}",
+        by_type(&three, "HTC"),
+        by_type(&two, "HTC")
+    );
+    // Measured: 83.7 % delivered with two levels, 69.0 % with three (3.1
+    // and 4.8 hops: packets leaving a tier cluster go by its tier head).
+    assert!(three.data.delivered * 2 > two.data.delivered, "{:?} against {:?}", three.data, two.data);
 }

@@ -12,8 +12,14 @@
 //! |                        Sequence Number                        |
 //! |               Origination Time (us, 64 bits) ...              |
 //! |                           ... time                            |
+//! |  [Waypoint Address, when bit 63 of the time is set]            |
 //! |  payload ...                                                  |
 //! ```
+//!
+//! Bit 63 of the origination time (simulated time never reaches 2^63 us)
+//! says that a 4-byte waypoint follows the header: a node the packet must
+//! reach first, set and cleared by the routing protocol (BINC with more
+//! than two levels). Without it the header is the 24 bytes above.
 
 use std::net::Ipv4Addr;
 
@@ -29,6 +35,9 @@ mod field {
     pub const SEQUENCE: Range<usize> = 12..16;
     pub const ORIGIN_TIME: Range<usize> = 16..24;
     pub const HEADER_LEN: usize = 24;
+    pub const WAYPOINT: Range<usize> = 24..28;
+    /// Bit 63 of the origination time: a waypoint follows the header.
+    pub const WAYPOINT_FLAG: u64 = 1 << 63;
 }
 
 /// Length of the data header in bytes.
@@ -45,13 +54,34 @@ fn ip(b: &[u8]) -> Ipv4Addr {
 }
 
 impl<T: AsRef<[u8]>> DataPacket<T> {
-    /// Wraps a buffer and checks that the header fits.
+    /// Wraps a buffer and checks that the header (with its waypoint, if
+    /// it says it has one) fits.
     pub fn new_checked(buffer: T) -> Result<Self> {
         let have = buffer.as_ref().len();
         if have < field::HEADER_LEN {
             return Err(WireError::Truncated { needed: field::HEADER_LEN, have });
         }
-        Ok(DataPacket { buffer })
+        let p = DataPacket { buffer };
+        if have < p.header_len() {
+            return Err(WireError::Truncated { needed: p.header_len(), have });
+        }
+        Ok(p)
+    }
+
+    fn raw_time(&self) -> u64 {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(&self.b()[field::ORIGIN_TIME]);
+        u64::from_be_bytes(a)
+    }
+
+    /// The header's length: 24 bytes, 28 with a waypoint.
+    pub fn header_len(&self) -> usize {
+        if self.raw_time() & field::WAYPOINT_FLAG != 0 { field::WAYPOINT.end } else { field::HEADER_LEN }
+    }
+
+    /// The waypoint, if the packet carries one.
+    pub fn waypoint(&self) -> Option<Ipv4Addr> {
+        (self.header_len() == field::WAYPOINT.end).then(|| ip(&self.b()[field::WAYPOINT]))
     }
 
     fn b(&self) -> &[u8] {
@@ -85,13 +115,11 @@ impl<T: AsRef<[u8]>> DataPacket<T> {
     }
     /// Origination time, microseconds of simulated time.
     pub fn origin_time_us(&self) -> u64 {
-        let mut a = [0u8; 8];
-        a.copy_from_slice(&self.b()[field::ORIGIN_TIME]);
-        u64::from_be_bytes(a)
+        self.raw_time() & !field::WAYPOINT_FLAG
     }
     /// Payload length.
     pub fn payload_len(&self) -> usize {
-        self.b().len() - field::HEADER_LEN
+        self.b().len() - self.header_len()
     }
 }
 
@@ -125,6 +153,8 @@ pub struct DataRepr {
     pub origin_time_us: u64,
     /// Payload bytes.
     pub payload_len: usize,
+    /// A node the packet must reach first, if any.
+    pub via: Option<Ipv4Addr>,
 }
 
 impl DataRepr {
@@ -139,20 +169,27 @@ impl DataRepr {
             sequence: p.sequence(),
             origin_time_us: p.origin_time_us(),
             payload_len: p.payload_len(),
+            via: p.waypoint(),
         }
     }
 
-    /// The encoded packet, payload zero-filled.
+    /// The encoded packet, payload zero-filled. An origination time with
+    /// bit 63 set cannot be encoded; it is cleared.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut v = Vec::with_capacity(field::HEADER_LEN + self.payload_len);
+        let header = if self.via.is_some() { field::WAYPOINT.end } else { field::HEADER_LEN };
+        let mut v = Vec::with_capacity(header + self.payload_len);
         v.extend_from_slice(&self.source.octets());
         v.extend_from_slice(&self.destination.octets());
         v.extend_from_slice(&self.flow.to_be_bytes());
         v.push(self.ttl);
         v.push(self.hop_count);
         v.extend_from_slice(&self.sequence.to_be_bytes());
-        v.extend_from_slice(&self.origin_time_us.to_be_bytes());
-        v.resize(field::HEADER_LEN + self.payload_len, 0);
+        let flag = if self.via.is_some() { field::WAYPOINT_FLAG } else { 0 };
+        v.extend_from_slice(&((self.origin_time_us & !field::WAYPOINT_FLAG) | flag).to_be_bytes());
+        if let Some(w) = self.via {
+            v.extend_from_slice(&w.octets());
+        }
+        v.resize(header + self.payload_len, 0);
         v
     }
 }
@@ -184,5 +221,31 @@ mod tests {
         v.set_hop_count(1);
         assert_eq!((v.ttl(), v.hop_count()), (63, 1));
         assert!(DataPacket::new_checked(&bytes[..23]).is_err());
+        assert_eq!(r.via, None);
+    }
+
+    #[test]
+    fn a_waypoint_follows_the_header_when_bit_63_of_the_time_says_so() {
+        let r = DataRepr {
+            source: Ipv4Addr::new(10, 0, 0, 1),
+            destination: Ipv4Addr::new(10, 0, 0, 2),
+            flow: 7,
+            ttl: 64,
+            hop_count: 3,
+            sequence: 256,
+            origin_time_us: 1_000_000,
+            payload_len: 2,
+            via: Some(Ipv4Addr::new(10, 0, 0, 9)),
+        };
+        let b = r.to_bytes();
+        assert_eq!(b.len(), 28 + 2);
+        assert_eq!(b[16..24], [0x80, 0, 0, 0, 0, 0x0f, 0x42, 0x40], "bit 63 set over 1 s");
+        assert_eq!(b[24..28], [10, 0, 0, 9]);
+        let p = DataPacket::new_checked(&b[..]).unwrap();
+        assert_eq!((p.header_len(), p.payload_len(), p.origin_time_us()), (28, 2, 1_000_000));
+        assert_eq!(DataRepr::parse(&p), r);
+        assert!(DataPacket::new_checked(&b[..27]).is_err(), "the flag promises a waypoint");
+        let plain = DataRepr { via: None, ..r }.to_bytes();
+        assert_eq!((plain.len(), plain[16]), (26, 0));
     }
 }

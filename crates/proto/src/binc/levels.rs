@@ -102,15 +102,18 @@ impl Binc {
         self.routes.dirty |= tier.role().head(me) != before;
     }
 
-    /// Whether head `n` is in the node's tier cluster, as far as the node
-    /// knows (always, in a two-level hierarchy).
+    /// Whether the node takes and relays HTCs transmitted by head `n`:
+    /// `n` is in the node's tier cluster as far as the node knows, or in
+    /// none (a new head, before its tier round: its cluster is adopted by
+    /// the tier clusters around it until it joins one). Always, in a
+    /// two-level hierarchy.
     pub(super) fn same_tier(&self, n: NodeId, now: SimTime) -> bool {
         if !self.tiered() {
             return true;
         }
         let Some(tier) = &self.tier else { return false };
         let Some(mine) = tier.role().head(self.id) else { return false };
-        n == mine || tier.report(n, now).is_some_and(|r| r.head == Some(mine))
+        n == mine || tier.report(n, now).is_none_or(|r| r.head == Some(mine) || !r.state.is_clustered())
     }
 
     /// The node's tier head, if it has a tier and is clustered in it.
@@ -150,10 +153,10 @@ impl Binc {
         let mut heads: Vec<NodeId> = tier.members(me, now, &nbrs).into_keys().collect();
         heads.push(me);
         heads.sort_unstable();
+        // Every UAV of the lists the node holds: its tier members' and
+        // those of heads in no tier cluster around it.
         let mut uavs: Vec<NodeId> = self.members(now).into_keys().collect();
-        for h in heads.iter().filter(|h| **h != me) {
-            uavs.extend(self.topology.clusters.list_of(*h, now).iter().copied().filter(|u| *u != me));
-        }
+        uavs.extend(self.topology.clusters.entries(now).map(|(u, _)| u).filter(|u| *u != me));
         uavs.sort_unstable();
         uavs.dedup();
         uavs.retain(|u| heads.binary_search(u).is_err());

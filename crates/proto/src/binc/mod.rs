@@ -286,6 +286,14 @@ impl Protocol for Binc {
         self.route_via(now, dest, via)
     }
 
+    fn tier_head(&self) -> Option<NodeId> {
+        Binc::tier_head(self)
+    }
+
+    fn tiered(&self) -> bool {
+        self.tiered() && self.role.is_head()
+    }
+
     fn no_route_cause(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Option<crate::NoRouteCause> {
         self.route_failure(now, dest, dest_head)
     }

@@ -151,11 +151,6 @@ impl ClusterDirectory {
         }
     }
 
-    /// The valid member list of `head`, if held.
-    pub fn list_of(&self, head: NodeId, now: SimTime) -> &[NodeId] {
-        self.lists.get(&head).filter(|(_, t, _)| *t >= now).map(|(_, _, m)| m.as_slice()).unwrap_or_default()
-    }
-
     /// Whether a valid member list from `head` is held.
     pub fn has_list(&self, head: NodeId, now: SimTime) -> bool {
         self.lists.get(&head).is_some_and(|(_, t, _)| *t >= now)

@@ -357,6 +357,13 @@ pub struct NetworkConfig {
     /// config.toml only when not `paper`.
     #[serde(default, skip_serializing_if = "DirectoryMode::is_paper")]
     pub binc_directory: DirectoryMode,
+    /// Levels of the hierarchy (BINC, HOLSR): 2, the paper's, or 3, where
+    /// the heads cluster again among themselves, HTCs stay inside those
+    /// tier clusters and tier heads keep the swarm's directory
+    /// (docs/model.md, Recursive hierarchy). Default 2. Written to
+    /// config.toml only when not 2.
+    #[serde(default = "two_levels", skip_serializing_if = "is_two_levels")]
+    pub binc_levels: u8,
     /// T_CMN, s. Default 2.
     pub cmn_interval_s: f64,
     /// T_MWT, MAX_WAITING_TIME, s. Default 10.
@@ -501,6 +508,14 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
+fn two_levels() -> u8 {
+    2
+}
+
+fn is_two_levels(v: &u8) -> bool {
+    *v == 2
+}
+
 /// `[output]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -585,6 +600,7 @@ impl Config {
                     htc_trigger_s: 0.0,
                     binc_membership: MembershipMode::Links,
                     binc_directory: DirectoryMode::Paper,
+                    binc_levels: 2,
                     cmn_interval_s: b.cmn_interval.as_secs_f64(),
                     max_waiting_time_s: b.max_waiting_time.as_secs_f64(),
                     neighbour_hold_s: t.neighb_hold.as_secs_f64(),

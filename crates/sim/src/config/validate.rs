@@ -223,6 +223,15 @@ impl Config {
         c.within("network.max_jitter_fraction", n.max_jitter_fraction, 0.0, 0.99);
         c.within("network.topology_hold_s", n.topology_hold_s, 0.0625, 3968.0);
         c.within("network.duplicate_hold_s", n.duplicate_hold_s, 0.001, 3968.0);
+        if !(2..=3).contains(&n.binc_levels) {
+            c.fail(
+                "network.binc_levels",
+                n.binc_levels,
+                "must be 2 (the paper's hierarchy) or 3 (heads cluster again)",
+            );
+        } else if n.binc_levels == 3 && !matches!(n.protocol, ProtocolKind::Binc | ProtocolKind::Holsr) {
+            c.fail("network.binc_levels", n.binc_levels, "3 needs network.protocol = \"binc\" or \"holsr\"");
+        }
         if n.willingness > 7 {
             c.fail("network.willingness", n.willingness, "must be between 0 (never) and 7 (always)");
         }

@@ -62,6 +62,7 @@ impl Simulation {
             sequence: wire_sequence(self.traffic.data.sent),
             origin_time_us: t.0,
             payload_len: self.cfg.traffic.packet_bytes as usize,
+            via: None,
         };
         let component = &self.recorder.component;
         if component[flow.source as usize] == component[flow.destination as usize] {
@@ -146,10 +147,14 @@ impl Simulation {
             data.dropped_ttl += 1;
             return;
         }
-        match self.protocols[node as usize].next_hop(t, dest) {
+        let was = r.via.and_then(addr_to_node);
+        let mut via = was;
+        match self.protocols[node as usize].next_hop_via(t, dest, &mut via) {
             Some(h) if h.node as usize >= n || h.node == node => self.traffic.data.dropped_no_route += 1,
             None => self.traffic.data.dropped_no_route += 1,
             Some(h) => {
+                // The protocol set or cleared the waypoint: the packet says so.
+                let bytes = if via == was { bytes } else { DataRepr { via: via.map(node_to_addr), ..r }.to_bytes() };
                 let frame = Frame::new(FrameKind::Data, bytes, Some(h.node), self.cfg.traffic.link_retries);
                 self.enqueue(node, h.channel, frame, t);
             }
@@ -170,14 +175,19 @@ impl Simulation {
         for &(src, dst) in pairs {
             path.clear();
             let mut at = src;
+            let mut via = None;
             let mut end = Walk::TooLong;
             for _ in 0..64 {
                 if at == dst {
                     end = Walk::Reached;
                     break;
                 }
-                path.push(at);
-                let hop = self.protocols[at as usize].next_hop(now, dst).filter(|h| (h.node as usize) < pos.len());
+                // A node passed twice with the same waypoint is a loop; with
+                // another (a tier head's detour), it is not.
+                path.push((at, via));
+                let hop = self.protocols[at as usize]
+                    .next_hop_via(now, dst, &mut via)
+                    .filter(|h| (h.node as usize) < pos.len());
                 let Some(h) = hop else {
                     end = if at == src { Walk::NoRouteAtSource } else { Walk::NoRouteOnTheWay };
                     break;
@@ -189,7 +199,7 @@ impl Simulation {
                     Walk::RadioOff
                 } else if d > self.medium.link_range[c] {
                     Walk::WeakLink
-                } else if path.contains(&h.node) {
+                } else if path.contains(&(h.node, via)) {
                     Walk::Looped
                 } else {
                     at = h.node;
@@ -247,6 +257,7 @@ mod tests {
             sequence: 0,
             origin_time_us: 0,
             payload_len: 4,
+            via: None,
         }
         .to_bytes();
         sim.forward_data(1, bad_dest, SimTime(1));
