@@ -151,6 +151,13 @@ fn coefficients(cfg: &Config) -> Coefficients {
         (ProtocolKind::Olsr, OlsrInterfaces::Long) => k(0.0, 0.0, 11_480.0, 424.0, View::Long),
         (ProtocolKind::Olsr, OlsrInterfaces::Both) => k(0.0, 0.0, 2_330.0, 743.0, View::Both),
         (ProtocolKind::Clsr, _) => k(0.0, 8_960.0, 0.0, 558.0, View::Short),
+        // With three levels only tier heads keep the swarm's directory:
+        // one run measured (N = 10,000 at the paper's density, BINC
+        // control, 60 s: 458 MB peak), the node term kept from the
+        // two-level fit.
+        (ProtocolKind::Binc | ProtocolKind::Holsr, _) if cfg.network.binc_levels >= 3 => {
+            k(26_200.0, 0.0, 0.0, 1.9, View::Long)
+        }
         // HOLSR runs BINC's hierarchy code: one fit for both.
         (ProtocolKind::Binc | ProtocolKind::Holsr, _) => k(26_200.0, 0.0, 0.0, 8.5, View::Long),
     }
