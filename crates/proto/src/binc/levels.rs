@@ -153,10 +153,17 @@ impl Binc {
         let mut heads: Vec<NodeId> = tier.members(me, now, &nbrs).into_keys().collect();
         heads.push(me);
         heads.sort_unstable();
-        // Every UAV of the lists the node holds: its tier members' and
-        // those of heads in no tier cluster around it.
+        // The UAVs of its tier members' clusters and of the clusters of
+        // its tier neighbours that are in no tier cluster (adopted until
+        // they join one): not those of lists it still holds from heads
+        // that left, which another tier cluster now claims.
+        let adopted: Vec<NodeId> =
+            nbrs.iter().copied().filter(|n| tier.report(*n, now).is_some_and(|r| !r.state.is_clustered())).collect();
         let mut uavs: Vec<NodeId> = self.members(now).into_keys().collect();
-        uavs.extend(self.topology.clusters.entries(now).map(|(u, _)| u).filter(|u| *u != me));
+        for h in heads.iter().filter(|h| **h != me).chain(&adopted) {
+            uavs.push(*h);
+            uavs.extend(self.topology.clusters.list_of(*h, now).iter().copied().filter(|u| *u != me));
+        }
         uavs.sort_unstable();
         uavs.dedup();
         uavs.retain(|u| heads.binary_search(u).is_err());

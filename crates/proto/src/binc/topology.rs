@@ -163,6 +163,11 @@ impl ClusterDirectory {
         self.claims.heads(node).filter(valid).max()
     }
 
+    /// The valid member list of `head` (empty if none is held).
+    pub fn list_of(&self, head: NodeId, now: SimTime) -> &[NodeId] {
+        self.lists.get(&head).filter(|(_, t, _)| *t >= now).map(|(_, _, m)| m.as_slice()).unwrap_or_default()
+    }
+
     /// Every node some valid list claims, with its cluster head, by id.
     pub fn entries(&self, now: SimTime) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
         let mut nodes: Vec<NodeId> = self.claims.nodes().collect();
