@@ -31,6 +31,8 @@ const FIELDS: [&str; 14] = [
     "message_receptions",
     "ns_per_message_reception",
     "peak_memory_kib",
+    "overhead_kbps_per_node",
+    "connected_delivery_ratio",
 ];
 
 #[test]

@@ -37,6 +37,12 @@ pub enum Workload {
     /// in the built-in 6 km square whatever N (at N = 10,000 a mean degree
     /// of about 35).
     Beacon,
+    /// BINC networking with `levels` levels flown by BINC control, with
+    /// the default link layer (the DCF, fading, link hysteresis), members
+    /// leaving a head beyond two links, HYST_SCALING 0.25 and 20 data
+    /// flows, straight sailing at the density of [`Workload::Binc`]: what
+    /// the recursive hierarchy is measured on.
+    Levels(u8),
 }
 
 /// One benchmark case.
@@ -70,7 +76,7 @@ const fn case_of(
 }
 
 /// Every case of the suite, in the order `--suite` runs them.
-pub const CASES: [Case; 8] = [
+pub const CASES: [Case; 11] = [
     case_of(
         "olsr-static-1000",
         "flat OLSR, 1000 static nodes, disk short radio, mean degree 6.5",
@@ -107,6 +113,23 @@ pub const CASES: [Case; 8] = [
         false,
     ),
     case_of("beacon-10000-csma", "beacon-10000 with the IEEE 802.11 DCF", 10_000, 60.0, Workload::Beacon, true),
+    case_of(
+        "binc-l2-10000",
+        "BINC, two levels, BINC control, 20 flows, 10000 UAVs at the density of 1000 in 6 km x 6 km",
+        10_000,
+        60.0,
+        Workload::Levels(2),
+        true,
+    ),
+    case_of("binc-ml-10000", "binc-l2-10000 with three levels", 10_000, 60.0, Workload::Levels(3), true),
+    case_of(
+        "binc-ml-100000",
+        "binc-ml-10000 with 100000 UAVs (a 60 km square)",
+        100_000,
+        60.0,
+        Workload::Levels(3),
+        true,
+    ),
 ];
 
 /// The names of every case, comma separated (for error messages).
@@ -150,7 +173,7 @@ impl Case {
         let builtin = Config::builtin(ScenarioKind::Straight);
         match self.workload {
             Workload::StaticOlsr => side_for_mean_degree(self.n, builtin.radio.short.range_m, STATIC_MEAN_DEGREE),
-            Workload::Binc => DENSITY_SIDE_M * (f64::from(self.n) / DENSITY_N).sqrt(),
+            Workload::Binc | Workload::Levels(_) => DENSITY_SIDE_M * (f64::from(self.n) / DENSITY_N).sqrt(),
             Workload::Beacon => builtin.swarm.area_side_m,
         }
     }
@@ -173,6 +196,22 @@ impl Case {
             Workload::StaticOlsr => &["network.protocol=olsr", "swarm.mobility=static", "radio.short.model=disk"],
             Workload::Binc => &["network.protocol=binc"],
             Workload::Beacon => &["network.protocol=beacon"],
+            Workload::Levels(levels) => {
+                set.extend(
+                    [
+                        "network.protocol=binc",
+                        "control.algorithm=binc",
+                        "traffic.flows=20",
+                        "radio.mac=csma",
+                        "network.link_hysteresis=auto",
+                        "network.binc_membership=links",
+                        "network.hyst_scaling=0.25",
+                    ]
+                    .map(String::from),
+                );
+                set.push(format!("network.binc_levels={levels}"));
+                return set;
+            }
         };
         set.extend(workload.iter().map(|s| s.to_string()));
         // Each case names its controller, its traffic and its link layer,
@@ -249,6 +288,12 @@ pub struct CaseResult {
     /// Peak resident memory of the process that ran the case (VmHWM),
     /// KiB; null where /proc/self/status is unavailable.
     pub peak_memory_kib: Option<u64>,
+    /// Routing and control bytes transmitted per node, kbit/s (summary.json's
+    /// `overhead_kbps_per_node.total`).
+    pub overhead_kbps_per_node: f64,
+    /// Data delivered among flows whose ends were connected (null without
+    /// data flows).
+    pub connected_delivery_ratio: Option<f64>,
 }
 
 /// The peak resident set size of this process so far (VmHWM), KiB.
@@ -300,6 +345,8 @@ pub fn run_case(case: &Case, scale: f64) -> Result<CaseResult, BenchError> {
         message_receptions: net.message_receptions,
         ns_per_message_reception: (net.message_receptions > 0).then(|| wall * 1e9 / net.message_receptions as f64),
         peak_memory_kib: peak_memory_kib(),
+        overhead_kbps_per_node: summary.overhead_kbps_per_node.total,
+        connected_delivery_ratio: summary.data.connected_delivery_ratio,
     })
 }
 
@@ -374,8 +421,13 @@ mod tests {
             let cfg = c.config(1.0).unwrap();
             assert_eq!(cfg.swarm.n, c.n);
             assert_eq!(cfg.sim.duration_s, c.duration_s);
-            assert_eq!((cfg.control.algorithm, cfg.traffic.flows), (crate::config::ControlAlgorithm::Boids, 0));
-            if c.workload == Workload::Binc {
+            if let Workload::Levels(levels) = c.workload {
+                assert_eq!((cfg.control.algorithm, cfg.traffic.flows), (crate::config::ControlAlgorithm::Binc, 20));
+                assert_eq!(cfg.network.binc_levels, levels);
+            } else {
+                assert_eq!((cfg.control.algorithm, cfg.traffic.flows), (crate::config::ControlAlgorithm::Boids, 0));
+            }
+            if matches!(c.workload, Workload::Binc | Workload::Levels(_)) {
                 let density = f64::from(c.n) / c.area_side_m().powi(2);
                 assert!((density - 1000.0 / 36e6).abs() < 1e-12);
             }
