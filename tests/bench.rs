@@ -16,7 +16,7 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-const FIELDS: [&str; 14] = [
+const FIELDS: [&str; 16] = [
     "case",
     "n",
     "protocol",
