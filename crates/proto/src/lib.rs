@@ -267,13 +267,19 @@ pub trait Protocol: Send + Sync {
         None
     }
 
-    /// Why `next_hop(now, dest)` has no route, for protocols with a
-    /// hierarchy (inspection: the reachability metric explains its
-    /// shortfall with it). `dest_head` is the head the destination itself
-    /// believes it has, which the inspection may compare with what this
-    /// node knows; routing never sees it. `None`: not known, or there is a
-    /// route.
-    fn no_route_cause(&mut self, _now: SimTime, _dest: NodeId, _dest_head: Option<NodeId>) -> Option<NoRouteCause> {
+    /// Why `next_hop_via(now, dest, via)` has no route, for protocols with
+    /// a hierarchy (inspection: the reachability metric explains its
+    /// shortfall with it); `via` is the packet's waypoint, left as it is.
+    /// `dest_head` is the head the destination itself believes it has,
+    /// which the inspection may compare with what this node knows; routing
+    /// never sees it. `None`: not known, or there is a route.
+    fn no_route_cause(
+        &mut self,
+        _now: SimTime,
+        _dest: NodeId,
+        _via: Option<NodeId>,
+        _dest_head: Option<NodeId>,
+    ) -> Option<NoRouteCause> {
         None
     }
 

@@ -457,7 +457,7 @@ fn the_no_route_cause_is_given_exactly_when_there_is_no_route() {
             for d in (0..n).filter(|&d| d != i) {
                 let p = sim.protocol_mut(i);
                 let hop = p.next_hop(now, d);
-                let cause = p.no_route_cause(now, d, heads[d as usize]);
+                let cause = p.no_route_cause(now, d, None, heads[d as usize]);
                 assert_eq!(hop.is_none(), cause.is_some(), "{protocol:?} {i} -> {d}: {hop:?} {cause:?}");
                 if hop.is_some() { with += 1 } else { without += 1 }
             }

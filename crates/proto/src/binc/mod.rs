@@ -294,8 +294,14 @@ impl Protocol for Binc {
         self.tiered() && self.role.is_head()
     }
 
-    fn no_route_cause(&mut self, now: SimTime, dest: NodeId, dest_head: Option<NodeId>) -> Option<crate::NoRouteCause> {
-        self.route_failure(now, dest, dest_head)
+    fn no_route_cause(
+        &mut self,
+        now: SimTime,
+        dest: NodeId,
+        via: Option<NodeId>,
+        dest_head: Option<NodeId>,
+    ) -> Option<crate::NoRouteCause> {
+        self.route_failure(now, dest, via, dest_head)
     }
 
     fn routing_snapshot(&mut self, now: SimTime) -> RoutingSnapshot {

@@ -135,16 +135,17 @@ impl Binc {
         self.decide(now, dest, None, via).ok()
     }
 
-    /// Why [`Binc::route`] finds nothing for `dest` (`None` if it finds a
-    /// next hop); `dest_head` is the head the destination believes it has
-    /// (inspection only).
+    /// Why [`Binc::route_via`] finds nothing for `dest` with waypoint
+    /// `via` (`None` if it finds a next hop); `dest_head` is the head the
+    /// destination believes it has (inspection only).
     pub(super) fn route_failure(
         &mut self,
         now: SimTime,
         dest: NodeId,
+        mut via: Option<NodeId>,
         dest_head: Option<NodeId>,
     ) -> Option<NoRouteCause> {
-        self.decide(now, dest, dest_head, &mut None).err()
+        self.decide(now, dest, dest_head, &mut via).err()
     }
 
     /// The next hop of [`Binc::route`], or why there is none; `dest_head`

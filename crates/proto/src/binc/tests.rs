@@ -357,7 +357,7 @@ fn a_head_that_hears_htcs_over_a_link_not_yet_symmetric_takes_their_lists_only_w
                 super::Directory::Heard => assert_eq!(learnt, [None, Some(10), Some(10)], "seed {seed}"),
             }
             assert_eq!(
-                net.nodes[20].route_failure(now, 11, Some(10)),
+                net.nodes[20].route_failure(now, 11, None, Some(10)),
                 Some(match directory {
                     super::Directory::Paper => crate::NoRouteCause::NoListFromDestinationsHead,
                     super::Directory::Heard => crate::NoRouteCause::DestinationHeadUnreachable,
@@ -479,4 +479,12 @@ fn with_three_levels_an_address_resolves_through_the_tier_heads() {
     // Gone from the directory, the destination is unreachable, and says so.
     let mut gone = None;
     assert!(net.nodes[0].next_hop_via(now, 99, &mut gone).is_none() && gone.is_none());
+    // A waypoint no route reaches fails, and the inspection says why with
+    // the same waypoint (without it, 3 has a route: to its tier head).
+    assert!(net.nodes[3].next_hop_via(now, 10, &mut Some(99)).is_none());
+    assert_eq!(
+        net.nodes[3].no_route_cause(now, 10, Some(99), Some(8)),
+        Some(crate::NoRouteCause::DestinationHeadUnreachable)
+    );
+    assert_eq!(net.nodes[3].no_route_cause(now, 10, None, Some(8)), None);
 }

@@ -264,7 +264,7 @@ impl Simulation {
         let share = |k: usize| if counted == 0 { 0.0 } else { k as f64 / counted as f64 };
         let connected_share = share(connected);
         let w = &mut rec.walks;
-        for (&(a, b), &(end, at)) in pairs.iter().zip(&walks) {
+        for (&(a, b), &(end, at, via)) in pairs.iter().zip(&walks) {
             if !alive((a, b)) {
                 continue;
             }
@@ -280,7 +280,7 @@ impl Simulation {
                 } += 1;
                 let dest = self.protocols[b as usize].cluster();
                 let dest_head = dest.filter(|v| v.role != ClusterRole::Unclustered).and_then(|v| v.head);
-                let cause = self.protocols[at as usize].no_route_cause(self.now, b, dest_head);
+                let cause = self.protocols[at as usize].no_route_cause(self.now, b, via, dest_head);
                 let causes = &mut w.no_route_cause;
                 let unknown = matches!(
                     cause,

@@ -166,7 +166,7 @@ impl Simulation {
     /// reception probability is at least
     /// `output.reach_min_link_probability`. Returns how each walk ended and
     /// at which node, in pair order.
-    pub(super) fn reachability_walks(&mut self) -> Vec<(Walk, u32)> {
+    pub(super) fn reachability_walks(&mut self) -> Vec<(Walk, u32, Option<u32>)> {
         let pairs = &self.traffic.reach_pairs;
         let now = self.now;
         let (pos, on) = (&self.world.pos, &self.medium.on);
@@ -207,7 +207,7 @@ impl Simulation {
                 };
                 break;
             }
-            walks.push((end, at));
+            walks.push((end, at, via));
         }
         walks
     }
