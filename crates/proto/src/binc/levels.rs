@@ -244,8 +244,14 @@ impl Binc {
         let next = self.next_tier(now, target).ok_or(NoRouteCause::DestinationHeadUnreachable)?;
         let view = self.tier_view.as_ref().ok_or(NoRouteCause::NoListFromDestinationsHead)?;
         let heads = view.heads.get(&next).map(|(_, h)| h.as_slice()).unwrap_or_default();
+        // Not a head that has since joined the node's own tier cluster (the
+        // list is up to TOP_HOLD_TIME old): from there the packet would
+        // come straight back.
+        let nbrs = self.tier_neighbours(now);
+        let own = self.tier.as_ref().map(|t| t.members(me, now, &nbrs)).unwrap_or_default();
         let entry = heads
             .iter()
+            .filter(|h| **h != me && !own.contains_key(h))
             .filter_map(|h| self.routes.heads.get(*h).map(|r| (r.hops, *h)))
             .min()
             .ok_or(NoRouteCause::DestinationHeadUnreachable)?;
