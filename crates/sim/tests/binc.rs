@@ -13,8 +13,19 @@ fn binc_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility) -> Simulation {
 }
 
 fn hier_sim(name: &str, rows: &[[f64; 4]], mobility: Mobility, protocol: ProtocolKind) -> Simulation {
+    hier_sim_with(name, rows, mobility, protocol, |_| {})
+}
+
+fn hier_sim_with(
+    name: &str,
+    rows: &[[f64; 4]],
+    mobility: Mobility,
+    protocol: ProtocolKind,
+    tweak: impl FnOnce(&mut Config),
+) -> Simulation {
     let file = csv_file(name, rows);
-    let cfg = common::ideal_config(&file, rows.len(), mobility, protocol);
+    let mut cfg = common::ideal_config(&file, rows.len(), mobility, protocol);
+    tweak(&mut cfg);
     let init = InitialState::from_config(&cfg).unwrap();
     std::fs::remove_file(file).unwrap();
     Simulation::new(cfg, init)
@@ -227,11 +238,14 @@ fn merge_the_lower_degree_head_steps_down() {
 #[test]
 fn split_a_member_that_leaves_heads_its_own_cluster_after_the_waiting_time() {
     // Head 0 with four leaves; leaf 4 flies away at 10 m/s and has no
-    // neighbour from t = 10 s. It keeps its head until MAX_WAITING_TIME
-    // (10 s) without CMN has passed, then starts a round and, alone, wins.
+    // neighbour from t = 10 s. Under the paper's membership rule it keeps
+    // its head until MAX_WAITING_TIME (10 s) without CMN has passed, then
+    // starts a round and, alone, wins. (Under the default `links` rule it
+    // leaves as soon as the head is beyond two links: the next test.)
     let mut rows = still(&[(0.0, 0.0), (100.0, 0.0), (0.0, 100.0), (-100.0, 0.0)]);
     rows.push([0.0, -100.0, 0.0, -10.0]);
-    let mut sim = binc_sim("split", &rows, Mobility::Ballistic);
+    let paper = |c: &mut Config| c.network.binc_membership = binc_sim::config::MembershipMode::Paper;
+    let mut sim = hier_sim_with("split", &rows, Mobility::Ballistic, ProtocolKind::Binc, paper);
     run_until(&mut sim, 9.0);
     assert_eq!(view(&sim, 4).head, Some(0));
     run_until(&mut sim, 17.0);
@@ -240,6 +254,25 @@ fn split_a_member_that_leaves_heads_its_own_cluster_after_the_waiting_time() {
     let v = view(&sim, 4);
     assert_eq!((v.role, v.head), (ClusterRole::Head, Some(4)));
     assert!(v.since.0 >= 20_000_000, "it left only after the waiting time: {:?}", v.since);
+}
+
+#[test]
+fn split_under_the_links_rule_a_member_leaves_once_its_head_is_beyond_two_links() {
+    // The same flight under the default membership rule: leaf 4 leaves
+    // when its link to the head expires (NEIGHB_HOLD_TIME, 6 s after the
+    // last HELLO it heard at about 10 s), without waiting for
+    // MAX_WAITING_TIME, and heads its own cluster.
+    let mut rows = still(&[(0.0, 0.0), (100.0, 0.0), (0.0, 100.0), (-100.0, 0.0)]);
+    rows.push([0.0, -100.0, 0.0, -10.0]);
+    let mut sim = binc_sim("split-links", &rows, Mobility::Ballistic);
+    run_until(&mut sim, 9.0);
+    assert_eq!(view(&sim, 4).head, Some(0));
+    run_until(&mut sim, 17.0);
+    let v = view(&sim, 4);
+    assert_ne!(v.role, ClusterRole::Member, "left before MAX_WAITING_TIME: {v:?}");
+    run_until(&mut sim, 26.0);
+    let v = view(&sim, 4);
+    assert_eq!((v.role, v.head), (ClusterRole::Head, Some(4)));
 }
 
 #[test]

@@ -87,6 +87,12 @@ fn obstacle_run(guard: bool) -> binc_sim::Summary {
     cfg.control.algorithm = ControlAlgorithm::Binc;
     cfg.control.binc.guard = guard;
     cfg.output.trajectory_interval_s = 0.0;
+    // The paper's network (membership rule, RFC 3626's HYST_SCALING): under
+    // it the law alone brings pairs closer than the safety distance in
+    // this run. Under binc's defaults the same seed has none with the law
+    // alone, so the comparison would show nothing.
+    cfg.network.binc_membership = binc_sim::config::MembershipMode::Paper;
+    cfg.network.hyst_scaling = 0.5;
     let init = InitialState::from_config(&cfg).unwrap();
     let mut sim = Simulation::new(cfg, init);
     run_until(&mut sim, 600.0);

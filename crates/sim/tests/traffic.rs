@@ -121,6 +121,11 @@ fn conservation(mac: MacKind) {
     cfg.traffic.rate_pps = 50.0;
     cfg.traffic.packet_bytes = 1000;
     cfg.traffic.start_s = 10.0;
+    // The paper's membership rule and RFC 3626's HYST_SCALING: with them
+    // this seed leaves packets queued at the end under both MACs (with
+    // binc's defaults the no-MAC run ends with none in flight).
+    cfg.network.binc_membership = binc_sim::config::MembershipMode::Paper;
+    cfg.network.hyst_scaling = 0.5;
     let init = InitialState::from_config(&cfg).unwrap();
     let mut sim = Simulation::new(cfg, init);
     sim.run(&mut NullObserver, |_| {}).unwrap();

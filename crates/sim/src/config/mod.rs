@@ -348,10 +348,8 @@ pub struct NetworkConfig {
     /// (a CMN from any transmitter counts; a member leaves after
     /// MAX_WAITING_TIME without one), `symmetric` (a CMN counts only over
     /// a symmetric link) or `links` (that, and a member whose head left
-    /// its 2-hop set leaves at once). Default paper. Written to
-    /// config.toml only when not `paper`, so that runs without it keep
-    /// their reproduction ids.
-    #[serde(default, skip_serializing_if = "MembershipMode::is_paper")]
+    /// its 2-hop set leaves at once). Default links (measured better than
+    /// the paper's rule: docs/model.md, BINC networking).
     pub binc_membership: MembershipMode,
     /// Where a head takes HTCs from (BINC, HOLSR): `paper` (only from a
     /// symmetric long-channel neighbour, RFC 3626's rule for TCs) or
@@ -395,7 +393,9 @@ pub struct NetworkConfig {
     pub hyst_threshold_high: f64,
     /// HYST_THRESHOLD_LOW. Default 0.3.
     pub hyst_threshold_low: f64,
-    /// HYST_SCALING. Default 0.5.
+    /// HYST_SCALING. Default 0.25 (RFC 3626 suggests 0.5; under fading
+    /// 0.25 is measured better for every protocol: docs/model.md, Link
+    /// hysteresis).
     pub hyst_scaling: f64,
 }
 
@@ -413,22 +413,15 @@ pub enum OlsrInterfaces {
 }
 
 /// `network.binc_membership`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MembershipMode {
     /// The paper's: the CMN's TTL of 2 is the bound.
-    #[default]
     Paper,
     /// CMNs only over symmetric links.
     Symmetric,
-    /// That, and leaving once the head is beyond two links.
+    /// That, and leaving once the head is beyond two links (the default).
     Links,
-}
-
-impl MembershipMode {
-    fn is_paper(&self) -> bool {
-        *self == MembershipMode::Paper
-    }
 }
 
 /// `network.binc_directory`.
@@ -605,7 +598,7 @@ impl Config {
                     tc_interval_s: t.tc_interval.as_secs_f64(),
                     htc_interval_s: b.htc_interval.as_secs_f64(),
                     htc_trigger_s: 0.0,
-                    binc_membership: MembershipMode::Paper,
+                    binc_membership: MembershipMode::Links,
                     binc_directory: DirectoryMode::Paper,
                     binc_levels: 2,
                     cmn_interval_s: b.cmn_interval.as_secs_f64(),
@@ -619,7 +612,7 @@ impl Config {
                     link_hysteresis: HysteresisMode::Auto,
                     hyst_threshold_high: 0.8,
                     hyst_threshold_low: 0.3,
-                    hyst_scaling: 0.5,
+                    hyst_scaling: 0.25,
                 }
             },
             traffic: TrafficConfig {
