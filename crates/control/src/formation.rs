@@ -9,10 +9,10 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::guard::{GuardParams, guard_force, with_priority};
+use crate::guard::{GuardParams, guard_force, guard_term, with_priority};
 use crate::pigeon::{Flockmate, PigeonParams, neighbour_force, pigeon_force};
 use crate::starling::Hazard;
-use crate::{Mission, Neighbour, OwnState};
+use crate::{Mission, Neighbour, Obstacle, OwnState};
 
 /// Gains of the BINC controller that the paper leaves open.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -150,6 +150,9 @@ pub struct Inputs<'a> {
     /// What the collision guard acts on: the UAVs the own proximity
     /// sensor sees, and the neighbour reports of every other UAV heard.
     pub guarded: &'a [Neighbour],
+    /// The obstacle bodies its own sensor sees, which the guard keeps out
+    /// of as well.
+    pub bodies: &'a [Obstacle],
     /// The acceleration limit a_max, m/s^2 (the guard's budget).
     pub accel_limit: f64,
 }
@@ -174,15 +177,36 @@ pub fn binc_force(p: &FormationParams, pg: &PigeonParams, place: Place, input: &
     if !p.guard {
         return law;
     }
-    let Inputs { own, guarded, accel_limit, .. } = *input;
+    let Inputs { own, guarded, bodies, accel_limit, .. } = *input;
     let gp = GuardParams {
         distance_m: p.guard_distance_m,
         range_m: p.guard_range_m,
         threat_mps2: p.guard_threat_mps2,
         accel_limit,
     };
-    let g = guard_force(&gp, own, guarded.iter().map(|n| (n.position, n.velocity)), law);
+    let uavs = guard_force(&gp, own, guarded.iter().map(|n| (n.position, n.velocity)), law);
+    let g = (uavs + body_guard(&gp, own, bodies, law)).clamp_length_max(accel_limit);
     with_priority(g, law, accel_limit)
+}
+
+/// The guard against obstacle bodies: each body whose edge is within the
+/// guard's range counts as a still neighbour at the nearest point of its
+/// edge, so an approach is braked to stop `distance_m` off the body and a
+/// UAV inside it (or closer than that) is pushed out along the normal. The
+/// evasion law alone weakens toward the body (its logarithm is about 0.2
+/// there), and formations pressed against it by their neighbours slid in.
+fn body_guard(gp: &GuardParams, own: &OwnState, bodies: &[Obstacle], law: DVec2) -> DVec2 {
+    bodies
+        .iter()
+        .filter_map(|b| {
+            let out = (own.position - b.center).try_normalize()?;
+            let gap = own.position.distance(b.center) - b.radius;
+            // Inside the body the nearest edge point is behind the
+            // outward normal: count it as just touching, pushed out.
+            let d = -out * gap.max(1e-6);
+            Some(guard_term(gp, d, -own.velocity, own.velocity, law))
+        })
+        .sum()
 }
 
 /// The paper's law (with its named repairs), without the guard.
@@ -224,7 +248,16 @@ mod tests {
     }
     const TO_EAST: Mission = Mission { destination: Some(DVec2::new(1e6, 0.0)), cruise_speed: 20.0 };
     fn input<'a>(own: &'a OwnState, mates: &'a [Flockmate]) -> Inputs<'a> {
-        Inputs { own, mates, strangers: &[], hazards: &[], mission: &TO_EAST, guarded: &[], accel_limit: 5.0 }
+        Inputs {
+            own,
+            mates,
+            strangers: &[],
+            hazards: &[],
+            mission: &TO_EAST,
+            guarded: &[],
+            bodies: &[],
+            accel_limit: 5.0,
+        }
     }
 
     #[test]
@@ -327,5 +360,36 @@ mod tests {
         let i = Inputs { strangers: &s, guarded: &s, ..input(&own, &[]) };
         let f = binc_force(&p, &pg, Place::Alone, &i);
         assert!(f.y < -2.0, "pushed south, away from the UAV 10 m north: {f}");
+    }
+
+    #[test]
+    fn the_guard_keeps_out_of_obstacle_bodies() {
+        let p = FormationParams::default();
+        let pg = PigeonParams::default();
+        // A body of radius 1000 m centred 1060 m east: its edge is 60 m
+        // ahead. Flying at it at 10 m/s the guard brakes 10^2 / (2 * 40)
+        // = 1.25 m/s^2 and, as that is a threat, cancels the law's
+        // eastward migration of 2: 3.25 west. The law gets the 1.75 left
+        // of a_max, so -1.5 in all: the UAV stops before 20 m.
+        let body = [Obstacle { center: DVec2::new(1060.0, 0.0), radius: 1000.0 }];
+        let own = OwnState { position: DVec2::ZERO, velocity: DVec2::new(10.0, 0.0) };
+        let i = Inputs { bodies: &body, ..input(&own, &[]) };
+        let f = binc_force(&p, &pg, Place::Alone, &i);
+        assert!(close(f, DVec2::new(-1.5, 0.0)), "{f}");
+        // Flying along the edge: nothing to brake, the law is unchanged.
+        let along = OwnState { position: DVec2::ZERO, velocity: DVec2::new(0.0, 10.0) };
+        let i = Inputs { bodies: &body, ..input(&along, &[]) };
+        let law = binc_force(&FormationParams { guard: false, ..p }, &pg, Place::Alone, &i);
+        assert!(close(binc_force(&p, &pg, Place::Alone, &i), law));
+        // Inside the body, 50 m deep and still: pushed straight out at a_max.
+        let inside = OwnState { position: DVec2::new(110.0, 0.0), velocity: DVec2::ZERO };
+        let i = Inputs { bodies: &body, ..input(&inside, &[]) };
+        let f = binc_force(&p, &pg, Place::Alone, &i);
+        assert!(close(f, DVec2::new(-5.0, 0.0)), "{f}");
+        // Beyond the guard's range (200 m), the body is the law's alone.
+        let far = OwnState { position: DVec2::new(-300.0, 0.0), velocity: DVec2::new(10.0, 0.0) };
+        let i = Inputs { bodies: &body, ..input(&far, &[]) };
+        let law = binc_force(&FormationParams { guard: false, ..p }, &pg, Place::Alone, &i);
+        assert!(close(binc_force(&p, &pg, Place::Alone, &i), law));
     }
 }

@@ -72,6 +72,16 @@ pub fn second_interfaces(cfg: &Config) -> bool {
     cfg.network.protocol == ProtocolKind::Olsr && cfg.network.olsr_interfaces == OlsrInterfaces::Both
 }
 
+/// HELLO intervals before the first clustering round: as many as a new
+/// short link needs to be held (one without hysteresis, three with RFC
+/// 3626's constants, six with HYST_SCALING 0.25), then two more, one for
+/// the link to be symmetric both ways and one for degrees to be known two
+/// hops away (docs/model.md, Clustering with size limitation).
+pub fn election_hellos(cfg: &Config) -> u32 {
+    let short = olsr_timing(cfg).hysteresis[0];
+    short.map_or(1, |h| h.hellos_to_establish()) + 2
+}
+
 /// BINC timing from the `[network]` section (Table I).
 pub fn binc_params(cfg: &Config) -> BincParams {
     let n = &cfg.network;
@@ -93,7 +103,7 @@ pub fn binc_params(cfg: &Config) -> BincParams {
         },
         max_waiting_time: s(n.max_waiting_time_s),
         levels: n.binc_levels,
-        election_delay: s(3.0 * n.hello_interval_s),
+        election_delay: s(f64::from(election_hellos(cfg)) * n.hello_interval_s),
         destination: Some(glam::DVec2::from(cfg.mission.destination_m)),
         leader_margin_m: cfg.control.binc.leader_margin_m,
         ..BincParams::default()

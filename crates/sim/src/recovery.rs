@@ -77,7 +77,12 @@ struct Track {
     unclustered_before: Option<f64>,
     leaderless_before: Option<f64>,
     all_clustered: Option<f64>,
+    /// Reachability samples since it first fell below [`RECOVERED_SHARE`]
+    /// of `before` (the last [`RECOVERY_SAMPLES`] of them).
     recent: VecDeque<f64>,
+    /// Whether reachability has fallen below [`RECOVERED_SHARE`] of
+    /// `before` since the start.
+    dipped: bool,
     lowest: Option<f64>,
     /// Samples in the window that judges "after".
     after: VecDeque<(f64, f64)>,
@@ -170,7 +175,19 @@ impl RecoveryTracker {
             if tr.leaders.is_none() && tr.saw_leaders && reclustered && back(p.leaderless, tr.leaderless_before) {
                 tr.leaders = Some(p.time_s - start);
             }
-            tr.recent.push_back(p.reachability);
+            // A fault may act late (a loss wears link quality down over
+            // several HELLOs): reachability counts as regained only once it
+            // has been lost, so the window starts at the first sample below
+            // the level.
+            if let Some(before) = tr.before
+                && !tr.dipped
+                && p.reachability < RECOVERED_SHARE * before
+            {
+                tr.dipped = true;
+            }
+            if tr.dipped {
+                tr.recent.push_back(p.reachability);
+            }
             if tr.recent.len() > RECOVERY_SAMPLES {
                 tr.recent.pop_front();
             }
@@ -216,7 +233,12 @@ impl RecoveryTracker {
                     unclustered_before: tr.unclustered_before,
                     reclustered_after_s: tr.reclustered,
                     all_clustered_after_s: tr.all_clustered,
-                    reachability_recovered_after_s: tr.recovered,
+                    // Never below the level: nothing to regain.
+                    reachability_recovered_after_s: if tr.before.is_some() && !tr.dipped {
+                        Some(0.0)
+                    } else {
+                        tr.recovered
+                    },
                     leaders_restored_after_s: tr.leaders,
                     data_sent_during: sent,
                     data_delivered_during: delivered,
@@ -264,7 +286,9 @@ pub struct FaultSummary {
     /// never, or no clusters).
     pub all_clustered_after_s: Option<f64>,
     /// From its start until the mean of 5 consecutive samples of
-    /// reachability was at least 95 % of its level before, s (null: never).
+    /// reachability, taken after it first fell below 95 % of its level
+    /// before, was at least 95 % of that level, s (0: it never fell below;
+    /// null: never regained).
     pub reachability_recovered_after_s: Option<f64>,
     /// From its start until the survivors were clustered again and the
     /// clusters whose head names no leader up were no more than over the
@@ -352,6 +376,35 @@ mod tests {
         assert_eq!(s[0].reachability_before, Some(0.5));
         assert_eq!(s[1].reachability_before, Some(0.75));
         assert_eq!((s[0].nodes, s[1].nodes), (1, 1));
+    }
+
+    #[test]
+    fn a_fault_that_acts_late_is_not_recovered_before_it_acts() {
+        // 0.5 before; the fault starts at 30 s but reachability holds for
+        // 8 s, is lost from 38 s and never comes back.
+        let mut tr = RecoveryTracker::new(2);
+        for t in 0..30 {
+            tr.sample(&point(f64::from(t), 0.5, 0, 0));
+        }
+        tr.start(0, 30.0, &[], false, &[]);
+        tr.start(1, 30.0, &[], false, &[]);
+        for t in 30..100 {
+            tr.sample(&point(f64::from(t), if t < 38 { 0.5 } else { 0.01 }, 0, 0));
+        }
+        let spec: FaultConfig =
+            toml::from_str("kind = \"packet_loss\"\nstart_s = 30\nchannel = \"both\"\nprobability = 0.5").unwrap();
+        let s = &tr.summary(std::slice::from_ref(&spec), &[], 100.0)[0];
+        assert_eq!(s.reachability_recovered_after_s, None, "the first samples after the start are not a recovery");
+        // A fault that never costs reachability has nothing to regain.
+        let mut tr = RecoveryTracker::new(1);
+        for t in 0..30 {
+            tr.sample(&point(f64::from(t), 0.5, 0, 0));
+        }
+        tr.start(0, 30.0, &[], false, &[]);
+        for t in 30..100 {
+            tr.sample(&point(f64::from(t), 0.49, 0, 0));
+        }
+        assert_eq!(tr.summary(&[spec], &[], 100.0)[0].reachability_recovered_after_s, Some(0.0));
     }
 
     #[test]

@@ -557,9 +557,18 @@ fn membership_on_the_links_keeps_members_within_two_links_where_the_papers_rule_
 
 #[test]
 fn with_three_levels_htcs_stay_in_tier_clusters_and_data_still_crosses_them() {
-    // The same fading run with the paper's two levels and with three.
-    let two = fading_summary_with(|_| {});
-    let three = fading_summary_with(|c| c.network.binc_levels = 3);
+    // The same fading run with the paper's two levels and with three, on
+    // 300 UAVs: with 120 the heads are all within two long links of one
+    // another, a single tier cluster, and there is nothing to confine.
+    let wider = |c: &mut Config| {
+        c.swarm.n = 300;
+        c.swarm.area_side_m = 6000.0 * (300.0f64 / 1000.0).sqrt();
+    };
+    let two = fading_summary_with(wider);
+    let three = fading_summary_with(|c| {
+        wider(c);
+        c.network.binc_levels = 3;
+    });
     let by_type =
         |s: &binc_sim::summary::Summary, t: &str| s.overhead_kbps_per_node.by_type.get(t).copied().unwrap_or(0.0);
     assert_eq!(by_type(&two, "TIER_HTC"), 0.0);
@@ -578,7 +587,7 @@ fn with_three_levels_htcs_stay_in_tier_clusters_and_data_still_crosses_them() {
         by_type(&three, "HTC"),
         by_type(&two, "HTC")
     );
-    // Measured: 83.7 % delivered with two levels, 69.0 % with three (3.1
-    // and 4.8 hops: packets leaving a tier cluster go by its tier head).
+    // Measured: 1,556 packets delivered with two levels, 1,146 with three
+    // (packets leaving a tier cluster go by its tier head).
     assert!(three.data.delivered * 2 > two.data.delivered, "{:?} against {:?}", three.data, two.data);
 }

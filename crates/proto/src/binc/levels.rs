@@ -33,8 +33,9 @@ impl Binc {
     }
 
     /// Once per HELLO round: a head without a tier starts one (its first
-    /// round after three C-HELLO intervals, when 2-hop degrees are known),
-    /// and the tier maintains itself.
+    /// round once 2-hop degrees are known: as many C-HELLO intervals as a
+    /// new long link needs to pass hysteresis, plus two, as for the first
+    /// level), and the tier maintains itself.
     pub(super) fn maintain_tier(&mut self, now: SimTime) {
         if !self.tiered() || !self.role.is_head() {
             self.tier = None;
@@ -45,7 +46,9 @@ impl Binc {
         let tier = self.tier.get_or_insert_with(|| {
             Tier::new(
                 now,
-                p.c_hello_interval + p.c_hello_interval + p.c_hello_interval,
+                SimDuration(
+                    p.c_hello_interval.0 * u64::from(p.timing.hysteresis[1].map_or(1, |h| h.hellos_to_establish()) + 2),
+                ),
                 p.max_waiting_time,
                 p.c_hello_interval,
             )

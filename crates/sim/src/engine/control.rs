@@ -125,6 +125,7 @@ impl Simulation {
             None => Place::Alone,
         };
         let hazard = World::sensed(&self.cfg, own.position);
+        let body = hazard.map(|h| Obstacle { center: h.center, radius: self.cfg.obstacle.radius_m });
         let input = Inputs {
             own,
             mates,
@@ -132,6 +133,7 @@ impl Simulation {
             hazards: hazard.as_slice(),
             mission: m,
             guarded,
+            bodies: body.as_slice(),
             accel_limit: self.cfg.swarm.a_max_mps2,
         };
         binc_force(&self.cfg.control.binc, &self.cfg.control.pigeon, place, &input)

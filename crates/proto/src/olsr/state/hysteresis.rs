@@ -36,6 +36,22 @@ impl Default for Hysteresis {
     }
 }
 
+impl Hysteresis {
+    /// HELLOs in a row that take a new link (quality 0) past
+    /// HYST_THRESHOLD_HIGH: 3 with RFC 3626's values, 6 with HYST_SCALING
+    /// 0.25. Bounded at 1,000 for a scaling too small to get there.
+    pub fn hellos_to_establish(&self) -> u32 {
+        let mut q = 0.0;
+        for k in 1..=1000 {
+            q = (1.0 - self.scaling) * q + self.scaling;
+            if q > self.high {
+                return k;
+            }
+        }
+        1000
+    }
+}
+
 /// The hysteresis state of one link tuple: L_link_quality,
 /// L_link_pending and L_LOST_LINK_time as the last HELLO left them, and
 /// what the misses after it will do.
@@ -168,6 +184,13 @@ mod tests {
 
     fn at(s: f64) -> SimTime {
         SimTime((s * 1e6) as u64)
+    }
+
+    #[test]
+    fn hellos_to_establish_a_new_link() {
+        assert_eq!(Hysteresis::default().hellos_to_establish(), 3, "0.5, 0.75, 0.875 > 0.8");
+        assert_eq!(Hysteresis { scaling: 0.25, ..Hysteresis::default() }.hellos_to_establish(), 6);
+        assert_eq!(Hysteresis { scaling: 0.9, ..Hysteresis::default() }.hellos_to_establish(), 1);
     }
 
     #[test]
