@@ -44,18 +44,20 @@ def test_scenario_is_the_full_default_configuration():
 
 
 def test_a_run_gives_its_summary_and_tables_with_the_documented_columns():
-    r = binc.run(binc.scenario(), network__protocol="binc", **SMALL)
+    # 20 s: the first clustering round starts at 16 s (eight HELLO periods
+    # under the default hysteresis), so a shorter run has no cluster events.
+    r = binc.run(binc.scenario(), network__protocol="binc", **dict(SMALL, sim__duration_s=20))
     s = r.summary
-    assert s["n"] == 40 and s["protocol"] == "binc" and s["sim_time_s"] == 10.0
+    assert s["n"] == 40 and s["protocol"] == "binc" and s["sim_time_s"] == 20.0
     assert s["overhead_kbps_per_node"]["total"] > 0
     ts = r.timeseries
-    assert isinstance(ts, pd.DataFrame) and len(ts) == 11
+    assert isinstance(ts, pd.DataFrame) and len(ts) == 21
     for col in ["time_s", "route_reachability", "clusters", "cumulative_overhead_short_kbit", "velocity_variance"]:
         assert col in ts.columns, col
     assert list(r.trajectories.columns) == [
         "time_s", "node", "x_m", "y_m", "vx_mps", "vy_mps", "head", "role", "leader", "level", "neighbours",
     ]
-    assert len(r.trajectories) == 3 * 40  # snapshots at 0, 5 and 10 s
+    assert len(r.trajectories) == 5 * 40  # snapshots at 0, 5, 10, 15 and 20 s
     assert list(r.cluster_events.columns) == ["time_s", "node", "old_role", "new_role", "old_head", "new_head"]
     assert len(r.cluster_events) > 0
     assert r.links.empty and r.config["swarm"]["n"] == 40
