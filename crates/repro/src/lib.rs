@@ -97,7 +97,7 @@ pub(crate) fn file_err(path: &Path, e: impl std::fmt::Display) -> ReproError {
 }
 
 /// The experiments shipped with binc (the files of `experiments/`).
-pub const BUILTIN: [(&str, &str); 9] = [
+pub const BUILTIN: [(&str, &str); 10] = [
     ("overhead", include_str!("../../../experiments/overhead.toml")),
     ("layers", include_str!("../../../experiments/layers.toml")),
     ("switches", include_str!("../../../experiments/switches.toml")),
@@ -107,6 +107,7 @@ pub const BUILTIN: [(&str, &str); 9] = [
     ("obstacle", include_str!("../../../experiments/obstacle.toml")),
     ("faults", include_str!("../../../experiments/faults.toml")),
     ("codesign", include_str!("../../../experiments/codesign.toml")),
+    ("scaling", include_str!("../../../experiments/scaling.toml")),
 ];
 
 /// Marks a directory as a reproduction's: `binc reproduce --out` writes

@@ -76,6 +76,10 @@ impl Plan {
                             source: err,
                         };
                         let mut cfg = Config::resolve(&o).map_err(err)?;
+                        if let Some(base) = e.density_of {
+                            cfg.swarm.area_side_m *= (f64::from(n) / f64::from(base)).sqrt();
+                            cfg.validate().map_err(err)?;
+                        }
                         if !s.faults.is_empty() {
                             cfg.faults.extend(s.faults.iter().cloned());
                             cfg.validate().map_err(err)?;
@@ -379,6 +383,33 @@ mod tests {
         assert!(e.is_bad_input());
         let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
         assert!(text.starts_with("experiment `overhead`, series `") && text.contains("config key `swarm.n`"), "{text}");
+    }
+
+    #[test]
+    fn density_of_grows_the_square_with_the_root_of_n() {
+        let text = r#"
+name = "dense"
+title = "t"
+n = [250, 1000, 4000]
+density_of = 1000
+seeds = 1
+set = ["sim.duration_s=1"]
+[[series]]
+label = "a"
+set = []
+[[plot]]
+file = "o"
+kind = "sweep"
+y = ["overhead_kbps_per_node.total"]
+"#;
+        let e = Experiment::parse("dense.toml", text).unwrap();
+        let plan = Plan::new(vec![e], false).unwrap();
+        let mut sides: Vec<(u32, f64)> = plan.runs.values().map(|c| (c.swarm.n, c.swarm.area_side_m)).collect();
+        sides.sort_by_key(|s| s.0);
+        assert_eq!(sides, vec![(250, 3000.0), (1000, 6000.0), (4000, 12000.0)]);
+        let bad = text.replace("density_of = 1000", "density_of = 0");
+        let err = Experiment::parse("dense.toml", &bad).unwrap_err().to_string();
+        assert!(err.contains("density_of"), "{err}");
     }
 
     #[test]

@@ -24,6 +24,12 @@ pub struct Experiment {
     pub scenario: String,
     /// Swarm sizes.
     pub n: Vec<u32>,
+    /// Keep the density of this many UAVs in the configured square: each
+    /// run's `swarm.area_side_m` is multiplied by sqrt(n / density_of), so
+    /// that a sweep over N is at constant density. Unset: the same square
+    /// for every N.
+    #[serde(default)]
+    pub density_of: Option<u32>,
     /// Seeds 1..=seeds for every (series, n).
     pub seeds: u64,
     /// `KEY=VALUE` settings applied to every run.
@@ -176,6 +182,9 @@ impl Experiment {
         let fail = |m: String| Err(ReproError::spec(file, m));
         if e.n.is_empty() || e.seeds == 0 || e.series.is_empty() || e.plot.is_empty() {
             return fail("`n`, `seeds`, `series` and `plot` must not be empty".into());
+        }
+        if e.density_of == Some(0) {
+            return fail("`density_of` must be at least 1 (the swarm size whose density every size keeps)".into());
         }
         if let Some(s) = e.series.iter().find(|s| s.seeds == Some(0)) {
             return fail(format!("series `{}`: `seeds` must be at least 1", s.label));
