@@ -39,7 +39,7 @@ fn quick_reproduction_has_every_figure_table_and_series_and_resumes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = d.join("q");
     let experiments = binc_repro::load_experiments(None).unwrap();
-    assert_eq!(experiments.len(), 9);
+    assert_eq!(experiments.len(), 10);
     let html = fs::read_to_string(out.join("report.html")).unwrap();
     let md = fs::read_to_string(out.join("report.md")).unwrap();
     // The header says in plain words what was run.
